@@ -1,0 +1,5 @@
+# Benchmarks print figures; they are not tests and do not run in CI.
+add_executable(bench_model_step bench_model_step.cc)
+plex_use_torch_pch(bench_model_step)
+target_link_libraries(bench_model_step PRIVATE plex::models)
+target_compile_definitions(bench_model_step PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,56 @@
+// Forward + backward time per PLEX training step (all three losses, AdamW step excluded)
+// for the paper's Meta-World instance (batch 8, K 30, ResNet-18, one 84x84 camera) and for
+// the CPU-sized config. Usage: bench_model_step [--steps N] [--threads T] [--config FILE]...
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "plex/models/registry.h"
+#include "plex/models/synthetic.h"
+
+namespace {
+
+void Bench(const std::string& path, int batch, int steps) {
+  auto config = plex::models::LoadModelConfig(path);
+  auto policy = plex::models::MakePolicy(config);
+  policy->train();
+  auto data = plex::models::SyntheticBatch(config, batch, 0);
+  std::vector<double> ms;
+  for (int s = 0; s < steps + 1; ++s) {  // first step is warm-up
+    const auto t0 = std::chrono::steady_clock::now();
+    policy->zero_grad();
+    policy->Forward(data, plex::models::LossWeights{}).losses.at("total").backward();
+    const double t = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (s > 0) ms.push_back(t);
+  }
+  std::sort(ms.begin(), ms.end());
+  std::printf("%-48s batch %2d  K %2d  threads %d  fwd+bwd per step: median %9.1f ms  min %9.1f ms  (%d steps)\n",
+              path.substr(path.find_last_of('/') + 1).c_str(), batch, config.planner.context,
+              torch::get_num_threads(), ms[ms.size() / 2], ms.front(), steps);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int steps = 3, threads = 1;
+  std::vector<std::string> configs;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc) configs.push_back(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: bench_model_step [--steps N] [--threads T] [--config FILE]...\n");
+      return 2;
+    }
+  }
+  torch::set_num_threads(threads);
+  if (configs.empty()) {
+    const std::string dir = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/";
+    configs = {dir + "metaworld_paper.yaml", dir + "metaworld_cpu.yaml"};
+  }
+  for (const auto& c : configs) Bench(c, 8, steps);
+  return 0;
+}

@@ -1,0 +1,106 @@
+// The `plex` command-line program. Each subcommand is a thin wrapper over library calls;
+// user errors print one line naming the file/key/value and exit with status 2.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <iostream>
+
+#include "plex/core/error.h"
+#include "plex/models/config.h"
+#include "plex/models/freezing.h"
+#include "plex/models/registry.h"
+#include "plex/models/summary.h"
+#include "plex/models/synthetic.h"
+
+namespace {
+
+using plex::models::ModelConfig;
+
+int ModelSummary(const std::string& config_path, bool list) {
+  if (list) {
+    for (const auto& e : plex::models::ModelRegistry()) std::cout << e.kind << "\t" << e.description << "\n";
+    return 0;
+  }
+  ModelConfig c = plex::models::LoadModelConfig(config_path);
+  auto policy = plex::models::MakePolicy(c);
+  std::cout << plex::models::FormatSummary(plex::models::Summarize(*policy),
+                                           "model " + c.kind + " from " + config_path);
+  return 0;
+}
+
+int Overfit(const std::string& config_path, int steps, int batch, double lr, int threads) {
+  torch::set_num_threads(threads);
+  ModelConfig c = plex::models::LoadModelConfig(config_path);
+  auto policy = plex::models::MakePolicy(c);
+  auto data = plex::models::SyntheticBatch(c, batch, /*seed=*/c.seed);
+  torch::optim::AdamW opt(plex::models::TrainableParameters(*policy),
+                          torch::optim::AdamWOptions(lr).weight_decay(1e-5));
+  policy->train();
+  const auto t0 = std::chrono::steady_clock::now();
+  double first = 0, last = 0;
+  for (int s = 1; s <= steps; ++s) {
+    auto out = policy->Forward(data, plex::models::LossWeights{});
+    opt.zero_grad();
+    out.losses.at("total").backward();
+    torch::nn::utils::clip_grad_norm_(plex::models::TrainableParameters(*policy), 0.25);
+    opt.step();
+    last = out.losses.at("total").item<double>();
+    if (s == 1) first = last;
+    if (s == 1 || s % std::max(1, steps / 10) == 0 || s == steps) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double rate = s / el;
+      std::cout << "step " << s << "/" << steps << "  loss " << last;
+      for (const auto& [k, v] : out.losses)
+        if (k != "total") std::cout << "  " << k << " " << v.item<double>();
+      std::cout << "  " << rate << " steps/s  ETA " << (steps - s) / rate << " s" << std::endl;
+    }
+  }
+  std::cout << "loss " << first << " -> " << last << " (" << 100.0 * (1.0 - last / first) << "% lower)\n";
+  if (!(last < first)) {
+    std::cerr << "plex overfit: loss did not decrease\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"plex: PLEX planner-executor policies (pretrain, finetune, evaluate, export)"};
+  app.require_subcommand(1);
+
+  std::string config;
+  bool list = false;
+  auto* summary = app.add_subcommand("model-summary", "parameter counts per component and in total");
+  summary->add_option("--config", config, "model YAML (e.g. experiments/configs/metaworld_paper.yaml)");
+  summary->add_flag("--list", list, "list the registered model kinds instead");
+
+  int steps = 200, batch = 4, threads = 1;
+  double lr = 1e-3;
+  auto* overfit = app.add_subcommand("overfit", "sanity check: train a model on one fixed synthetic batch");
+  overfit->add_option("--config", config, "model YAML")->required();
+  overfit->add_option("--steps", steps, "optimiser steps")->check(CLI::PositiveNumber);
+  overfit->add_option("--batch", batch, "batch size")->check(CLI::PositiveNumber);
+  overfit->add_option("--lr", lr, "AdamW learning rate")->check(CLI::PositiveNumber);
+  overfit->add_option("--threads", threads, "torch intra-op threads")->check(CLI::PositiveNumber);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (summary->parsed()) {
+      if (!list && config.empty()) throw plex::UserError("model-summary: --config FILE is required (or --list)");
+      return ModelSummary(config, list);
+    }
+    if (overfit->parsed()) return Overfit(config, steps, batch, lr, threads);
+  } catch (const plex::UserError& e) {
+    std::cerr << "plex: " << e.what() << "\n";
+    return 2;
+  } catch (const c10::Error& e) {
+    std::cerr << "plex: " << e.what_without_backtrace() << "\n";
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,43 @@
+#include "plex/models/batch.h"
+
+namespace plex::models {
+
+Batch Batch::to(const torch::Device& device) const {
+  auto mv = [&](const torch::Tensor& t) { return t.defined() ? t.to(device) : t; };
+  Batch b;
+  for (const auto& [k, v] : obs) b.obs[k] = mv(v);
+  for (const auto& [k, v] : goal) b.goal[k] = mv(v);
+  b.proprio = mv(proprio);
+  b.actions = mv(actions);
+  b.returns = mv(returns);
+  b.mask = mv(mask);
+  b.timesteps = mv(timesteps);
+  return b;
+}
+
+}  // namespace plex::models
+
+namespace plex::models {
+
+Batch PadWindow(const Batch& w, int64_t context) {
+  const int64_t T = w.length();
+  using torch::indexing::Slice;
+  auto fit = [&](const torch::Tensor& t) -> torch::Tensor {
+    if (!t.defined()) return t;
+    if (T >= context) return t.index({Slice(), Slice(T - context, T)});
+    auto sizes = t.sizes().vec();
+    sizes[1] = context - T;
+    return torch::cat({torch::zeros(sizes, t.options()), t}, 1);
+  };
+  Batch b;
+  for (const auto& [k, v] : w.obs) b.obs[k] = fit(v);
+  b.goal = w.goal;
+  b.proprio = fit(w.proprio);
+  b.actions = fit(w.actions);
+  b.returns = fit(w.returns);
+  b.mask = fit(w.mask);
+  b.timesteps = fit(w.timesteps);
+  return b;
+}
+
+}  // namespace plex::models

@@ -1,0 +1,126 @@
+#include "plex/models/gpt2.h"
+
+#include <cmath>
+
+namespace plex::models {
+
+torch::Tensor RelativePositionTable(const torch::Tensor& inv_freq, int64_t n) {
+  auto pos = torch::arange(n - 1, -1, -1, inv_freq.options());  // [n] = n-1 ... 0
+  auto angle = torch::outer(pos, inv_freq);                     // [n, H/2]
+  return torch::cat({angle.sin(), angle.cos()}, -1);            // [n, H]
+}
+
+SelfAttentionImpl::SelfAttentionImpl(const GPT2Options& o) : o_(o) {
+  const int64_t h = o.hidden(), d = o.hidden() / o.heads();
+  qkv = register_module("qkv", torch::nn::Linear(h, 3 * h));
+  proj = register_module("proj", torch::nn::Linear(h, h));
+  if (o.relative()) {
+    r_net = register_module("r_net", torch::nn::Linear(torch::nn::LinearOptions(h, h).bias(false)));
+    r_w_bias = register_parameter("r_w_bias", torch::zeros({o.heads(), d}));
+    r_r_bias = register_parameter("r_r_bias", torch::zeros({o.heads(), d}));
+  }
+  attn_drop = register_module("attn_drop", torch::nn::Dropout(o.attn_dropout()));
+  resid_drop = register_module("resid_drop", torch::nn::Dropout(o.resid_dropout()));
+}
+
+torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
+                                         const torch::Tensor& pos_table, torch::Tensor* scores_out) {
+  const int64_t B = x.size(0), N = x.size(1), H = o_.hidden(), nh = o_.heads(), d = H / nh;
+  auto qkv_out = qkv(x).split(H, -1);                         // 3 x [B,N,H]
+  auto heads = [&](const torch::Tensor& t) { return t.view({B, N, nh, d}).transpose(1, 2); };
+  auto q = heads(qkv_out[0]), k = heads(qkv_out[1]), v = heads(qkv_out[2]);  // [B,nh,N,d]
+
+  torch::Tensor s;  // [B,nh,N,N]
+  if (o_.relative()) {
+    TORCH_CHECK(pos_table.defined() && pos_table.size(0) == N,
+                "relative attention needs a position table of ", N, " rows");
+    // content term (q_i + u) . k_j
+    auto ac = torch::matmul(q + r_w_bias.view({1, nh, 1, d}), k.transpose(-1, -2));
+    // position term (q_i + v) . r(i - j); table row r holds distance N-1-r, so the entry
+    // for (i, j) is column N-1-i+j (only j <= i is kept; the causal mask overwrites the rest)
+    auto r = r_net(pos_table).view({N, nh, d}).permute({1, 2, 0});              // [nh,d,N]
+    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);           // [B,nh,N,N]
+    auto i = torch::arange(N, x.options().dtype(torch::kLong)).view({N, 1});
+    auto j = torch::arange(N, x.options().dtype(torch::kLong)).view({1, N});
+    auto col = (N - 1 - i + j).clamp_max(N - 1).expand({B, nh, N, N});
+    s = (ac + bd_raw.gather(-1, col)) / std::sqrt(static_cast<double>(d));
+  } else {
+    s = torch::matmul(q, k.transpose(-1, -2)) / std::sqrt(static_cast<double>(d));
+  }
+  // causal: replace (not add) future scores with the finite mask value, then add padding
+  auto causal = torch::ones({N, N}, x.options().dtype(torch::kBool)).tril();
+  s = torch::where(causal, s, torch::full({}, kMaskValue, s.options()));
+  if (additive_mask.defined()) s = s + additive_mask;
+  if (scores_out) *scores_out = s;
+
+  auto p = attn_drop(torch::softmax(s, -1));
+  auto y = torch::matmul(p, v).transpose(1, 2).reshape({B, N, H});  // [B,N,H]
+  return resid_drop(proj(y));
+}
+
+BlockImpl::BlockImpl(const GPT2Options& o) {
+  const int64_t h = o.hidden();
+  auto ln = torch::nn::LayerNormOptions({h}).eps(1e-5);
+  ln_1 = register_module("ln_1", torch::nn::LayerNorm(ln));
+  attn = register_module("attn", SelfAttention(o));
+  ln_2 = register_module("ln_2", torch::nn::LayerNorm(ln));
+  mlp_fc = register_module("mlp_fc", torch::nn::Linear(h, 4 * h));
+  mlp_proj = register_module("mlp_proj", torch::nn::Linear(4 * h, h));
+  resid_drop = register_module("resid_drop", torch::nn::Dropout(o.resid_dropout()));
+}
+
+torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
+                                 const torch::Tensor& pos_table, torch::Tensor* scores) {
+  auto h = x + attn(ln_1(x), additive_mask, pos_table, scores);
+  return h + resid_drop(mlp_proj(torch::relu(mlp_fc(ln_2(h)))));
+}
+
+GPT2Impl::GPT2Impl(const GPT2Options& o) : o_(o) {
+  embd_drop = register_module("embd_drop", torch::nn::Dropout(o.embd_dropout()));
+  blocks = register_module("blocks", torch::nn::ModuleList());
+  for (int64_t l = 0; l < o.layers(); ++l) blocks->push_back(Block(o));
+  ln_f = register_module("ln_f", torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.hidden()}).eps(1e-5)));
+  if (o.relative()) {
+    auto k = torch::arange(0, o.hidden(), 2, torch::kFloat) / static_cast<double>(o.hidden());
+    inv_freq = register_buffer("inv_freq", 1.0 / torch::pow(10000.0, k));  // [H/2]
+  }
+  InitGPT2Weights(*this);
+}
+
+torch::Tensor GPT2Impl::forward(const torch::Tensor& tokens, const torch::Tensor& mask) {
+  const int64_t B = tokens.size(0), N = tokens.size(1);
+  TORCH_CHECK(tokens.dim() == 3 && tokens.size(2) == o_.hidden(), "GPT2 expects tokens [B,N,",
+              o_.hidden(), "], got ", tokens.sizes());
+  torch::Tensor additive;
+  if (mask.defined()) {
+    TORCH_CHECK(mask.sizes() == torch::IntArrayRef({B, N}), "GPT2 mask must be [", B, ",", N,
+                "], got ", mask.sizes());
+    additive = ((1.0 - mask.to(tokens.dtype())) * kMaskValue).view({B, 1, 1, N});  // [B,1,1,N]
+  }
+  torch::Tensor pos;
+  if (o_.relative()) pos = RelativePositionTable(inv_freq, N);  // once, shared by all blocks
+  auto x = embd_drop(tokens);
+  for (const auto& b : *blocks) x = b->as<Block>()->forward(x, additive, pos);
+  return ln_f(x);
+}
+
+void InitGPT2Weights(GPT2Impl& gpt) {
+  torch::NoGradGuard no_grad;
+  const double proj_std = 0.02 / std::sqrt(2.0 * gpt.options().layers());
+  for (const auto& b : *gpt.blocks) {
+    auto* blk = b->as<Block>();
+    for (auto* lin : {blk->attn->qkv.get(), blk->attn->proj.get(), blk->mlp_fc.get(), blk->mlp_proj.get()}) {
+      lin->weight.normal_(0.0, 0.02);
+      lin->bias.zero_();
+    }
+    blk->attn->proj->weight.normal_(0.0, proj_std);
+    blk->mlp_proj->weight.normal_(0.0, proj_std);
+    if (blk->attn->r_net) {
+      blk->attn->r_net->weight.normal_(0.0, 0.02);
+      blk->attn->r_w_bias.normal_(0.0, 0.02);
+      blk->attn->r_r_bias.normal_(0.0, 0.02);
+    }
+  }
+}
+
+}  // namespace plex::models

@@ -1,0 +1,241 @@
+#include "plex/models/plex_model.h"
+
+#include "plex/models/freezing.h"
+
+namespace plex::models {
+namespace {
+using torch::indexing::Slice;
+
+// [h] placeholder tiled to [B,T,h]
+torch::Tensor Tile(const torch::Tensor& p, int64_t B, int64_t T) {
+  return p.view({1, 1, -1}).expand({B, T, p.size(0)});
+}
+
+void CheckShape(const torch::Tensor& t, std::vector<int64_t> want, const char* what) {
+  TORCH_CHECK(t.defined(), "PLEX batch: ", what, " is missing");
+  TORCH_CHECK(t.sizes() == torch::IntArrayRef(want), "PLEX batch: ", what, " must be ",
+              torch::IntArrayRef(want), ", got ", t.sizes());
+}
+}  // namespace
+
+PlexModelImpl::PlexModelImpl(const ModelConfig& c) : PolicyImpl(c) {
+  const int64_t h = c.hidden;
+  obs_encoder = register_module("obs_encoder", ObsEncoder(c.obs, c.seed));
+  const int64_t F = obs_encoder->feature_dim();
+  image_combiner = register_module("image_combiner", torch::nn::Linear(F, h));
+  if (c.proprio_dim > 0) proprio_encoder = register_module("proprio_encoder", torch::nn::Linear(c.proprio_dim, h));
+  action_encoder = register_module("action_encoder", torch::nn::Linear(c.action_dim, h));
+  if (c.condition_on_returns) return_encoder = register_module("return_encoder", torch::nn::Linear(1, h));
+  obs_token = register_module("obs_token", torch::nn::Linear(2 * h, h));
+  goal_combiner = register_module("goal_combiner", torch::nn::Linear(F + h, h));
+  missing_proprio = register_parameter("missing_proprio", torch::zeros({h}));
+  missing_action = register_parameter("missing_action", torch::zeros({h}));
+  missing_return = register_parameter("missing_return", torch::zeros({h}));
+  planner = register_module("planner", Planner(c.planner, h));
+  executor = register_module("executor", Executor(c.executor, c.action_head, h, c.action_dim));
+}
+
+torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B, int64_t T) {
+  TensorMap flat;  // [B,T,...] -> [B*T,...]
+  for (const auto& [k, v] : obs) {
+    TORCH_CHECK(v.dim() >= 3 && v.size(0) == B && v.size(1) == T, "PLEX batch: obs '", k,
+                "' must start with [B=", B, ",T=", T, "], got ", v.sizes());
+    auto sizes = v.sizes().vec();
+    sizes.erase(sizes.begin());
+    sizes[0] = B * T;
+    flat[k] = v.reshape(sizes);
+  }
+  return obs_encoder(flat).view({B, T, -1});  // [B,T,F]
+}
+
+PlexEmbeddings PlexModelImpl::Embed(const Batch& b) {
+  const auto& c = config_;
+  const int64_t B = b.batch_size(), T = b.length(), h = c.hidden;
+  PlexEmbeddings e;
+  e.image = image_combiner(EncodeObservations(b.obs, B, T));  // [B,T,h]
+  torch::Tensor prop;
+  if (c.IsMasked("proprio") || !proprio_encoder || !b.proprio.defined()) {
+    prop = Tile(missing_proprio, B, T);
+  } else {
+    CheckShape(b.proprio, {B, T, c.proprio_dim}, "proprio");
+    prop = proprio_encoder(b.proprio);
+  }
+  e.integrated = obs_token(torch::cat({e.image, prop}, -1));  // [B,T,h]
+  if (c.IsMasked("action") || !b.actions.defined()) {
+    e.action = Tile(missing_action, B, T);
+  } else {
+    CheckShape(b.actions, {B, T, c.action_dim}, "actions");
+    e.action = action_encoder(b.actions);
+  }
+  if (return_encoder && b.returns.defined()) {
+    CheckShape(b.returns, {B, T, 1}, "returns");
+    e.ret = return_encoder(b.returns);
+  } else {
+    e.ret = Tile(missing_return, B, T);
+  }
+  // goal token: the goal goes through the same encoder; it always pairs with the proprio
+  // placeholder (a goal image has no proprio) through its own combiner
+  TensorMap goal;
+  for (const auto& [k, v] : b.goal) goal[k] = v.unsqueeze(1);
+  TORCH_CHECK(!b.goal.empty(), "PLEX batch: goal is missing (use a blank goal for EX pretraining)");
+  auto g = EncodeObservations(goal, B, 1).squeeze(1);  // [B,F]
+  e.goal = goal_combiner(torch::cat({g, missing_proprio.view({1, h}).expand({B, h})}, -1));  // [B,h]
+  return e;
+}
+
+PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
+  const auto& c = config_;
+  const int64_t B = b.batch_size(), T = b.length(), L = c.lookahead, K = T - L;
+  TORCH_CHECK(K >= 1 && K <= c.planner.context, "PLEX training window must have K + L steps with 1 <= K <= ",
+              c.planner.context, " and L = ", L, ", got ", T, " steps");
+  CheckShape(b.mask, {B, T}, "mask");
+  torch::Tensor ts = b.timesteps.defined() ? b.timesteps : torch::zeros({B, T}, b.mask.options().dtype(torch::kLong));
+  PlexEmbeddings e = Embed(b);
+  auto now = Slice(0, K), ahead = Slice(L, L + K);
+  auto mask = b.mask.index({Slice(), now}), steps = ts.index({Slice(), now});  // [B,K]
+  auto img = e.image.index({Slice(), now}), ret = e.ret.index({Slice(), now});
+  auto target = e.image.index({Slice(), ahead});  // [B,K,h] embedding L steps ahead
+
+  PolicyOutput out;
+  out.outputs["target_obs_emb"] = target;
+  torch::Tensor total = torch::zeros({}, mask.options());
+  auto act_targets = [&] {
+    CheckShape(b.actions, {B, T, c.action_dim}, "actions");
+    return b.actions.index({Slice(), now});
+  };
+  auto executor_loss = [&](const torch::Tensor& f, bool pos_on_f, const std::string& path) {
+    auto raw = executor(e.integrated.index({Slice(), now}), f, e.action.index({Slice(), now}), mask,
+                        steps, pos_on_f);  // [B,K,P]
+    out.outputs["actions_" + path + "_path"] = executor->action_head->Mode(raw);
+    return MaskedMean(executor->action_head->Loss(raw, act_targets()), mask);
+  };
+
+  if (w.predicted != 0) {
+    auto pred = planner(e.goal, ret, img, mask, steps);  // [B,K,h] pass-through
+    out.outputs["pred_obs_emb"] = pred;
+    auto l = executor_loss(pred, c.pos_on_predicted, "predicted");
+    out.losses["predicted"] = l;
+    total = total + w.predicted * l;
+  }
+  if (w.grounded != 0) {
+    auto l = executor_loss(target, /*pos_on_f=*/true, "grounded");
+    out.losses["grounded"] = l;
+    total = total + w.grounded * l;
+  }
+  if (w.future != 0) {
+    // stop-gradient pass: detached goal and observation embeddings
+    auto pred_sg = planner(e.goal.detach(), ret, img.detach(), mask, steps);  // [B,K,h]
+    out.outputs["pred_obs_emb_sg"] = pred_sg;
+    auto l = MaskedMean((pred_sg - target.detach()).pow(2).mean(-1), mask);
+    out.losses["future"] = l;
+    total = total + w.future * l;
+  }
+  out.losses["total"] = total;
+  return out;
+}
+
+torch::Tensor PlexModelImpl::Act(const Batch& window) {
+  const auto& c = config_;
+  Batch b = PadWindow(window, c.planner.context);
+  const int64_t B = b.batch_size();
+  torch::Tensor ts = b.timesteps.defined() ? b.timesteps : torch::zeros_like(b.mask, torch::kLong);
+  PlexEmbeddings e = Embed(b);
+  auto pred = planner(e.goal, e.ret, e.image, b.mask, ts);
+  auto raw = executor(e.integrated, pred, e.action, b.mask, ts, c.pos_on_predicted);  // [B,K,P]
+  return executor->action_head->Mode(raw.select(1, raw.size(1) - 1)).view({B, c.action_dim});
+}
+
+void PlexModelImpl::ApplyTune(const TuneConfig& t) {
+  TuneRules rules;
+  rules.Encoder(*obs_encoder, "obs_encoder.", t.image_encoder);
+  for (const char* p : {"image_combiner.", "proprio_encoder.", "action_encoder.", "return_encoder.",
+                        "obs_token.", "goal_combiner.", "missing_proprio", "missing_action", "missing_return"})
+    rules.Group(p, t.embeddings == "all");
+  rules.Transformer("planner.", "planner.gpt.", config_.planner.layers, {"planner.input_ln.", "planner.positions."},
+                    {}, t.planner);
+  rules.Transformer("executor.", "executor.gpt.", config_.executor.layers, {"executor.positions."},
+                    {"executor.action_head."}, t.executor);
+  rules.Apply(*this);
+}
+
+std::vector<ReferenceName> PlexModelImpl::ReferenceNames() const {
+  std::vector<ReferenceName> n;
+  auto lin = [&](const torch::nn::Linear& l, const std::string& ours, const std::string& ref) {
+    if (!l) return;
+    n.push_back({ours + ".weight", ref + ".weight"});
+    n.push_back({ours + ".bias", ref + ".bias"});
+  };
+  AppendObsEncoderNames(*obs_encoder, "obs_encoder.", "image_encoder.", &n);
+  lin(image_combiner, "image_combiner", "image_obs_combiner");
+  lin(proprio_encoder, "proprio_encoder", "proprio_encoder");
+  lin(action_encoder, "action_encoder", "action_encoder");
+  lin(return_encoder, "return_encoder", "return_encoder");
+  lin(obs_token, "obs_token", "image_and_proprio_emb_combiner");
+  lin(goal_combiner, "goal_combiner", "obs_combiner");
+  n.push_back({"missing_proprio", "missing_proprio_embedding"});
+  n.push_back({"missing_action", "missing_action_embedding"});
+  n.push_back({"missing_return", "missing_return_embedding"});
+  n.push_back({"planner.input_ln.weight", "embed_obs_tr_ln.weight"});
+  n.push_back({"planner.input_ln.bias", "embed_obs_tr_ln.bias"});
+  AppendGPT2Names(*planner->gpt, "planner.gpt.", "obs_transformer.", &n);
+  AppendGPT2Names(*executor->gpt, "executor.gpt.", "inv_d_transformer.", &n);
+  if (planner->positions->table) n.push_back({"planner.positions.table.weight", "embed_obs_tr_timestep.weight"});
+  if (executor->positions->table) n.push_back({"executor.positions.table.weight", "embed_inv_d_tr_timestep.weight"});
+  const auto& head = *executor->action_head;  // reference: Sequential(Linear, ReLU, ..., Linear, Tanh)
+  for (size_t i = 0; i < head.mlp->size(); i += 2)
+    lin(torch::nn::Linear(head.mlp->ptr<torch::nn::LinearImpl>(i)), "executor.action_head.mlp." + std::to_string(i),
+        "predict_action." + std::to_string(i));
+  lin(head.out, "executor.action_head.out", "predict_action." + std::to_string(head.mlp->size()));
+  if (!return_encoder) {  // the reference always creates it; unused in BC mode
+    n.push_back({"", "return_encoder.weight"});
+    n.push_back({"", "return_encoder.bias"});
+  }
+  if (!proprio_encoder) {
+    n.push_back({"", "proprio_encoder.weight"});
+    n.push_back({"", "proprio_encoder.bias"});
+  }
+  return n;
+}
+
+}  // namespace plex::models
+
+namespace plex::models {
+
+std::vector<ComponentSpec> PlexModelImpl::Components() const {
+  const auto& c = config_;
+  const int64_t h = c.hidden, p = c.proprio_dim;
+  std::vector<ComponentSpec> rows;
+  if (obs_encoder->cameras) {
+    for (const auto& cam : c.obs.image.cameras) {
+      const std::string base = "obs_encoder.cameras." + cam;
+      rows.push_back({base + ".trunk", "image_encoder." + cam + " conv trunk", 0, ""});
+      rows.push_back({base + ".pool", "image_encoder." + cam + " spatial softmax", 0, ""});
+      rows.push_back({base + ".fc", "image_encoder." + cam + " Linear", 0, ""});
+    }
+  }
+  rows.push_back({"obs_encoder", "image_encoder", 0, ""});  // low-dim MLP, if any
+  const std::string wte = "its GPT-2 token table wte (" + std::to_string(h) + ") is never used";
+  rows.push_back({"planner.gpt", "obs_transformer", h, wte});
+  rows.push_back({"executor.gpt", "inv_d_transformer", h, wte});
+  rows.push_back({"planner.input_ln", "embed_obs_tr_ln", 0, ""});
+  rows.push_back({"obs_token", "image_and_proprio_emb_combiner", 0, ""});
+  rows.push_back({"goal_combiner", "obs_combiner", 0, ""});
+  rows.push_back({"executor.action_head", "predict_action", 0, ""});
+  rows.push_back({"image_combiner", "image_obs_combiner", 0, ""});
+  rows.push_back({"planner.positions", "embed_obs_tr_timestep", 0, ""});
+  rows.push_back({"executor.positions", "embed_inv_d_tr_timestep", 0, ""});
+  rows.push_back({"proprio_encoder", "proprio_encoder", proprio_encoder ? 0 : (p > 0 ? p * h + h : 0), ""});
+  rows.push_back({"action_encoder", "action_encoder", 0, ""});
+  rows.push_back({"return_encoder", "return_encoder", return_encoder ? 0 : 2 * h,
+                  return_encoder ? "" : "BC mode: returns are a placeholder, the encoder is unused"});
+  rows.push_back({"missing_proprio", "missing_proprio_embedding", 0, ""});
+  rows.push_back({"missing_action", "missing_action_embedding", 0, ""});
+  rows.push_back({"missing_return", "missing_return_embedding", 0, ""});
+  rows.push_back({"", "missing_{context,state,image}_embedding", 3 * h, "never used by the reference"});
+  rows.push_back({"", "predict_proprio", p > 0 ? h * p + p : h + 1, "head the reference never trains"});
+  rows.push_back({"", "predict_return", h + 1, "head the reference never trains"});
+  rows.push_back({"", "embed_inv_d_ln", 2 * h, "executor input LayerNorm the reference never applies"});
+  return rows;
+}
+
+}  // namespace plex::models

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs every Debian package plex-cpp needs. Idempotent: packages already present are
+# skipped by apt, and `apt-get update` runs only when a package is missing.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build ccache pkg-config
+  libtorch-dev                      # LibTorch 1.13 (CPU)
+  libopenblas0-pthread              # the default libblas.so.3 is netlib's slow reference BLAS
+  libmujoco-dev libqhull-dev        # MuJoCo 2.2; its CMake config needs libqhull_r headers
+  libopencv-dev libyaml-cpp-dev libhdf5-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
+  libosmesa6-dev libegl-dev         # headless rendering (OSMesa default, EGL optional)
+  python3-torch python3-h5py        # interop tests: read our exports the way Python users do
+)
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

@@ -1,0 +1,265 @@
+// Properties of the PLEX model the paper relies on, each of which breaks if the feature does.
+#include <gtest/gtest.h>
+
+#include "plex/models/freezing.h"
+#include "plex/models/plex_model.h"
+#include "plex/models/registry.h"
+#include "plex/models/summary.h"
+#include "plex/models/synthetic.h"
+#include "tests/golden.h"
+
+namespace plex::models {
+namespace {
+
+using plex::testing::AllClose;
+using torch::indexing::Slice;
+
+ModelConfig TinyLowdim(const std::string& position) {
+  ModelConfig c;
+  c.hidden = 16;
+  c.obs.kind = "lowdim";
+  c.obs.lowdim_dim = 6;
+  c.proprio_dim = 3;
+  c.action_dim = 2;
+  c.masked = {};
+  for (auto* t : {&c.planner, &c.executor}) {
+    t->layers = 2;
+    t->heads = 2;
+    t->context = 6;
+    t->position = position;
+    t->max_timestep = 100;
+  }
+  return c;
+}
+
+ModelConfig TinyImage() {
+  ModelConfig c = TinyLowdim("relative");
+  c.obs.kind = "image";
+  c.obs.image.cameras = {"corner", "side"};
+  c.obs.image.image_size = 16;
+  c.obs.image.crop_size = 12;
+  c.obs.image.trunk = "light";
+  c.obs.image.light_channels = 4;
+  c.obs.image.keypoints = 4;
+  c.obs.image.feature_dim = 8;
+  return c;
+}
+
+std::shared_ptr<PlexModelImpl> Make(const ModelConfig& c) {
+  return std::dynamic_pointer_cast<PlexModelImpl>(MakePolicy(c));
+}
+
+double GradNorm(const torch::nn::Module& m, const std::string& prefix) {
+  double sum = 0;
+  for (const auto& p : m.named_parameters(true))
+    if (p.key().rfind(prefix, 0) == 0 && p.value().grad().defined()) sum += p.value().grad().pow(2).sum().item<double>();
+  return std::sqrt(sum);
+}
+
+TEST(PlexBehaviour, PlannerLossNeverReachesEncodersExecutorLossesDo) {
+  auto m = Make(TinyImage());
+  auto b = SyntheticBatch(m->config(), 3, 7);
+  m->train();
+  for (const std::string loss : {"future", "grounded", "predicted"}) {
+    LossWeights w{0, 0, 0, 0};
+    (loss == "future" ? w.future : loss == "grounded" ? w.grounded : w.predicted) = 1.0;
+    m->zero_grad();
+    m->Forward(b, w).losses.at("total").backward();
+    const bool encoders_expected = loss != "future";
+    for (const auto& p : m->named_parameters(true)) {
+      const auto& name = p.key();
+      const bool encoder = name.rfind("obs_encoder.", 0) == 0 || name.rfind("image_combiner.", 0) == 0 ||
+                           name.rfind("goal_combiner.", 0) == 0;
+      if (!encoder) continue;
+      const double g = p.value().grad().defined() ? p.value().grad().abs().sum().item<double>() : 0.0;
+      if (!encoders_expected) EXPECT_EQ(g, 0.0) << loss << " reached " << name;
+    }
+    if (encoders_expected) {
+      EXPECT_GT(GradNorm(*m, "obs_encoder.cameras.corner.trunk."), 0.0) << loss;
+      EXPECT_GT(GradNorm(*m, "obs_encoder.cameras.side.fc."), 0.0) << loss;
+      EXPECT_GT(GradNorm(*m, "image_combiner."), 0.0) << loss;
+    } else {
+      EXPECT_GT(GradNorm(*m, "planner."), 0.0);
+      EXPECT_EQ(GradNorm(*m, "executor."), 0.0);
+    }
+  }
+  // the predicted path trains the goal encoder through the planner; grounded does not
+  m->zero_grad();
+  m->Forward(b, LossWeights{0, 1, 0, 0}).losses.at("total").backward();
+  EXPECT_GT(GradNorm(*m, "goal_combiner."), 0.0);
+}
+
+TEST(PlexBehaviour, RelativeIsInvariantToShiftingTimestepsGlobalIsNot) {
+  for (const std::string pos : {"relative", "global"}) {
+    auto m = Make(TinyLowdim(pos));
+    m->eval();
+    auto b = SyntheticBatch(m->config(), 3, 11);
+    auto shifted = b;
+    shifted.timesteps = b.timesteps + 17;
+    torch::NoGradGuard ng;
+    auto a = m->Forward(b, LossWeights{}).outputs, s = m->Forward(shifted, LossWeights{}).outputs;
+    const bool same = AllClose(a.at("actions_predicted_path"), s.at("actions_predicted_path"), 1e-6) &&
+                      AllClose(a.at("pred_obs_emb"), s.at("pred_obs_emb"), 1e-6);
+    EXPECT_EQ(same, pos == "relative") << pos;
+  }
+}
+
+TEST(PlexBehaviour, CausalityAndPaddingContentIndependence) {
+  for (const std::string pos : {"relative", "absolute", "global"}) {
+    auto m = Make(TinyLowdim(pos));
+    m->eval();
+    torch::NoGradGuard ng;
+    auto b = SyntheticBatch(m->config(), 3, 5);  // row 2 has 2 padded steps
+    auto base = m->Forward(b, LossWeights{}).outputs;
+    // change step 4's observation, proprio and action: steps 0..3 keep their outputs
+    auto c = b;
+    c.obs["state"] = b.obs["state"].clone();
+    c.obs["state"].index_put_({Slice(), 4}, torch::randn({3, 6}));
+    c.proprio = b.proprio.clone();
+    c.proprio.index_put_({Slice(), 4}, torch::randn({3, 3}));
+    auto changed = m->Forward(c, LossWeights{}).outputs;
+    // (padded query positions see only masked keys and so attend everywhere, as in the
+    // reference: causality is a property of the real steps)
+    auto real = b.mask.index({Slice(), Slice(0, 4)}).unsqueeze(-1);  // [B,4,1]
+    for (const char* k : {"pred_obs_emb", "actions_predicted_path"}) {
+      EXPECT_TRUE(AllClose(changed.at(k).index({Slice(), Slice(0, 4)}) * real,
+                           base.at(k).index({Slice(), Slice(0, 4)}) * real, 1e-6))
+          << pos << " " << k;
+      EXPECT_FALSE(AllClose(changed.at(k).index({Slice(), 4}), base.at(k).index({Slice(), 4}), 1e-6)) << pos << " " << k;
+    }
+    // garbage in the padded slots of row 2 changes none of its real outputs
+    auto p = b;
+    p.obs["state"] = b.obs["state"].clone();
+    p.obs["state"].index_put_({2, Slice(0, 2)}, torch::randn({2, 6}) * 10);
+    p.actions = b.actions.clone();
+    p.actions.index_put_({2, Slice(0, 2)}, torch::randn({2, 2}));
+    auto padded = m->Forward(p, LossWeights{}).outputs;
+    for (const char* k : {"pred_obs_emb", "actions_predicted_path", "actions_grounded_path"})
+      EXPECT_TRUE(AllClose(padded.at(k).index({2, Slice(2)}), base.at(k).index({2, Slice(2)}), 1e-5)) << pos << " " << k;
+  }
+}
+
+TEST(PlexBehaviour, FreezingChangesOnlyTunedParametersAfterAnOptimiserStep) {
+  auto c = TinyImage();
+  c.tune = {"none", "none", "last_block", "none"};  // the paper's finetuning
+  auto m = Make(c);
+  std::map<std::string, torch::Tensor> before;
+  for (const auto& p : m->named_parameters(true)) before[p.key()] = p.value().detach().clone();
+  // the optimiser sees every parameter: requires_grad alone must keep frozen ones still
+  torch::optim::AdamW opt(m->parameters(), torch::optim::AdamWOptions(1e-2).weight_decay(1e-2));
+  m->train();
+  auto out = m->Forward(SyntheticBatch(c, 2, 3), LossWeights{0, 1, 1, 0});
+  opt.zero_grad();
+  out.losses.at("total").backward();
+  opt.step();
+  int changed = 0;
+  for (const auto& p : m->named_parameters(true)) {
+    const bool tuned = p.key().rfind("planner.gpt.blocks.1.", 0) == 0 || p.key().rfind("planner.gpt.ln_f.", 0) == 0;
+    const bool moved = !torch::equal(p.value(), before[p.key()]);
+    EXPECT_EQ(p.value().requires_grad(), tuned) << p.key();
+    if (!tuned) EXPECT_FALSE(moved) << p.key();
+    changed += moved;
+  }
+  EXPECT_GT(changed, 5);
+}
+
+TEST(PlexBehaviour, TuneStylesSelectTheDocumentedParameters) {
+  auto c = TinyImage();
+  c.tune = {"fc", "none", "linear_probe", "last_block"};
+  auto m = Make(c);
+  for (const auto& p : m->named_parameters(true)) {
+    const auto& n = p.key();
+    const bool want = n.find(".fc.") != std::string::npos || n.rfind("planner.gpt.ln_f.", 0) == 0 ||
+                      n.rfind("executor.gpt.blocks.1.", 0) == 0 || n.rfind("executor.gpt.ln_f.", 0) == 0 ||
+                      n.rfind("executor.action_head.", 0) == 0;
+    EXPECT_EQ(p.value().requires_grad(), want) << n;
+  }
+}
+
+TEST(PlexBehaviour, PaperFinetuningTrainsAboutFivePercent) {
+  auto c = LoadModelConfig(std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_paper_finetune.yaml");
+  auto m = MakePolicy(c);
+  auto r = ReportParameters(*m);
+  EXPECT_EQ(r.trainable, 855808 + 512);  // last block + final LayerNorm of the planner
+  const double frac = double(r.trainable) / r.total;
+  EXPECT_GT(frac, 0.045);
+  EXPECT_LT(frac, 0.055);
+}
+
+TEST(PlexBehaviour, PaperMetaWorldCountsMatchTheReferenceBreakdown) {
+  auto c = LoadModelConfig(std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_paper.yaml");
+  auto m = MakePolicy(c);
+  auto s = Summarize(*m);
+  std::map<std::string, SummaryLine> by;
+  for (const auto& l : s.lines) by[l.component] = l;
+  EXPECT_EQ(by["obs_encoder.cameras.corner.trunk"].params, 11176512);
+  EXPECT_EQ(by["obs_encoder.cameras.corner.pool"].params, 16416);
+  EXPECT_EQ(by["obs_encoder.cameras.corner.fc"].params, 4160);
+  EXPECT_EQ(by["planner.gpt"].reference_params, 2568192);
+  EXPECT_EQ(by["executor.gpt"].reference_params, 2568192);
+  EXPECT_EQ(by["planner.gpt"].params, 3 * 855808 + 512);
+  EXPECT_EQ(by["obs_token"].params, 131328);
+  EXPECT_EQ(by["goal_combiner"].params, 82176);
+  EXPECT_EQ(by["executor.action_head"].params, 66820);
+  EXPECT_EQ(by["image_combiner"].params, 16640);
+  EXPECT_EQ(by["proprio_encoder"].params, 2304);
+  EXPECT_EQ(by["action_encoder"].params, 1280);
+  EXPECT_EQ(by["planner.input_ln"].params, 512);
+  EXPECT_EQ(s.reference_total, 16639405);
+  EXPECT_EQ(s.total, 16639405 - 512 - 2056 - 257 - 512 - 768 - 512);
+  EXPECT_EQ(s.trainable, s.total);
+}
+
+TEST(PlexBehaviour, TinyModelOverfitsASmallBatch) {
+  auto c = TinyLowdim("relative");
+  c.planner.resid_dropout = c.planner.attn_dropout = c.planner.embd_dropout = 0;
+  c.executor.resid_dropout = c.executor.attn_dropout = c.executor.embd_dropout = 0;
+  auto m = Make(c);
+  auto b = SyntheticBatch(c, 4, 9);
+  torch::optim::Adam opt(m->parameters(), torch::optim::AdamOptions(3e-3));
+  m->train();
+  double first = 0, last = 0;
+  for (int s = 0; s < 300; ++s) {
+    auto loss = m->Forward(b, LossWeights{1, 1, 0, 0}).losses.at("total");
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+    (s == 0 ? first : last) = loss.item<double>();
+  }
+  EXPECT_LT(last, 0.1 * first) << first << " -> " << last;
+}
+
+TEST(Registry, EveryModelBuildsTrainsAndActs) {
+  for (const auto& e : ModelRegistry()) {
+    for (const std::string obs : {"lowdim", "image"}) {
+      ModelConfig c = obs == "image" ? TinyImage() : TinyLowdim("relative");
+      c.kind = e.kind;
+      if (e.kind == "dt") c.planner.position = "global";
+      c.mlp_hidden = {16};
+      auto p = MakePolicy(c);
+      auto b = SyntheticBatch(c, 2, 1);
+      p->train();
+      auto out = p->Forward(b, LossWeights{});
+      ASSERT_TRUE(out.losses.count("total")) << e.kind;
+      EXPECT_TRUE(std::isfinite(out.losses.at("total").item<double>())) << e.kind << " " << obs;
+      out.losses.at("total").backward();
+      p->eval();
+      torch::NoGradGuard ng;
+      auto w = b;
+      for (auto& [k, v] : w.obs) v = v.index({Slice(), Slice(0, 3)});
+      for (auto* t : {&w.proprio, &w.actions, &w.returns, &w.mask, &w.timesteps})
+        if (t->defined()) *t = t->index({Slice(), Slice(0, 3)});
+      auto a = p->Act(w);
+      EXPECT_EQ(a.sizes(), torch::IntArrayRef({2, c.action_dim})) << e.kind << " " << obs;
+    }
+  }
+}
+
+TEST(Registry, UnknownKindIsAUserError) {
+  ModelConfig c = TinyLowdim("relative");
+  c.kind = "transformer-xl";
+  EXPECT_THROW(MakePolicy(c), UserError);
+}
+
+}  // namespace
+}  // namespace plex::models
