@@ -1,7 +1,8 @@
 // Parameter freezing ("tune styles"), the way the paper finetunes only the planner's last
 // block. Styles:
 //   image encoder: all | fc (only each camera's final Linear) | none
-//   embeddings:    all | none   (combiners, low-dim encoders, placeholders, DT's embed_ln)
+//   embeddings:    all | none   (combiners, low-dim encoders, placeholders; for the DT also
+//                               its embed_ln and timestep table, which sit before the GPT-2)
 //   transformer:   all          everything incl. input LayerNorm and position tables
 //                  last_block   last GPT-2 block + final LayerNorm (+ the action head for the
 //                               executor / DT)

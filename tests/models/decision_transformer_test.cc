@@ -5,6 +5,7 @@
 #include "plex/core/error.h"
 #include "plex/models/reference_interop.h"
 #include "tests/golden.h"
+#include "tests/tiny_configs.h"
 
 namespace plex::models {
 namespace {
@@ -333,14 +334,7 @@ TEST(DecisionTransformer, MissingInputsNameTheTensor) {
 TEST(DecisionTransformer, ImageObservationsWithProprio) {
   torch::manual_seed(18);
   auto c = SmallConfig("global");
-  c.obs.kind = "image";
-  c.obs.image.cameras = {"corner", "wrist"};
-  c.obs.image.image_size = 16;
-  c.obs.image.crop_size = 12;
-  c.obs.image.trunk = "light";
-  c.obs.image.light_channels = 4;
-  c.obs.image.keypoints = 4;
-  c.obs.image.feature_dim = 8;
+  plex::testing::UseTinyImages(&c.obs, {"corner", "wrist"});
   c.proprio_dim = 3;
   DecisionTransformer dt(c);
   // two cameras of 8 features each, then the raw proprio

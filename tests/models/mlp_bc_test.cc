@@ -4,6 +4,7 @@
 
 #include "plex/core/error.h"
 #include "tests/golden.h"
+#include "tests/tiny_configs.h"
 
 namespace plex::models {
 namespace {
@@ -140,14 +141,7 @@ TEST(MlpBc, GaussianHeadOnTopOfTheMlp) {
 TEST(MlpBc, ImageObservations) {
   torch::manual_seed(6);
   auto c = SmallConfig();
-  c.obs.kind = "image";
-  c.obs.image.cameras = {"corner"};
-  c.obs.image.image_size = 16;
-  c.obs.image.crop_size = 12;
-  c.obs.image.trunk = "light";
-  c.obs.image.light_channels = 4;
-  c.obs.image.keypoints = 4;
-  c.obs.image.feature_dim = 8;
+  plex::testing::UseTinyImages(&c.obs, {"corner"});
   MlpBc bc(c);
   EXPECT_EQ(bc->named_parameters()["mlp.0.weight"].size(1), 8 + 3);
   Batch b = RandomBatch(2, 3);

@@ -7,6 +7,7 @@
 #include "plex/models/summary.h"
 #include "plex/models/synthetic.h"
 #include "tests/golden.h"
+#include "tests/tiny_configs.h"
 
 namespace plex::models {
 namespace {
@@ -34,14 +35,7 @@ ModelConfig TinyLowdim(const std::string& position) {
 
 ModelConfig TinyImage() {
   ModelConfig c = TinyLowdim("relative");
-  c.obs.kind = "image";
-  c.obs.image.cameras = {"corner", "side"};
-  c.obs.image.image_size = 16;
-  c.obs.image.crop_size = 12;
-  c.obs.image.trunk = "light";
-  c.obs.image.light_channels = 4;
-  c.obs.image.keypoints = 4;
-  c.obs.image.feature_dim = 8;
+  plex::testing::UseTinyImages(&c.obs, {"corner", "side"});
   return c;
 }
 
@@ -136,6 +130,24 @@ TEST(PlexBehaviour, CausalityAndPaddingContentIndependence) {
     auto padded = m->Forward(p, LossWeights{}).outputs;
     for (const char* k : {"pred_obs_emb", "actions_predicted_path", "actions_grounded_path"})
       EXPECT_TRUE(AllClose(padded.at(k).index({2, Slice(2)}), base.at(k).index({2, Slice(2)}), 1e-5)) << pos << " " << k;
+  }
+}
+
+TEST(PlexBehaviour, LookaheadSetsWhichFrameThePlannerPredicts) {
+  for (int L : {1, 3}) {
+    auto c = TinyLowdim("relative");
+    c.lookahead = L;
+    auto m = Make(c);
+    m->eval();
+    torch::NoGradGuard ng;
+    auto b = SyntheticBatch(c, 2, 4);  // K + L steps
+    ASSERT_EQ(b.length(), c.planner.context + L);
+    auto out = m->Forward(b, LossWeights{});
+    auto want = m->image_combiner(b.obs["state"].index({Slice(), Slice(L, L + c.planner.context)}));
+    EXPECT_TRUE(AllClose(out.outputs.at("target_obs_emb"), want, 1e-6)) << L;
+    // a window that is not K' + L long for some 1 <= K' <= K is rejected
+    auto bad = SyntheticBatch(c, 2, 4, c.planner.context + L + 1);
+    EXPECT_THROW(m->Forward(bad, LossWeights{}), c10::Error);
   }
 }
 
