@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "plex/models/plex_model.h"
 #include "plex/models/registry.h"
 #include "plex/models/synthetic.h"
 
@@ -27,9 +28,26 @@ void Bench(const std::string& path, int batch, int steps) {
     if (s > 0) ms.push_back(t);
   }
   std::sort(ms.begin(), ms.end());
-  std::printf("%-48s batch %2d  K %2d  threads %d  fwd+bwd per step: median %9.1f ms  min %9.1f ms  (%d steps)\n",
+  // share of the image encoder: its forward + backward on the same B*(T+1) images
+  double enc_ms = 0;
+  if (auto plex = std::dynamic_pointer_cast<plex::models::PlexModelImpl>(policy)) {
+    std::vector<double> e;
+    for (int s = 0; s < steps; ++s) {
+      const auto t0 = std::chrono::steady_clock::now();
+      policy->zero_grad();
+      auto f = plex->EncodeObservations(data.obs, batch, data.length());
+      plex::models::TensorMap goal;
+      for (const auto& [k, v] : data.goal) goal[k] = v.unsqueeze(1);
+      (f.sum() + plex->EncodeObservations(goal, batch, 1).sum()).backward();
+      e.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(e.begin(), e.end());
+    enc_ms = e[e.size() / 2];
+  }
+  std::printf("%-30s batch %2d  K %2d  threads %d  fwd+bwd per step: median %8.1f ms  min %8.1f ms"
+              "  (image encoder alone %8.1f ms; %d steps)\n",
               path.substr(path.find_last_of('/') + 1).c_str(), batch, config.planner.context,
-              torch::get_num_threads(), ms[ms.size() / 2], ms.front(), steps);
+              torch::get_num_threads(), ms[ms.size() / 2], ms.front(), enc_ms, steps);
 }
 
 }  // namespace

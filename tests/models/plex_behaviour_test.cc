@@ -267,6 +267,30 @@ TEST(Registry, EveryModelBuildsTrainsAndActs) {
   }
 }
 
+TEST(PlexBehaviour, EveryActionHeadTrainsThroughTheExecutor) {
+  for (const std::string head : {"deterministic", "gaussian", "gmm"}) {
+    auto c = TinyLowdim("relative");
+    c.action_head.kind = head;
+    auto m = Make(c);
+    auto b = SyntheticBatch(c, 2, 8);
+    torch::optim::Adam opt(m->parameters(), torch::optim::AdamOptions(3e-3));
+    m->train();
+    double first = 0, last = 0;
+    for (int s = 0; s < 60; ++s) {
+      auto out = m->Forward(b, LossWeights{1, 1, 0, 0});
+      auto loss = out.losses.at("total");
+      ASSERT_TRUE(std::isfinite(loss.item<double>())) << head;
+      opt.zero_grad();
+      loss.backward();
+      opt.step();
+      (s == 0 ? first : last) = loss.item<double>();
+      auto a = out.outputs.at("actions_predicted_path");
+      EXPECT_LE(a.abs().max().item<double>(), 1.0) << head;  // executed actions stay in [-1, 1]
+    }
+    EXPECT_LT(last, first) << head;
+  }
+}
+
 TEST(Registry, UnknownKindIsAUserError) {
   ModelConfig c = TinyLowdim("relative");
   c.kind = "transformer-xl";
