@@ -22,3 +22,26 @@ target_compile_definitions(plex_tests PRIVATE
   PLEX_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/../shared/golden"
   PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(plex_tests DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+
+# The `plex` program: the paper instance's table, the finetuning share, and bad input.
+set(PLEX_CONFIGS ${PROJECT_SOURCE_DIR}/experiments/configs)
+add_test(NAME cli.model_summary_paper
+         COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper.yaml)
+set_tests_properties(cli.model_summary_paper PROPERTIES PASS_REGULAR_EXPRESSION
+  "reference total +16,639,405.*obs_encoder \\(all rows\\) +11,197,088")
+add_test(NAME cli.model_summary_finetune
+         COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper_finetune.yaml)
+set_tests_properties(cli.model_summary_finetune PROPERTIES PASS_REGULAR_EXPRESSION "trainable: 5\\.15% of this model")
+add_test(NAME cli.model_summary_list COMMAND plex model-summary --list)
+set_tests_properties(cli.model_summary_list PROPERTIES PASS_REGULAR_EXPRESSION "plex.*dt.*mlp_bc")
+add_test(NAME cli.unknown_subcommand_fails COMMAND plex no-such-command)
+set_tests_properties(cli.unknown_subcommand_fails PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.missing_config_names_file COMMAND plex model-summary --config /nonexistent/model.yaml)
+set_tests_properties(cli.missing_config_names_file PROPERTIES WILL_FAIL TRUE)
+# a bad key must be reported with the file and the key path, with a non-zero exit
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_model.yaml "model:\n  planner: {layerz: 2}\n")
+add_test(NAME cli.bad_key_is_named
+         COMMAND sh -c "$<TARGET_FILE:plex> model-summary --config ${CMAKE_CURRENT_BINARY_DIR}/bad_model.yaml 2>&1; test $? -eq 2")
+set_tests_properties(cli.bad_key_is_named PROPERTIES PASS_REGULAR_EXPRESSION "bad_model.yaml: key 'model.planner.layerz': unknown key")
+add_test(NAME cli.overfit_cpu_config
+         COMMAND plex overfit --config ${PLEX_CONFIGS}/metaworld_cpu.yaml --steps 15 --batch 2)
