@@ -41,3 +41,29 @@ Batch PadWindow(const Batch& w, int64_t context) {
 }
 
 }  // namespace plex::models
+
+namespace plex::models {
+
+torch::Tensor TileOverTime(const torch::Tensor& p, int64_t B, int64_t T) {
+  return p.view({1, 1, -1}).expand({B, T, p.size(0)});  // [B,T,h]
+}
+
+void CheckBatchTensor(const torch::Tensor& t, torch::IntArrayRef want, const std::string& what) {
+  TORCH_CHECK(t.defined(), what, " is missing (expected ", want, ")");
+  TORCH_CHECK(t.sizes() == want, what, " must be ", want, ", got ", t.sizes());
+}
+
+TensorMap FoldTime(const TensorMap& obs, int64_t B, int64_t T, const std::string& model) {
+  TensorMap flat;
+  for (const auto& [k, v] : obs) {
+    TORCH_CHECK(v.dim() >= 3 && v.size(0) == B && v.size(1) == T, model, " batch: obs '", k,
+                "' must start with [B=", B, ",T=", T, "], got ", v.sizes());
+    auto sizes = v.sizes().vec();
+    sizes.erase(sizes.begin());
+    sizes[0] = B * T;
+    flat[k] = v.reshape(sizes);  // [B*T,...]
+  }
+  return flat;
+}
+
+}  // namespace plex::models

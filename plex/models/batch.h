@@ -37,3 +37,17 @@ namespace plex::models {
 Batch PadWindow(const Batch& window, int64_t context);
 
 }  // namespace plex::models
+
+namespace plex::models {
+
+// Helpers every model uses on its inputs.
+// [h] placeholder tiled over time -> [B,T,h] (a view, no copy)
+torch::Tensor TileOverTime(const torch::Tensor& placeholder, int64_t B, int64_t T);
+// Checks `t` is defined with exactly `want` sizes; `what` names it in the error
+// ("PLEX batch: proprio").
+void CheckBatchTensor(const torch::Tensor& t, torch::IntArrayRef want, const std::string& what);
+// Folds time into the batch for per-frame encoders: each [B,T,...] -> [B*T,...].
+// `model` prefixes the error when a tensor does not start with [B,T].
+TensorMap FoldTime(const TensorMap& obs, int64_t B, int64_t T, const std::string& model);
+
+}  // namespace plex::models

@@ -7,30 +7,8 @@
 namespace plex::models {
 namespace {
 
-// [h] placeholder tiled to [B,T,h]
-torch::Tensor Tile(const torch::Tensor& p, int64_t B, int64_t T) {
-  return p.view({1, 1, -1}).expand({B, T, p.size(0)});
-}
-
 void CheckShape(const torch::Tensor& t, std::vector<int64_t> want, const char* what) {
-  TORCH_CHECK(t.defined(), "Decision Transformer batch: ", what, " is missing (expected ",
-              torch::IntArrayRef(want), ")");
-  TORCH_CHECK(t.sizes() == torch::IntArrayRef(want), "Decision Transformer batch: ", what, " must be ",
-              torch::IntArrayRef(want), ", got ", t.sizes());
-}
-
-// obs [B,T,...] per key -> ObsEncoder over [B*T,...] -> [B,T,F]
-torch::Tensor EncodeWindow(ObsEncoderImpl& enc, const TensorMap& obs, int64_t B, int64_t T) {
-  TensorMap flat;
-  for (const auto& [k, v] : obs) {
-    TORCH_CHECK(v.dim() >= 3 && v.size(0) == B && v.size(1) == T, "Decision Transformer batch: obs '", k,
-                "' must start with [B=", B, ",T=", T, "], got ", v.sizes());
-    auto sizes = v.sizes().vec();
-    sizes.erase(sizes.begin());
-    sizes[0] = B * T;
-    flat[k] = v.reshape(sizes);
-  }
-  return enc.forward(flat).view({B, T, -1});  // [B,T,F]
+  CheckBatchTensor(t, want, std::string("Decision Transformer batch: ") + what);
 }
 
 }  // namespace
@@ -69,7 +47,7 @@ torch::Tensor DecisionTransformerImpl::RawActions(const Batch& b) {
               " steps, expected 1..", c.planner.context, " (planner.context)");
 
   // state tokens
-  auto feat = EncodeWindow(*obs_encoder, b.obs, B, T);  // [B,T,F]
+  auto feat = obs_encoder(FoldTime(b.obs, B, T, "Decision Transformer")).view({B, T, -1});  // [B,T,F]
   if (use_proprio_) {
     CheckShape(b.proprio, {B, T, c.proprio_dim}, "proprio");
     feat = torch::cat({feat, b.proprio.to(feat.dtype())}, -1);  // [B,T,F+P]
@@ -82,13 +60,13 @@ torch::Tensor DecisionTransformerImpl::RawActions(const Batch& b) {
     CheckShape(b.actions, {B, T, c.action_dim}, "actions");
     a = action_encoder(b.actions);  // [B,T,h]
   } else {
-    a = Tile(missing_action, B, T);  // [B,T,h]
+    a = TileOverTime(missing_action, B, T);  // [B,T,h]
   }
   if (return_encoder) {
     CheckShape(b.returns, {B, T, 1}, "returns (return-to-go)");
     r = return_encoder(b.returns);  // [B,T,h]
   } else {
-    r = Tile(missing_return, B, T);  // [B,T,h]
+    r = TileOverTime(missing_return, B, T);  // [B,T,h]
   }
 
   // one position vector per step, shared by its three tokens (placeholders included, as

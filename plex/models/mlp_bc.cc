@@ -8,9 +8,7 @@ namespace {
 using torch::indexing::Slice;
 
 void CheckShape(const torch::Tensor& t, std::vector<int64_t> want, const char* what) {
-  TORCH_CHECK(t.defined(), "MLP-BC batch: ", what, " is missing (expected ", torch::IntArrayRef(want), ")");
-  TORCH_CHECK(t.sizes() == torch::IntArrayRef(want), "MLP-BC batch: ", what, " must be ",
-              torch::IntArrayRef(want), ", got ", t.sizes());
+  CheckBatchTensor(t, want, std::string("MLP-BC batch: ") + what);
 }
 }  // namespace
 
@@ -32,16 +30,7 @@ MlpBcImpl::MlpBcImpl(const ModelConfig& config) : PolicyImpl(config) {
 }
 
 torch::Tensor MlpBcImpl::RawActions(const TensorMap& obs, const torch::Tensor& proprio, int64_t B, int64_t T) {
-  TensorMap flat;  // [B,T,...] -> [B*T,...]: every step is independent
-  for (const auto& [k, v] : obs) {
-    TORCH_CHECK(v.dim() >= 3 && v.size(0) == B && v.size(1) == T, "MLP-BC batch: obs '", k,
-                "' must start with [B=", B, ",T=", T, "], got ", v.sizes());
-    auto sizes = v.sizes().vec();
-    sizes.erase(sizes.begin());
-    sizes[0] = B * T;
-    flat[k] = v.reshape(sizes);
-  }
-  auto x = obs_encoder(flat);  // [B*T,F]
+  auto x = obs_encoder(FoldTime(obs, B, T, "MLP-BC"));  // [B*T,F]: every step is independent
   if (use_proprio_) {
     CheckShape(proprio, {B, T, config_.proprio_dim}, "proprio");
     x = torch::cat({x, proprio.reshape({B * T, -1}).to(x.dtype())}, -1);  // [B*T,F+P]

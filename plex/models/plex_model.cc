@@ -6,15 +6,8 @@ namespace plex::models {
 namespace {
 using torch::indexing::Slice;
 
-// [h] placeholder tiled to [B,T,h]
-torch::Tensor Tile(const torch::Tensor& p, int64_t B, int64_t T) {
-  return p.view({1, 1, -1}).expand({B, T, p.size(0)});
-}
-
 void CheckShape(const torch::Tensor& t, std::vector<int64_t> want, const char* what) {
-  TORCH_CHECK(t.defined(), "PLEX batch: ", what, " is missing");
-  TORCH_CHECK(t.sizes() == torch::IntArrayRef(want), "PLEX batch: ", what, " must be ",
-              torch::IntArrayRef(want), ", got ", t.sizes());
+  CheckBatchTensor(t, want, std::string("PLEX batch: ") + what);
 }
 }  // namespace
 
@@ -36,16 +29,7 @@ PlexModelImpl::PlexModelImpl(const ModelConfig& c) : PolicyImpl(c) {
 }
 
 torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B, int64_t T) {
-  TensorMap flat;  // [B,T,...] -> [B*T,...]
-  for (const auto& [k, v] : obs) {
-    TORCH_CHECK(v.dim() >= 3 && v.size(0) == B && v.size(1) == T, "PLEX batch: obs '", k,
-                "' must start with [B=", B, ",T=", T, "], got ", v.sizes());
-    auto sizes = v.sizes().vec();
-    sizes.erase(sizes.begin());
-    sizes[0] = B * T;
-    flat[k] = v.reshape(sizes);
-  }
-  return obs_encoder(flat).view({B, T, -1});  // [B,T,F]
+  return obs_encoder(FoldTime(obs, B, T, "PLEX")).view({B, T, -1});  // [B,T,F]
 }
 
 PlexEmbeddings PlexModelImpl::Embed(const Batch& b) {
@@ -55,14 +39,14 @@ PlexEmbeddings PlexModelImpl::Embed(const Batch& b) {
   e.image = image_combiner(EncodeObservations(b.obs, B, T));  // [B,T,h]
   torch::Tensor prop;
   if (c.IsMasked("proprio") || !proprio_encoder || !b.proprio.defined()) {
-    prop = Tile(missing_proprio, B, T);
+    prop = TileOverTime(missing_proprio, B, T);
   } else {
     CheckShape(b.proprio, {B, T, c.proprio_dim}, "proprio");
     prop = proprio_encoder(b.proprio);
   }
   e.integrated = obs_token(torch::cat({e.image, prop}, -1));  // [B,T,h]
   if (c.IsMasked("action") || !b.actions.defined()) {
-    e.action = Tile(missing_action, B, T);
+    e.action = TileOverTime(missing_action, B, T);
   } else {
     CheckShape(b.actions, {B, T, c.action_dim}, "actions");
     e.action = action_encoder(b.actions);
@@ -71,7 +55,7 @@ PlexEmbeddings PlexModelImpl::Embed(const Batch& b) {
     CheckShape(b.returns, {B, T, 1}, "returns");
     e.ret = return_encoder(b.returns);
   } else {
-    e.ret = Tile(missing_return, B, T);
+    e.ret = TileOverTime(missing_return, B, T);
   }
   // goal token: the goal goes through the same encoder; it always pairs with the proprio
   // placeholder (a goal image has no proprio) through its own combiner

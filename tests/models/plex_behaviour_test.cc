@@ -291,6 +291,30 @@ TEST(PlexBehaviour, EveryActionHeadTrainsThroughTheExecutor) {
   }
 }
 
+TEST(PlexBehaviour, SameSeedSameTrainingCurveOnCpu) {
+  // random crops, dropout and initialisation all follow config.seed
+  auto run = [](uint64_t seed) {
+    auto c = TinyImage();
+    c.seed = seed;
+    auto m = Make(c);
+    auto b = SyntheticBatch(c, 2, 3);
+    torch::optim::AdamW opt(m->parameters(), torch::optim::AdamWOptions(1e-3));
+    m->train();
+    std::vector<double> curve;
+    for (int s = 0; s < 3; ++s) {
+      auto loss = m->Forward(b, LossWeights{}).losses.at("total");
+      opt.zero_grad();
+      loss.backward();
+      opt.step();
+      curve.push_back(loss.item<double>());
+    }
+    return curve;
+  };
+  const auto a = run(5), b = run(5), c = run(6);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
 TEST(Registry, UnknownKindIsAUserError) {
   ModelConfig c = TinyLowdim("relative");
   c.kind = "transformer-xl";
