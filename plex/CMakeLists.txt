@@ -12,6 +12,7 @@ plex_add_library(models TORCH
     models/image_encoder.cc
     models/mlp_bc.cc
     models/planner.cc
+    models/policy.cc
     models/plex_model.cc
     models/position.cc
     models/reference_interop.cc

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <iostream>
 
 #include "plex/core/error.h"
@@ -28,7 +29,8 @@ int ModelSummary(const std::string& config_path, bool list) {
   return 0;
 }
 
-int Overfit(const std::string& config_path, int steps, int batch, double lr, int threads) {
+int Overfit(const std::string& config_path, const std::string& stage, int steps, int batch, double lr,
+            int threads) {
   torch::set_num_threads(threads);
   ModelConfig c = plex::models::LoadModelConfig(config_path);
   auto policy = plex::models::MakePolicy(c);
@@ -39,7 +41,7 @@ int Overfit(const std::string& config_path, int steps, int batch, double lr, int
   const auto t0 = std::chrono::steady_clock::now();
   double first = 0, last = 0;
   for (int s = 1; s <= steps; ++s) {
-    auto out = policy->Forward(data, plex::models::LossWeights{});
+    auto out = policy->Forward(data, plex::models::StageLossWeights(stage));
     opt.zero_grad();
     out.losses.at("total").backward();
     torch::nn::utils::clip_grad_norm_(plex::models::TrainableParameters(*policy), 0.25);
@@ -49,13 +51,14 @@ int Overfit(const std::string& config_path, int steps, int batch, double lr, int
     if (s == 1 || s % std::max(1, steps / 10) == 0 || s == steps) {
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double rate = s / el;
-      std::cout << "step " << s << "/" << steps << "  loss " << last;
+      std::printf("step %d/%d  loss %.4f", s, steps, last);
       for (const auto& [k, v] : out.losses)
-        if (k != "total") std::cout << "  " << k << " " << v.item<double>();
-      std::cout << "  " << rate << " steps/s  ETA " << (steps - s) / rate << " s" << std::endl;
+        if (k != "total") std::printf("  %s %.4f", k.c_str(), v.item<double>());
+      std::printf("  %.2f steps/s  ETA %.1f s\n", rate, (steps - s) / rate);
+      std::fflush(stdout);
     }
   }
-  std::cout << "loss " << first << " -> " << last << " (" << 100.0 * (1.0 - last / first) << "% lower)\n";
+  std::printf("loss %.4f -> %.4f (%.1f%% lower)\n", first, last, 100.0 * (1.0 - last / first));
   if (!(last < first)) {
     std::cerr << "plex overfit: loss did not decrease\n";
     return 1;
@@ -76,9 +79,12 @@ int main(int argc, char** argv) {
   summary->add_flag("--list", list, "list the registered model kinds instead");
 
   int steps = 200, batch = 4, threads = 1;
+  std::string stage = "all";
   double lr = 1e-3;
   auto* overfit = app.add_subcommand("overfit", "sanity check: train a model on one fixed synthetic batch");
   overfit->add_option("--config", config, "model YAML")->required();
+  overfit->add_option("--stage", stage, "loss weights: all | ex | pl | ft | bc")
+      ->check(CLI::IsMember({"all", "ex", "pl", "ft", "bc"}));
   overfit->add_option("--steps", steps, "optimiser steps")->check(CLI::PositiveNumber);
   overfit->add_option("--batch", batch, "batch size")->check(CLI::PositiveNumber);
   overfit->add_option("--lr", lr, "AdamW learning rate")->check(CLI::PositiveNumber);
@@ -94,7 +100,7 @@ int main(int argc, char** argv) {
       if (!list && config.empty()) throw plex::UserError("model-summary: --config FILE is required (or --list)");
       return ModelSummary(config, list);
     }
-    if (overfit->parsed()) return Overfit(config, steps, batch, lr, threads);
+    if (overfit->parsed()) return Overfit(config, stage, steps, batch, lr, threads);
   } catch (const plex::UserError& e) {
     std::cerr << "plex: " << e.what() << "\n";
     return 2;

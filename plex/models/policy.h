@@ -23,6 +23,12 @@ struct LossWeights {
   double action = 1.0;     // baselines' action loss
 };
 
+// The paper's stages: "ex" 1/0/0 (executor + encoders on visuomotor data), "pl" 0/0/1
+// (planner on video-only data), "ft" 0/1/1 (finetuning on target-task demos), "bc" 0/1/1
+// (everything from scratch), "all" 1/1/1 (the reference's default sum). `action` is 1 in
+// every stage (baselines). Unknown names are a UserError listing the valid ones.
+LossWeights StageLossWeights(const std::string& stage);
+
 struct PolicyOutput {
   TensorMap outputs;  // named tensors (actions per path, predicted embeddings, ...)
   TensorMap losses;   // named scalar losses, weighted sum under "total"

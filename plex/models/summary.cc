@@ -19,13 +19,6 @@ std::string Thousands(int64_t v) {
 }
 }  // namespace
 
-std::vector<ComponentSpec> PolicyImpl::Components() const {
-  std::vector<ComponentSpec> rows;
-  for (const auto& child : named_children()) rows.push_back({child.key(), "", 0, ""});
-  for (const auto& p : named_parameters(/*recurse=*/false)) rows.push_back({p.key(), "", 0, ""});
-  return rows;
-}
-
 Summary Summarize(const PolicyImpl& policy) {
   Summary s;
   auto specs = policy.Components();

@@ -315,6 +315,19 @@ TEST(PlexBehaviour, SameSeedSameTrainingCurveOnCpu) {
   EXPECT_NE(a, c);
 }
 
+TEST(PlexBehaviour, StagePresetsTrainWhatThePaperTrains) {
+  auto m = Make(TinyLowdim("relative"));
+  auto b = SyntheticBatch(m->config(), 2, 2);
+  auto ex = m->Forward(b, StageLossWeights("ex")).losses;  // executor only: no planner pass
+  EXPECT_TRUE(ex.count("grounded") && !ex.count("predicted") && !ex.count("future"));
+  auto pl = m->Forward(b, StageLossWeights("pl")).losses;
+  EXPECT_TRUE(pl.count("future") && !pl.count("grounded") && !pl.count("predicted"));
+  auto ft = m->Forward(b, StageLossWeights("ft")).losses;
+  EXPECT_TRUE(ft.count("predicted") && ft.count("future") && !ft.count("grounded"));
+  EXPECT_NEAR(ft.at("total").item<double>(), (ft.at("predicted") + ft.at("future")).item<double>(), 1e-6);
+  EXPECT_THROW(StageLossWeights("pretrain"), UserError);
+}
+
 TEST(Registry, UnknownKindIsAUserError) {
   ModelConfig c = TinyLowdim("relative");
   c.kind = "transformer-xl";
