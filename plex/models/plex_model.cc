@@ -32,8 +32,9 @@ torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B,
   return obs_encoder(FoldTime(obs, B, T, "PLEX")).view({B, T, -1});  // [B,T,F]
 }
 
-PlexEmbeddings PlexModelImpl::Embed(const Batch& b) {
+PlexEmbeddings PlexModelImpl::Embed(const Batch& b, bool with_goal) {
   const auto& c = config_;
+  TORCH_CHECK(b.mask.defined() && b.mask.dim() == 2, "PLEX batch: mask [B,T] is missing");
   const int64_t B = b.batch_size(), T = b.length(), h = c.hidden;
   PlexEmbeddings e;
   e.image = image_combiner(EncodeObservations(b.obs, B, T));  // [B,T,h]
@@ -57,11 +58,12 @@ PlexEmbeddings PlexModelImpl::Embed(const Batch& b) {
   } else {
     e.ret = TileOverTime(missing_return, B, T);
   }
+  if (!with_goal) return e;
   // goal token: the goal goes through the same encoder; it always pairs with the proprio
   // placeholder (a goal image has no proprio) through its own combiner
   TensorMap goal;
   for (const auto& [k, v] : b.goal) goal[k] = v.unsqueeze(1);
-  TORCH_CHECK(!b.goal.empty(), "PLEX batch: goal is missing (use a blank goal for EX pretraining)");
+  TORCH_CHECK(!b.goal.empty(), "PLEX batch: goal is missing (the planner needs a task specification)");
   auto g = EncodeObservations(goal, B, 1).squeeze(1);  // [B,F]
   e.goal = goal_combiner(torch::cat({g, missing_proprio.view({1, h}).expand({B, h})}, -1));  // [B,h]
   return e;
@@ -69,12 +71,14 @@ PlexEmbeddings PlexModelImpl::Embed(const Batch& b) {
 
 PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
   const auto& c = config_;
+  TORCH_CHECK(b.mask.defined() && b.mask.dim() == 2, "PLEX batch: mask [B,T] is missing");
   const int64_t B = b.batch_size(), T = b.length(), L = c.lookahead, K = T - L;
   TORCH_CHECK(K >= 1 && K <= c.planner.context, "PLEX training window must have K + L steps with 1 <= K <= ",
               c.planner.context, " and L = ", L, ", got ", T, " steps");
   CheckShape(b.mask, {B, T}, "mask");
   torch::Tensor ts = b.timesteps.defined() ? b.timesteps : torch::zeros({B, T}, b.mask.options().dtype(torch::kLong));
-  PlexEmbeddings e = Embed(b);
+  // EX pretraining (grounded loss only) never runs the planner, so it needs no goal
+  PlexEmbeddings e = Embed(b, /*with_goal=*/w.predicted != 0 || w.future != 0);
   auto now = Slice(0, K), ahead = Slice(L, L + K);
   auto mask = b.mask.index({Slice(), now}), steps = ts.index({Slice(), now});  // [B,K]
   auto img = e.image.index({Slice(), now}), ret = e.ret.index({Slice(), now});
@@ -120,6 +124,7 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
 
 torch::Tensor PlexModelImpl::Act(const Batch& window) {
   const auto& c = config_;
+  TORCH_CHECK(window.mask.defined() && window.mask.dim() == 2, "PLEX Act: window mask [B,T] is missing");
   Batch b = PadWindow(window, c.planner.context);
   const int64_t B = b.batch_size();
   torch::Tensor ts = b.timesteps.defined() ? b.timesteps : torch::zeros_like(b.mask, torch::kLong);

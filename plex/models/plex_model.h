@@ -48,8 +48,8 @@ class PlexModelImpl : public PolicyImpl {
   std::vector<ReferenceName> ReferenceNames() const override;
   std::vector<ComponentSpec> Components() const override;
 
-  // Encodes a batch (all T steps) into token embeddings.
-  PlexEmbeddings Embed(const Batch& batch);
+  // Encodes a batch (all T steps) into token embeddings; the goal token only when asked.
+  PlexEmbeddings Embed(const Batch& batch, bool with_goal = true);
   // Per-step image features before image_combiner: obs [B,T,...] -> [B,T,F].
   torch::Tensor EncodeObservations(const TensorMap& obs, int64_t B, int64_t T);
 

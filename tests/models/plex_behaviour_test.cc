@@ -320,6 +320,10 @@ TEST(PlexBehaviour, StagePresetsTrainWhatThePaperTrains) {
   auto b = SyntheticBatch(m->config(), 2, 2);
   auto ex = m->Forward(b, StageLossWeights("ex")).losses;  // executor only: no planner pass
   EXPECT_TRUE(ex.count("grounded") && !ex.count("predicted") && !ex.count("future"));
+  auto no_goal = b;  // visuomotor play data has no task: EX pretraining needs no goal
+  no_goal.goal.clear();
+  EXPECT_NO_THROW(m->Forward(no_goal, StageLossWeights("ex")));
+  EXPECT_THROW(m->Forward(no_goal, StageLossWeights("pl")), c10::Error);
   auto pl = m->Forward(b, StageLossWeights("pl")).losses;
   EXPECT_TRUE(pl.count("future") && !pl.count("grounded") && !pl.count("predicted"));
   auto ft = m->Forward(b, StageLossWeights("ft")).losses;
