@@ -35,7 +35,6 @@ void TransformerConfig::Validate(const std::string& w, int hidden) const {
   if (layers < 1) Bad(w, "layers", "must be >= 1, got " + std::to_string(layers));
   if (heads < 1 || hidden % heads != 0)
     Bad(w, "heads", "must divide hidden=" + std::to_string(hidden) + ", got " + std::to_string(heads));
-  if (position == "relative" && (hidden / heads) % 1 != 0) Bad(w, "heads", "bad head size");
   if (position == "relative" && hidden % 2 != 0) Bad(w, "position", "relative needs an even hidden size");
   if (context < 1) Bad(w, "context", "must be >= 1, got " + std::to_string(context));
   if (max_timestep < 1) Bad(w, "max_timestep", "must be >= 1");
