@@ -43,6 +43,21 @@ std::shared_ptr<PlexModelImpl> Make(const ModelConfig& c) {
   return std::dynamic_pointer_cast<PlexModelImpl>(MakePolicy(c));
 }
 
+// Adam steps on one fixed batch in train mode; returns the loss at each step (before it).
+std::vector<double> TrainCurve(PolicyImpl& m, const Batch& b, const LossWeights& w, int steps, double lr) {
+  torch::optim::Adam opt(m.parameters(), torch::optim::AdamOptions(lr));
+  m.train();
+  std::vector<double> curve;
+  for (int s = 0; s < steps; ++s) {
+    auto loss = m.Forward(b, w).losses.at("total");
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+    curve.push_back(loss.item<double>());
+  }
+  return curve;
+}
+
 double GradNorm(const torch::nn::Module& m, const std::string& prefix) {
   double sum = 0;
   for (const auto& p : m.named_parameters(true))
@@ -227,17 +242,8 @@ TEST(PlexBehaviour, TinyModelOverfitsASmallBatch) {
   c.planner.resid_dropout = c.planner.attn_dropout = c.planner.embd_dropout = 0;
   c.executor.resid_dropout = c.executor.attn_dropout = c.executor.embd_dropout = 0;
   auto m = Make(c);
-  auto b = SyntheticBatch(c, 4, 9);
-  torch::optim::Adam opt(m->parameters(), torch::optim::AdamOptions(3e-3));
-  m->train();
-  double first = 0, last = 0;
-  for (int s = 0; s < 300; ++s) {
-    auto loss = m->Forward(b, LossWeights{1, 1, 0, 0}).losses.at("total");
-    opt.zero_grad();
-    loss.backward();
-    opt.step();
-    (s == 0 ? first : last) = loss.item<double>();
-  }
+  auto curve = TrainCurve(*m, SyntheticBatch(c, 4, 9), LossWeights{1, 1, 0, 0}, 300, 3e-3);
+  const double first = curve.front(), last = curve.back();
   EXPECT_LT(last, 0.1 * first) << first << " -> " << last;
 }
 
@@ -273,20 +279,11 @@ TEST(PlexBehaviour, EveryActionHeadTrainsThroughTheExecutor) {
     c.action_head.kind = head;
     auto m = Make(c);
     auto b = SyntheticBatch(c, 2, 8);
-    torch::optim::Adam opt(m->parameters(), torch::optim::AdamOptions(3e-3));
-    m->train();
-    double first = 0, last = 0;
-    for (int s = 0; s < 60; ++s) {
-      auto out = m->Forward(b, LossWeights{1, 1, 0, 0});
-      auto loss = out.losses.at("total");
-      ASSERT_TRUE(std::isfinite(loss.item<double>())) << head;
-      opt.zero_grad();
-      loss.backward();
-      opt.step();
-      (s == 0 ? first : last) = loss.item<double>();
-      auto a = out.outputs.at("actions_predicted_path");
-      EXPECT_LE(a.abs().max().item<double>(), 1.0) << head;  // executed actions stay in [-1, 1]
-    }
+    auto curve = TrainCurve(*m, b, LossWeights{1, 1, 0, 0}, 60, 3e-3);
+    for (double l : curve) ASSERT_TRUE(std::isfinite(l)) << head;
+    const double first = curve.front(), last = curve.back();
+    auto a = m->Forward(b, LossWeights{1, 1, 0, 0}).outputs.at("actions_predicted_path");
+    EXPECT_LE(a.abs().max().item<double>(), 1.0) << head;  // executed actions stay in [-1, 1]
     EXPECT_LT(last, first) << head;
   }
 }
@@ -297,18 +294,7 @@ TEST(PlexBehaviour, SameSeedSameTrainingCurveOnCpu) {
     auto c = TinyImage();
     c.seed = seed;
     auto m = Make(c);
-    auto b = SyntheticBatch(c, 2, 3);
-    torch::optim::AdamW opt(m->parameters(), torch::optim::AdamWOptions(1e-3));
-    m->train();
-    std::vector<double> curve;
-    for (int s = 0; s < 3; ++s) {
-      auto loss = m->Forward(b, LossWeights{}).losses.at("total");
-      opt.zero_grad();
-      loss.backward();
-      opt.step();
-      curve.push_back(loss.item<double>());
-    }
-    return curve;
+    return TrainCurve(*m, SyntheticBatch(c, 2, 3), LossWeights{}, 3, 1e-3);
   };
   const auto a = run(5), b = run(5), c = run(6);
   EXPECT_EQ(a, b);
