@@ -29,6 +29,7 @@ find_package(yaml-cpp REQUIRED)
 include(GNUInstallDirs)
 include(cmake/PlexTargets.cmake)
 
+add_subdirectory(envs)
 add_subdirectory(plex)
 
 if(PLEX_BUILD_TESTS)

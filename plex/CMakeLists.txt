@@ -22,13 +22,21 @@ plex_add_library(models TORCH
   DEPS plex::core)
 
 find_package(CLI11 QUIET)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+# subcommands that need no LibTorch live in their own library, shared by `plex` and `plex-envs`
+add_library(plex_cli_envs STATIC cli/envs_cmd.cc cli/dispatch.cc)
+target_link_libraries(plex_cli_envs PUBLIC plex::envs ${OpenCV_LIBS})
+target_include_directories(plex_cli_envs PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
+if(TARGET CLI11::CLI11)
+  target_link_libraries(plex_cli_envs PUBLIC CLI11::CLI11)
+endif()
+
 add_executable(plex cli/main.cc)
 plex_use_torch_pch(plex)
-target_link_libraries(plex PRIVATE plex::models)
-if(TARGET CLI11::CLI11)
-  target_link_libraries(plex PRIVATE CLI11::CLI11)
-endif()
-install(TARGETS plex RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+target_link_libraries(plex PRIVATE plex::models plex_cli_envs)
+add_executable(plex-envs cli/envs_main.cc)
+target_link_libraries(plex-envs PRIVATE plex_cli_envs)
+install(TARGETS plex plex-envs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/plex
         FILES_MATCHING PATTERN "*.h")

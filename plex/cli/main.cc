@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "plex/cli/commands.h"
 #include "plex/core/error.h"
 #include "plex/models/config.h"
 #include "plex/models/freezing.h"
@@ -90,6 +91,9 @@ int main(int argc, char** argv) {
   overfit->add_option("--lr", lr, "AdamW learning rate")->check(CLI::PositiveNumber);
   overfit->add_option("--threads", threads, "torch intra-op threads")->check(CLI::PositiveNumber);
 
+  std::vector<plex::cli::Command> commands;
+  plex::cli::AddEnvsCommands(app, &commands);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -101,6 +105,7 @@ int main(int argc, char** argv) {
       return ModelSummary(config, list);
     }
     if (overfit->parsed()) return Overfit(config, stage, steps, batch, lr, threads);
+    return plex::cli::Dispatch(commands, "plex");
   } catch (const plex::UserError& e) {
     std::cerr << "plex: " << e.what() << "\n";
     return 2;

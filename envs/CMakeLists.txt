@@ -1,0 +1,39 @@
+# The MuJoCo task suites. No LibTorch here: data-generation workers need only this library.
+find_package(mujoco REQUIRED)
+
+# Headless GL: OSMesa (default) or EGL surfaceless. Never both in one binary: glad would pick
+# EGL and an OSMesa context would then fail to load GL.
+set(PLEX_RENDER_BACKEND osmesa CACHE STRING "headless rendering backend: osmesa or egl")
+set_property(CACHE PLEX_RENDER_BACKEND PROPERTY STRINGS osmesa egl)
+if(PLEX_RENDER_BACKEND STREQUAL "osmesa")
+  find_library(PLEX_GL_LIBRARY OSMesa REQUIRED)
+  set(PLEX_GL_SOURCE core/gl_context_osmesa.cc)
+elseif(PLEX_RENDER_BACKEND STREQUAL "egl")
+  find_library(PLEX_GL_LIBRARY EGL REQUIRED)
+  set(PLEX_GL_SOURCE core/gl_context_egl.cc)
+else()
+  message(FATAL_ERROR "PLEX_RENDER_BACKEND must be osmesa or egl, not '${PLEX_RENDER_BACKEND}'")
+endif()
+
+plex_add_library(envs
+  SOURCES
+    core/mujoco_util.cc
+    core/renderer.cc
+    ${PLEX_GL_SOURCE}
+    sawyer/sawyer_env.cc
+    sawyer/scene.cc
+    sawyer/task.cc
+    sawyer/tasks.cc
+    sawyer/tasks/button_handle.cc
+    sawyer/tasks/door_drawer.cc
+    sawyer/tasks/pick_place.cc
+    sawyer/tasks/push.cc
+    sawyer/tasks/slide.cc
+    sawyer/tasks/tools.cc
+    registry.cc
+    rollout.cc
+  DEPS plex::core mujoco::mujoco ${PLEX_GL_LIBRARY})
+target_compile_definitions(plex_envs PUBLIC PLEX_RENDER_BACKEND_NAME="${PLEX_RENDER_BACKEND}")
+
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envs
+        FILES_MATCHING PATTERN "*.h")

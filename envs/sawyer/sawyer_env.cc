@@ -1,0 +1,331 @@
+#include "envs/sawyer/sawyer_env.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include "plex/core/error.h"
+
+namespace plex::envs::sawyer {
+namespace {
+
+// Arm geometry (metres): base axis at (0, kBaseY), shoulder height, two equal links, and the
+// wrist-pitch-to-fingertip drop. Chosen so the hand box is reachable with the hand pointing
+// down and the elbow up.
+constexpr double kBaseY = 0.05;
+constexpr double kShoulderZ = 0.35;
+constexpr double kLink = 0.56;
+constexpr double kWristDrop = 0.18;
+constexpr double kFingerTravel = 0.037;
+
+// MuJoCo cameras look along their -z axis with x to the right and y up.
+std::string LookAt(const Vec3& pos, const Vec3& target) {
+  Vec3 f = Sub(target, pos);
+  const double n = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+  for (auto& v : f) v /= n;
+  Vec3 x = {f[1] * 1.0 - f[2] * 0.0, f[2] * 0.0 - f[0] * 1.0, 0.0};  // f x up(0,0,1)
+  if (std::abs(x[0]) + std::abs(x[1]) < 1e-9) x = {1, 0, 0};       // looking straight down
+  const double nx = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+  for (auto& v : x) v /= nx;
+  const Vec3 y = {x[1] * f[2] - x[2] * f[1], x[2] * f[0] - x[0] * f[2], x[0] * f[1] - x[1] * f[0]};  // x x f
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "pos=\"%.4f %.4f %.4f\" xyaxes=\"%.5f %.5f %.5f %.5f %.5f %.5f\"", pos[0], pos[1],
+                pos[2], x[0], x[1], x[2], y[0], y[1], y[2]);
+  return buf;
+}
+
+std::string BaseXmlHead() {
+  // low tessellation, no MSAA and a small shadow map: rendering cost at 84x84 is set here
+  return R"(<mujoco model="plex_sawyer">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.0025" solver="Newton" cone="elliptic" iterations="30" tolerance="1e-8"/>
+  <size njmax="500" nconmax="100"/>
+  <visual>
+    <quality shadowsize="0" offsamples="0" numslices="10" numstacks="5" numquads="1"/>
+    <global offwidth="84" offheight="84" fovy="45"/>
+    <headlight ambient="0.45 0.45 0.45" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+    <map znear="0.02" zfar="8"/>
+  </visual>
+  <default>
+    <geom friction="1 0.005 0.0001" solref="0.01 1" solimp="0.95 0.99 0.001" rgba="0.6 0.6 0.6 1"/>
+    <joint damping="0.1" armature="0.001"/>
+    <site group="0" rgba="1 0 0 1"/>
+    <default class="arm">
+      <geom contype="0" conaffinity="0" density="100" rgba="0.55 0.12 0.12 1"/>
+      <joint damping="2" armature="0.01" limited="false"/>
+    </default>
+    <default class="finger">
+      <geom type="box" friction="2 0.01 0.001" condim="4" density="500" rgba="0.15 0.15 0.15 1"/>
+      <joint type="slide" damping="3" armature="0.01" range="0 0.037"/>
+    </default>
+  </default>
+  <worldbody>
+    <light pos="0 0.6 2.5" dir="0 0 -1" diffuse="0.6 0.6 0.6" specular="0 0 0" castshadow="false"/>
+    <geom name="floor" type="plane" pos="0 0.6 -0.75" size="2 2 0.1" rgba="0.35 0.38 0.42 1"/>
+    <geom name="table" type="box" pos="0 0.65 -0.03" size="0.7 0.45 0.03" rgba="0.72 0.6 0.45 1"/>
+    <geom name="table_leg" type="box" pos="0 0.65 -0.4" size="0.5 0.3 0.34" rgba="0.5 0.42 0.32 1" contype="0" conaffinity="0"/>
+    <site name="goal" pos="0 0.8 0.1" size="0.018" rgba="0.9 0.1 0.1 1"/>
+    <body name="mocap" mocap="true" pos="0 0.6 0.2"/>
+    <body name="base" pos="0 0.05 0" childclass="arm">
+      <geom type="cylinder" pos="0 0 0.0" size="0.09 0.3" rgba="0.25 0.25 0.28 1"/>
+      <body name="link0" pos="0 0 0.35">
+        <joint name="arm_j0" axis="0 0 1"/>
+        <geom type="sphere" size="0.075"/>
+        <body name="link1">
+          <joint name="arm_j1" axis="1 0 0"/>
+          <geom type="capsule" fromto="0 0 0 0 0.56 0" size="0.045"/>
+          <body name="link2" pos="0 0.56 0">
+            <joint name="arm_j2" axis="1 0 0"/>
+            <geom type="capsule" fromto="0 0 0 0 0.56 0" size="0.04"/>
+            <body name="link3" pos="0 0.56 0">
+              <joint name="arm_j3" axis="1 0 0"/>
+              <geom type="capsule" fromto="0 0 0 0 0 -0.11" size="0.035"/>
+              <body name="hand" pos="0 0 -0.18">
+                <joint name="arm_j4" axis="0 0 1"/>
+                <site name="tcp" pos="0 0 0" size="0.005" rgba="0 0 0 0"/>
+                <geom name="palm" type="box" pos="0 0 0.055" size="0.055 0.02 0.012" contype="1" conaffinity="1" rgba="0.2 0.2 0.22 1"/>
+                <body name="finger_l" pos="-0.045 0 0.02" childclass="finger">
+                  <joint name="finger_l" axis="1 0 0"/>
+                  <geom name="pad_l" size="0.008 0.012 0.025"/>
+                </body>
+                <body name="finger_r" pos="0.045 0 0.02" childclass="finger">
+                  <joint name="finger_r" axis="-1 0 0"/>
+                  <geom name="pad_r" size="0.008 0.012 0.025"/>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+)";
+}
+
+std::string BaseXmlCameras() {
+  std::string s;
+  s += "    <camera name=\"corner\" " + LookAt({-0.85, 1.45, 0.75}, {0.0, 0.68, 0.05}) + "/>\n";
+  s += "    <camera name=\"topview\" pos=\"0 0.68 1.45\" xyaxes=\"1 0 0 0 1 0\"/>\n";
+  s += "    <camera name=\"behind\" " + LookAt({0.0, -0.35, 0.95}, {0.0, 0.7, 0.0}) + "/>\n";
+  s += "    <camera name=\"side\" " + LookAt({1.1, 0.65, 0.55}, {0.0, 0.68, 0.05}) + "/>\n";
+  return s;
+}
+
+std::string BaseXmlTail() {
+  return R"(  <equality>
+    <weld name="hand_weld" body1="mocap" body2="hand" solref="0.02 1"/>
+  </equality>
+  <actuator>
+    <motor name="grip_l" joint="finger_l" gear="25" ctrlrange="-1 1"/>
+    <motor name="grip_r" joint="finger_r" gear="25" ctrlrange="-1 1"/>
+  </actuator>
+)";
+}
+
+double Clip(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
+
+}  // namespace
+
+const std::vector<std::string>& CameraNames() {
+  static const std::vector<std::string> names{"corner", "topview", "behind", "side"};
+  return names;
+}
+
+std::string SceneXml(const Task& task) {
+  std::string xml = BaseXmlHead();
+  xml += BaseXmlCameras();
+  xml += task.WorldXml();
+  xml += "  </worldbody>\n";
+  xml += BaseXmlTail();
+  xml += task.ExtraXml();
+  xml += "</mujoco>\n";
+  return xml;
+}
+
+SawyerEnv::SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config)
+    : task_(std::move(task)), config_(config) {
+  info_ = task_->Info();
+  const std::string label = "sawyer task '" + config.task + "'";
+  model_ = LoadModelFromXml(SceneXml(*task_), label);
+  data_.reset(mj_makeData(model_.get()));
+  scene_ = std::make_unique<Scene>(model_.get(), data_.get(), label);
+  mocap_ = model_->body_mocapid[scene_->Body("mocap")];
+  weld_ = RequireId(model_.get(), mjOBJ_EQUALITY, "hand_weld", label);
+  tcp_site_ = scene_->Site("tcp");
+  for (int i = 0; i < 5; ++i)
+    arm_qpos_[i] = model_->jnt_qposadr[scene_->Joint("arm_j" + std::to_string(i))];
+  finger_act_[0] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_l", label);
+  finger_act_[1] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_r", label);
+  // MuJoCo 2.2 weld data: anchor[0:3], relpos[3:6], relquat[6:10], torquescale[10]. The hand
+  // frame coincides with the mocap frame.
+  mjtNum* eq = model_->eq_data + weld_ * mjNEQDATA;
+  for (int i = 0; i < 6; ++i) eq[i] = 0;
+  eq[6] = 1, eq[7] = eq[8] = eq[9] = 0;
+  eq[10] = 1;
+  task_->Bind(*scene_);
+
+  spec_.suite = "sawyer";
+  spec_.task = config.task;
+  spec_.action_dim = kActionDim;
+  spec_.action_low.assign(kActionDim, -1.0);
+  spec_.action_high.assign(kActionDim, 1.0);
+  spec_.state_dim = kStateDim;
+  spec_.proprio_dim = kProprioDim;
+  spec_.max_episode_steps = config.max_episode_steps > 0 ? config.max_episode_steps : kMaxSteps;
+  spec_.control_dt = model_->opt.timestep * kFrameSkip;
+  if (config.render) {
+    if (config.image_size <= 0 || config.image_size > 2048)
+      throw plex::UserError(label + ": image_size " + std::to_string(config.image_size) + " is outside 1..2048");
+    if (config.cameras.empty()) throw plex::UserError(label + ": render is on but no cameras are listed");
+    for (const auto& c : config.cameras) {
+      const int id = mj_name2id(model_.get(), mjOBJ_CAMERA, c.c_str());
+      if (id < 0) {
+        std::string known;
+        for (const auto& n : CameraNames()) known += (known.empty() ? "" : ", ") + n;
+        throw plex::UserError(label + ": unknown camera '" + c + "' (cameras: " + known + ")");
+      }
+      camera_ids_.push_back(id);
+    }
+    spec_.cameras = config.cameras;
+    spec_.image_height = spec_.image_width = config.image_size;
+    renderer_ = std::make_unique<Renderer>(model_.get(), config.image_size, config.image_size);
+  }
+}
+
+SawyerEnv::~SawyerEnv() = default;
+
+void SawyerEnv::SetArmForHand(const Vec3& tcp) {
+  // analytic IK for the hand pointing down: base yaw, then a planar 2-link problem to the
+  // wrist-pitch joint, the wrist pitch keeps the hand vertical and the wrist roll undoes the yaw
+  const double x = tcp[0], y = tcp[1] - kBaseY;
+  const double yaw = std::atan2(-x, y);
+  const double r = std::sqrt(x * x + y * y);
+  const double wz = tcp[2] + kWristDrop - kShoulderZ;
+  const double d2 = r * r + wz * wz;
+  const double c2 = Clip((d2 - 2 * kLink * kLink) / (2 * kLink * kLink), -1.0, 1.0);
+  const double q2 = -std::acos(c2);  // elbow up
+  const double q1 = std::atan2(wz, r) - std::atan2(kLink * std::sin(q2), kLink + kLink * std::cos(q2));
+  mjtNum* qpos = data_->qpos;
+  qpos[arm_qpos_[0]] = yaw;
+  qpos[arm_qpos_[1]] = q1;
+  qpos[arm_qpos_[2]] = q2;
+  qpos[arm_qpos_[3]] = -(q1 + q2);
+  qpos[arm_qpos_[4]] = -yaw;
+}
+
+void SawyerEnv::SimulateFrames(const std::array<double, 3>& mocap, double grip) {
+  mjtNum* mp = data_->mocap_pos + 3 * mocap_;
+  for (int i = 0; i < 3; ++i) mp[i] = mocap[i];
+  mjtNum* mq = data_->mocap_quat + 4 * mocap_;
+  mq[0] = 1, mq[1] = mq[2] = mq[3] = 0;
+  data_->ctrl[finger_act_[0]] = grip;
+  data_->ctrl[finger_act_[1]] = grip;
+  for (int i = 0; i < kFrameSkip; ++i) mj_step(model_.get(), data_.get());
+}
+
+Observation SawyerEnv::Reset(uint64_t seed) {
+  rng_.Seed(seed);
+  mj_resetData(model_.get(), data_.get());
+  SetArmForHand(info_.hand_init);
+  task_->Reset(*scene_, rng_);
+  mj_forward(model_.get(), data_.get());
+  // hand settling: hold the mocap at the start pose with the gripper open (objects settle too)
+  for (int i = 0; i < kSettleSteps; ++i) SimulateFrames(info_.hand_init, -1.0);
+  data_->time = 0;
+  steps_ = 0;
+  done_ = false;
+  // the previous frame starts as the current one (Meta-World leaves it stale)
+  prev_.fill(0);
+  Observation obs = Observe();
+  std::copy(obs.state.begin(), obs.state.begin() + 18, prev_.begin());
+  for (int i = 0; i < 18; ++i) obs.state[18 + i] = prev_[i];
+  for (int i = 0; i < 4; ++i) obs.proprio[4 + i] = prev_[i];
+  return obs;
+}
+
+StepResult SawyerEnv::Step(const std::vector<double>& action) {
+  if (done_) throw std::logic_error("sawyer task '" + config_.task + "': step() after the episode ended; call reset()");
+  if (static_cast<int>(action.size()) != kActionDim)
+    throw plex::UserError("sawyer task '" + config_.task + "': action has " + std::to_string(action.size()) +
+                          " values, expected " + std::to_string(kActionDim));
+  std::array<double, 4> a;
+  for (int i = 0; i < 4; ++i) a[i] = std::isfinite(action[i]) ? Clip(action[i], -1.0, 1.0) : 0.0;
+  const mjtNum* mp = data_->mocap_pos + 3 * mocap_;
+  std::array<double, 3> target;
+  for (int i = 0; i < 3; ++i) target[i] = Clip(mp[i] + a[i] / 100.0, info_.hand_low[i], info_.hand_high[i]);
+  SimulateFrames(target, a[3]);
+  ++steps_;
+
+  StepResult r;
+  // a diverged simulation resets itself inside MuJoCo and warns; end the episode instead
+  const bool diverged = data_->warning[mjWARN_BADQACC].number > 0;
+  r.obs = Observe();
+  for (int i = 0; i < 18; ++i) r.obs.state[18 + i] = prev_[i];
+  for (int i = 0; i < 4; ++i) r.obs.proprio[4 + i] = prev_[i];
+  std::copy(r.obs.state.begin(), r.obs.state.begin() + 18, prev_.begin());
+  r.success = task_->Success(*scene_);
+  r.reward = task_->Reward(*scene_);
+  r.terminated = diverged;
+  r.truncated = steps_ >= spec_.max_episode_steps;
+  done_ = r.terminated || r.truncated;
+  return r;
+}
+
+Observation SawyerEnv::Observe() {
+  Observation obs;
+  obs.state.assign(kStateDim, 0.0);
+  const Vec3 hand = scene_->Hand();
+  const double opening = scene_->Opening();
+  const ObjectState o = task_->Objects(*scene_);
+  const Vec3 goal = task_->Goal(*scene_);
+  double* s = obs.state.data();
+  for (int i = 0; i < 3; ++i) s[i] = hand[i];
+  s[3] = opening;
+  for (int i = 0; i < 3; ++i) s[4 + i] = o.pos1[i];
+  for (int i = 0; i < 4; ++i) s[7 + i] = o.quat1[i];
+  for (int i = 0; i < 3; ++i) s[11 + i] = o.pos2[i];
+  for (int i = 0; i < 4; ++i) s[14 + i] = o.quat2[i];
+  for (int i = 0; i < 3; ++i) s[36 + i] = goal[i];
+  obs.proprio = {hand[0], hand[1], hand[2], opening, 0, 0, 0, 0};
+  if (renderer_) {
+    obs.images.resize(camera_ids_.size());
+    for (size_t c = 0; c < camera_ids_.size(); ++c)
+      renderer_->Render(model_.get(), data_.get(), camera_ids_[c], config_.image_size, config_.image_size,
+                        &obs.images[c]);
+  }
+  return obs;
+}
+
+Image SawyerEnv::Render(const std::string& camera, int height, int width) {
+  const int id = RequireId(model_.get(), mjOBJ_CAMERA, camera, "sawyer task '" + config_.task + "'");
+  // pictures for people may be larger than the training images: a renderer of their own size
+  Image img;
+  if (renderer_ && width <= config_.image_size && height <= config_.image_size) {
+    renderer_->Render(model_.get(), data_.get(), id, width, height, &img);
+    return img;
+  }
+  if (!display_ || display_w_ < width || display_h_ < height) {
+    display_.reset();
+    display_ = std::make_unique<Renderer>(model_.get(), width, height);
+    display_w_ = width, display_h_ = height;
+  }
+  display_->Render(model_.get(), data_.get(), id, width, height, &img);
+  return img;
+}
+
+std::vector<double> SawyerEnv::SimState() const {
+  const mjModel* m = model_.get();
+  const mjData* d = data_.get();
+  std::vector<double> s;
+  s.reserve(1 + m->nq + m->nv + m->na + 7 * m->nmocap);
+  s.push_back(d->time);
+  s.insert(s.end(), d->qpos, d->qpos + m->nq);
+  s.insert(s.end(), d->qvel, d->qvel + m->nv);
+  s.insert(s.end(), d->act, d->act + m->na);
+  s.insert(s.end(), d->mocap_pos, d->mocap_pos + 3 * m->nmocap);
+  s.insert(s.end(), d->mocap_quat, d->mocap_quat + 4 * m->nmocap);
+  return s;
+}
+
+}  // namespace plex::envs::sawyer

@@ -1,0 +1,73 @@
+// The Sawyer-style tabletop suite (Meta-World design, our own MJCF): a 5-joint arm whose hand
+// follows a mocap target through a weld, two effort-driven fingers, a table, fixed cameras.
+// 4-D actions: xyz delta (x 1/100, mocap clipped to the task's hand box) and gripper effort
+// (+1 closes). Timestep 0.0025 s, frame skip 5, 500-step episodes, hand-settling reset.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/core/env.h"
+#include "envs/core/mujoco_util.h"
+#include "envs/core/renderer.h"
+#include "envs/core/rng.h"
+#include "envs/sawyer/task.h"
+
+namespace plex::envs::sawyer {
+
+inline constexpr int kStateDim = 39;
+inline constexpr int kProprioDim = 8;
+inline constexpr int kActionDim = 4;
+inline constexpr int kFrameSkip = 5;
+inline constexpr int kMaxSteps = 500;
+inline constexpr int kSettleSteps = 50;
+
+// The cameras every scene has, in this order: "corner" (Meta-World-like, front-left above),
+// "topview" (straight down), "behind" (over the robot's shoulder), "side" (from the right).
+const std::vector<std::string>& CameraNames();
+
+// The full MJCF for a task: base scene + the task's objects.
+std::string SceneXml(const Task& task);
+
+class SawyerEnv : public Env {
+ public:
+  SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config);
+  ~SawyerEnv() override;
+
+  const EnvSpec& spec() const override { return spec_; }
+  Observation Reset(uint64_t seed) override;
+  StepResult Step(const std::vector<double>& action) override;
+  Image Render(const std::string& camera, int height, int width) override;
+  std::vector<double> SimState() const override;
+
+  const Task& task() const { return *task_; }
+  Scene& scene() { return *scene_; }
+  int steps() const { return steps_; }
+
+ private:
+  void SetArmForHand(const Vec3& tcp);
+  void SimulateFrames(const std::array<double, 3>& mocap, double grip);
+  Observation Observe();
+
+  std::unique_ptr<Task> task_;
+  EnvConfig config_;
+  EnvSpec spec_;
+  TaskInfo info_;
+  ModelPtr model_;
+  DataPtr data_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<Renderer> display_;  // larger pictures for people (render / video commands)
+  int display_w_ = 0, display_h_ = 0;
+  std::vector<int> camera_ids_;
+  Rng rng_;
+  int steps_ = 0;
+  bool done_ = true;
+  std::array<double, 18> prev_{};
+  int mocap_ = -1, weld_ = -1, tcp_site_ = -1;
+  int arm_qpos_[5] = {0};
+  int finger_act_[2] = {0};
+};
+
+}  // namespace plex::envs::sawyer

@@ -1,0 +1,91 @@
+// A task of the Sawyer-style suite: its objects (MJCF), reset distribution, success criterion,
+// reward and scripted expert. The suite (sawyer_env.h) owns the arm, table, cameras, control
+// and observation layout; a task only adds what is on the table.
+//
+// State layout (39-D, Meta-World's): hand xyz (0:3), finger opening (3), object 1 pos + quat
+// (4:11), object 2 pos + quat (11:18, zeros if absent), the previous step's first 18 dims
+// (18:36), goal xyz (36:39). Tasks fill objects and goal; the suite does the rest.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/core/env.h"
+#include "envs/core/rng.h"
+#include "envs/sawyer/scene.h"
+
+namespace plex::envs::sawyer {
+
+struct TaskInfo {
+  Vec3 hand_init{0, 0.6, 0.2};
+  Vec3 hand_low{-0.5, 0.40, 0.05};  // the mocap target is clipped to this box
+  Vec3 hand_high{0.5, 1.0, 0.5};
+};
+
+// Objects for the state vector: object 1 and object 2, each position + quaternion (w,x,y,z).
+struct ObjectState {
+  Vec3 pos1{0, 0, 0};
+  Quat quat1{0, 0, 0, 0};
+  Vec3 pos2{0, 0, 0};
+  Quat quat2{0, 0, 0, 0};
+};
+
+class Task {
+ public:
+  virtual ~Task() = default;
+  virtual TaskInfo Info() const { return {}; }
+  // MJCF placed inside <worldbody> (bodies, joints, geoms, sites). Keep scenes lean: primitive
+  // geoms, few of them, so 84x84 rendering stays fast.
+  virtual std::string WorldXml() const = 0;
+  // MJCF placed at the top level after <worldbody> (<equality>, <tendon>, <contact>, ...).
+  virtual std::string ExtraXml() const { return ""; }
+  // Called once after compiling: look up and cache ids.
+  virtual void Bind(Scene& s) = 0;
+  // Samples the episode from `rng` (objects, goal) and writes it into the scene; the suite
+  // then runs mj_forward and the hand-settling steps.
+  virtual void Reset(Scene& s, Rng& rng) = 0;
+  virtual ObjectState Objects(const Scene& s) const = 0;
+  virtual Vec3 Goal(const Scene& s) const = 0;
+  virtual bool Success(const Scene& s) const = 0;
+  // Default reward: 1 on success steps, 0 otherwise (PLEX does not use rewards; tasks may shape).
+  virtual double Reward(const Scene& s) const { return Success(s) ? 1.0 : 0.0; }
+};
+
+// The observation's state as named fields, for experts.
+struct StateView {
+  explicit StateView(const std::vector<double>& state);
+  Vec3 hand;
+  double opening;
+  Vec3 pos1;
+  Quat quat1;
+  Vec3 pos2;
+  Quat quat2;
+  Vec3 goal;
+};
+
+// Meta-World's expert building block: delta = p * (target - hand), clipped to [-1, 1] by the
+// suite, plus a gripper effort (-1 open, +1 close).
+std::vector<double> MoveTo(const Vec3& hand, const Vec3& target, double p, double grip);
+
+// A stateless expert written as a function of the observation's state (Meta-World style).
+class FunctionExpert : public Expert {
+ public:
+  using Fn = std::vector<double> (*)(const StateView&);
+  explicit FunctionExpert(Fn fn) : fn_(fn) {}
+  std::vector<double> Act(const Observation& obs) override { return fn_(StateView(obs.state)); }
+
+ private:
+  Fn fn_;
+};
+
+// One line of the task table (envs/sawyer/tasks.cc).
+struct TaskEntry {
+  std::string name;
+  std::string description;
+  std::unique_ptr<Task> (*make_task)();
+  std::unique_ptr<Expert> (*make_expert)();
+};
+
+}  // namespace plex::envs::sawyer

@@ -1,0 +1,25 @@
+// Subcommand groups of the `plex` program. Each Add*Commands registers its subcommands on
+// `app` and appends what to run when one of them was parsed; main() dispatches and turns
+// plex::UserError into a one-line message and exit status 2.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <vector>
+
+namespace plex::cli {
+
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
+
+// envs_cmd.cc: `plex envs list|check|render`; with nested = false the three commands go
+// directly on `app` (the torch-free `plex-envs` program).
+void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested = true);
+
+// Runs the parsed command of `commands`; returns the exit status (2 for user errors).
+int Dispatch(const std::vector<Command>& commands, const char* program);
+
+}  // namespace plex::cli

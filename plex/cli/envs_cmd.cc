@@ -1,0 +1,253 @@
+// plex envs list | check | render: the task suites from the command line.
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "envs/registry.h"
+#include "envs/rollout.h"
+#include "plex/cli/commands.h"
+#include "plex/core/error.h"
+
+namespace plex::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using plex::envs::EnvConfig;
+
+int List() {
+  const auto tasks = plex::envs::ListTasks();
+  std::printf("%-28s %-7s %-6s %s\n", "task", "suite", "split", "description");
+  int test = 0;
+  for (const auto& t : tasks) {
+    std::printf("%-28s %-7s %-6s %s\n", t.name.c_str(), t.suite.c_str(), t.split.c_str(), t.description.c_str());
+    test += t.split == "test";
+  }
+  std::printf("%zu tasks: %d ML45 test (target) tasks, %zu ML45 train tasks\n", tasks.size(), test,
+              tasks.size() - test);
+  return 0;
+}
+
+struct CheckArgs {
+  std::string tasks = "all";
+  int episodes = 50;
+  double noise_std = 0.0;
+  uint64_t seed = 0;
+  int threads = 0;
+  std::string csv;
+  double min_success = -1;
+};
+
+struct TaskResult {
+  std::string name;
+  int successes = 0;
+  long steps = 0;
+  int episodes = 0;
+};
+
+int Check(const CheckArgs& a) {
+  const auto names = plex::envs::ResolveTasks(a.tasks);
+  std::vector<TaskResult> results(names.size());
+  const int threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
+  std::atomic<size_t> next{0};
+  std::mutex print_mu;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<long> total_steps{0};
+  std::string error;
+  // one task per worker at a time; every episode's seed is seed + index, so the table does
+  // not depend on the thread count
+  auto worker = [&] {
+    try {
+      for (size_t i; (i = next++) < names.size();) {
+        EnvConfig c;
+        c.task = names[i];
+        c.render = false;
+        auto env = plex::envs::MakeEnv(c);
+        auto expert = plex::envs::MakeExpert(names[i]);
+        plex::envs::RolloutOptions opt;
+        opt.noise_std = a.noise_std;
+        TaskResult& r = results[i];
+        r.name = names[i];
+        for (int e = 0; e < a.episodes; ++e) {
+          const auto s = plex::envs::RunExpertEpisode(*env, *expert, a.seed + e, opt);
+          r.successes += s.success;
+          r.steps += s.length;
+          ++r.episodes;
+        }
+        total_steps += r.steps;
+        std::lock_guard<std::mutex> lock(print_mu);
+        const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::fprintf(stderr, "[%zu/%zu] %-28s %5.1f%%  (%.0f env steps/s)\n", i + 1, names.size(), r.name.c_str(),
+                     100.0 * r.successes / r.episodes, total_steps / el);
+      }
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(print_mu);
+      error = e.what();
+      next = names.size();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (!error.empty()) throw plex::UserError("envs check: " + error);
+
+  std::printf("expert check: %d episodes per task, noise std %.3g, seeds %llu..%llu\n", a.episodes, a.noise_std,
+              static_cast<unsigned long long>(a.seed), static_cast<unsigned long long>(a.seed + a.episodes - 1));
+  std::printf("%-28s %-6s %9s %12s\n", "task", "split", "success", "mean length");
+  const auto listing = plex::envs::ListTasks();
+  int below = 0;
+  double mean = 0;
+  for (const auto& r : results) {
+    std::string split = "?";
+    for (const auto& t : listing)
+      if (t.name == r.name) split = t.split;
+    const double rate = static_cast<double>(r.successes) / r.episodes;
+    mean += rate / results.size();
+    std::printf("%-28s %-6s %8.1f%% %12.1f\n", r.name.c_str(), split.c_str(), 100 * rate,
+                static_cast<double>(r.steps) / r.episodes);
+    below += a.min_success >= 0 && rate < a.min_success;
+  }
+  std::printf("mean success over %zu tasks: %.1f%%\n", results.size(), 100 * mean);
+  if (!a.csv.empty()) {
+    const std::string tmp = a.csv + ".tmp";
+    {
+      std::ofstream f(tmp);
+      if (!f) throw plex::UserError("envs check: cannot write '" + a.csv + "'");
+      f << "task,episodes,noise_std,success_rate,mean_length\n";
+      for (const auto& r : results)
+        f << r.name << "," << r.episodes << "," << a.noise_std << "," << static_cast<double>(r.successes) / r.episodes
+          << "," << static_cast<double>(r.steps) / r.episodes << "\n";
+    }
+    fs::rename(tmp, a.csv);
+  }
+  if (below > 0) {
+    std::fprintf(stderr, "envs check: %d task(s) below the required success rate %.2f\n", below, a.min_success);
+    return 1;
+  }
+  return 0;
+}
+
+struct RenderArgs {
+  std::string task;
+  std::string out_png;
+  std::string out_video;
+  std::string camera = "corner";
+  int size = 256;
+  uint64_t seed = 0;
+  double noise_std = 0.0;
+};
+
+cv::Mat ToBgr(const plex::envs::Image& img) {
+  cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+void Label(cv::Mat& frame, const std::string& text, const cv::Scalar& color) {
+  const double scale = frame.cols / 512.0;
+  cv::putText(frame, text, {6, static_cast<int>(22 * scale) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale, color,
+              std::max(1, static_cast<int>(2 * scale)));
+}
+
+int Render(const RenderArgs& a) {
+  if (a.out_png.empty() && a.out_video.empty()) throw plex::UserError("envs render: give --out FILE.png and/or --video FILE.mp4");
+  EnvConfig c;
+  c.task = a.task;
+  c.render = false;  // frames for people come from Render() at --size
+  auto env = plex::envs::MakeEnv(c);
+  auto expert = plex::envs::MakeExpert(a.task);
+  std::vector<cv::Mat> frames;
+  // the observation each action was chosen from, then the final state
+  auto grab = [&] { frames.push_back(ToBgr(env->Render(a.camera, a.size, a.size))); };
+  plex::envs::RolloutOptions opt;
+  opt.noise_std = a.noise_std;
+  std::vector<int> success_flags;
+  const auto stats = plex::envs::RunExpertEpisode(*env, *expert, a.seed, opt, [&](const plex::envs::RecordedStep& s) {
+    if (frames.empty()) grab();
+    grab();
+    success_flags.push_back(s.result->success);
+  });
+  const std::string verdict = stats.success ? "success" : "failure";
+  std::printf("%s seed %llu: %s after %d steps (first success flag at step %d)\n", a.task.c_str(),
+              static_cast<unsigned long long>(a.seed), verdict.c_str(), stats.length, stats.first_success);
+  const cv::Scalar color = stats.success ? cv::Scalar(40, 200, 40) : cv::Scalar(40, 40, 220);
+  if (!a.out_png.empty()) {
+    // a strip of four moments of the episode: start, one third, two thirds, end
+    std::vector<cv::Mat> picks;
+    for (int k = 0; k < 4; ++k) {
+      const size_t i = std::min(frames.size() - 1, k * (frames.size() - 1) / 3);
+      cv::Mat f = frames[i].clone();
+      Label(f, "t=" + std::to_string(i), cv::Scalar(255, 255, 255));
+      picks.push_back(f);
+    }
+    cv::Mat strip;
+    cv::hconcat(picks, strip);
+    Label(strip, "                                " + a.task + ": " + verdict, color);
+    const std::string tmp = fs::path(a.out_png).replace_extension(".tmp.png").string();
+    if (!cv::imwrite(tmp, strip)) throw plex::UserError("envs render: cannot write '" + a.out_png + "'");
+    fs::rename(tmp, a.out_png);
+    std::printf("wrote %s\n", a.out_png.c_str());
+  }
+  if (!a.out_video.empty()) {
+    const std::string tmp = fs::path(a.out_video).replace_extension(".tmp.mp4").string();
+    cv::VideoWriter writer(tmp, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 40.0, {a.size, a.size});
+    if (!writer.isOpened()) throw plex::UserError("envs render: cannot open a video writer for '" + a.out_video + "'");
+    for (size_t i = 0; i < frames.size(); ++i) {
+      cv::Mat f = frames[i];
+      const bool ok = i > 0 && success_flags[i - 1];
+      Label(f, a.task + "  t=" + std::to_string(i) + (ok ? "  success" : ""), ok ? color : cv::Scalar(255, 255, 255));
+      writer.write(f);
+    }
+    writer.release();
+    fs::rename(tmp, a.out_video);
+    std::printf("wrote %s (%zu frames)\n", a.out_video.c_str(), frames.size());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
+  CLI::App* envs = &app;
+  if (nested) {
+    envs = app.add_subcommand("envs", "task suites: list tasks, check experts, render episodes");
+    envs->require_subcommand(1);
+  }
+
+  auto* list = envs->add_subcommand("list", "every registered task with its ML45 split");
+  out->push_back({list, [] { return List(); }});
+
+  auto check_args = std::make_shared<CheckArgs>();
+  auto* check = envs->add_subcommand("check", "expert success rate and episode length per task");
+  check->add_option("--tasks", check_args->tasks, "task names (comma-separated), ml45-train, ml45-test or all");
+  check->add_option("--episodes", check_args->episodes, "episodes per task (seeds seed..seed+N-1)")->check(CLI::PositiveNumber);
+  check->add_option("--noise-std", check_args->noise_std, "Gaussian action noise std (the paper's play data: 1.0)")
+      ->check(CLI::NonNegativeNumber);
+  check->add_option("--seed", check_args->seed, "first episode seed");
+  check->add_option("--threads", check_args->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  check->add_option("--csv", check_args->csv, "also write the table as CSV");
+  check->add_option("--min-success", check_args->min_success, "exit 1 if any task is below this rate (0..1)");
+  out->push_back({check, [check_args] { return Check(*check_args); }});
+
+  auto render_args = std::make_shared<RenderArgs>();
+  auto* render = envs->add_subcommand("render", "a picture strip (PNG) and/or a video (MP4) of an expert episode");
+  render->add_option("--task", render_args->task, "task name")->required();
+  render->add_option("--out", render_args->out_png, "PNG: four moments of the episode side by side");
+  render->add_option("--video", render_args->out_video, "MP4 of the whole episode, labelled success/failure");
+  render->add_option("--camera", render_args->camera, "camera: corner, topview, behind, side");
+  render->add_option("--size", render_args->size, "pixels per side")->check(CLI::Range(16, 1024));
+  render->add_option("--seed", render_args->seed, "episode seed");
+  render->add_option("--noise-std", render_args->noise_std, "Gaussian action noise std")->check(CLI::NonNegativeNumber);
+  out->push_back({render, [render_args] { return Render(*render_args); }});
+}
+
+}  // namespace plex::cli

@@ -1,0 +1,16 @@
+// `plex-envs`: the `plex envs` subcommands in a program without LibTorch, for machines that
+// only check, render or generate data.
+#include "plex/cli/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"plex-envs: the plex task suites without LibTorch"};
+  app.require_subcommand(1);
+  std::vector<plex::cli::Command> commands;
+  plex::cli::AddEnvsCommands(app, &commands, /*nested=*/false);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  return plex::cli::Dispatch(commands, "plex-envs");
+}
