@@ -30,6 +30,7 @@ include(GNUInstallDirs)
 include(cmake/PlexTargets.cmake)
 
 add_subdirectory(envs)
+add_subdirectory(datasets)
 add_subdirectory(plex)
 
 if(PLEX_BUILD_TESTS)

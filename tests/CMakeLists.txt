@@ -21,6 +21,7 @@ target_include_directories(plex_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(plex_tests PRIVATE
   PLEX_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/../shared/golden"
   PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_subdirectory(datasets)
 gtest_discover_tests(plex_tests DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # The `plex` program: the paper instance's table, the finetuning share, and bad input.

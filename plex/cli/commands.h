@@ -19,6 +19,9 @@ struct Command {
 // directly on `app` (the torch-free `plex-envs` program).
 void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested = true);
 
+// data_cmd.cc: `plex data inspect|...` and `plex gen-data` (datasets/).
+void AddDataCommands(CLI::App& app, std::vector<Command>* out);
+
 // Runs the parsed command of `commands`; returns the exit status (2 for user errors).
 int Dispatch(const std::vector<Command>& commands, const char* program);
 

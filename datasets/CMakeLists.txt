@@ -1,0 +1,1 @@
+# datasets/: Robomimic-format HDF5 readers and writers, data generation, sampling.

@@ -1,0 +1,1 @@
+# Dataset tests are compiled into plex_tests (see ../CMakeLists.txt).
