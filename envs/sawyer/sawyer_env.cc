@@ -49,7 +49,7 @@ std::string BaseXmlHead() {
     <map znear="0.02" zfar="8"/>
   </visual>
   <default>
-    <geom friction="1 0.005 0.0001" solref="0.01 1" solimp="0.95 0.99 0.001" rgba="0.6 0.6 0.6 1"/>
+    <geom friction="1 0.005 0.0001" rgba="0.6 0.6 0.6 1"/>
     <joint damping="0.1" armature="0.001"/>
     <site group="0" rgba="1 0 0 1"/>
     <default class="arm">
@@ -58,7 +58,7 @@ std::string BaseXmlHead() {
     </default>
     <default class="finger">
       <geom type="box" friction="2 0.01 0.001" condim="4" density="500" rgba="0.15 0.15 0.15 1"/>
-      <joint type="slide" damping="3" armature="0.01" range="0 0.037"/>
+      <joint type="slide" damping="40" armature="0.01" range="0 0.037"/>
     </default>
   </default>
   <worldbody>
@@ -117,8 +117,8 @@ std::string BaseXmlTail() {
     <weld name="hand_weld" body1="mocap" body2="hand" solref="0.02 1"/>
   </equality>
   <actuator>
-    <motor name="grip_l" joint="finger_l" gear="25" ctrlrange="-1 1"/>
-    <motor name="grip_r" joint="finger_r" gear="25" ctrlrange="-1 1"/>
+    <motor name="grip_l" joint="finger_l" gear="10" ctrlrange="-1 1"/>
+    <motor name="grip_r" joint="finger_r" gear="10" ctrlrange="-1 1"/>
   </actuator>
 )";
 }

@@ -20,8 +20,10 @@ namespace plex::envs::sawyer {
 
 struct TaskInfo {
   Vec3 hand_init{0, 0.6, 0.2};
-  Vec3 hand_low{-0.5, 0.40, 0.05};  // the mocap target is clipped to this box
-  Vec3 hand_high{0.5, 1.0, 0.5};
+  // the mocap target (= the tcp between the fingertips) is clipped to this box; Meta-World's box
+  // (z 0.05..0.5) bounds its hand body, about 5 cm above the fingertips, so ours starts at z 0
+  Vec3 hand_low{-0.5, 0.40, 0.0};
+  Vec3 hand_high{0.5, 1.0, 0.45};
 };
 
 // Objects for the state vector: object 1 and object 2, each position + quaternion (w,x,y,z).
