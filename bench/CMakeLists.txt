@@ -3,3 +3,6 @@ add_executable(bench_model_step bench_model_step.cc)
 plex_use_torch_pch(bench_model_step)
 target_link_libraries(bench_model_step PRIVATE plex::models)
 target_compile_definitions(bench_model_step PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_envs bench_envs.cc)
+target_link_libraries(bench_envs PRIVATE plex::envs)

@@ -24,6 +24,28 @@ target_compile_definitions(plex_tests PRIVATE
 add_subdirectory(datasets)
 gtest_discover_tests(plex_tests DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
+# The task suites have their own torch-free test binary: quick to build, no LibTorch link.
+add_executable(plex_envs_tests envs/sawyer_env_test.cc)
+target_link_libraries(plex_envs_tests PRIVATE plex::envs GTest::gtest_main)
+gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1")
+
+# `plex envs`: the task table, an expert check with a required rate, pictures and videos,
+# bad input named with exit status 2
+add_test(NAME cli.envs_list COMMAND plex envs list)
+set_tests_properties(cli.envs_list PROPERTIES PASS_REGULAR_EXPRESSION "50 tasks: 5 ML45 test \\(target\\) tasks, 45 ML45 train tasks")
+add_test(NAME cli.envs_check_targets
+         COMMAND plex envs check --tasks ml45-test --episodes 4 --min-success 0.75 --csv ${CMAKE_CURRENT_BINARY_DIR}/envs_check.csv)
+set_tests_properties(cli.envs_check_targets PROPERTIES PASS_REGULAR_EXPRESSION "door-lock +test")
+add_test(NAME cli.envs_render_png_and_video
+         COMMAND plex envs render --task reach --size 64 --out ${CMAKE_CURRENT_BINARY_DIR}/reach.png
+                 --video ${CMAKE_CURRENT_BINARY_DIR}/reach.mp4)
+set_tests_properties(cli.envs_render_png_and_video PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*reach.png.*wrote .*reach.mp4 \\([0-9]+ frames\\)")
+add_test(NAME cli.envs_unknown_task_is_named
+         COMMAND sh -c "$<TARGET_FILE:plex> envs check --tasks reach,no-such-task 2>&1; test $? -eq 2")
+set_tests_properties(cli.envs_unknown_task_is_named PROPERTIES PASS_REGULAR_EXPRESSION "unknown task 'no-such-task'")
+add_test(NAME cli.plex_envs_without_torch COMMAND plex-envs list)
+set_tests_properties(cli.plex_envs_without_torch PROPERTIES PASS_REGULAR_EXPRESSION "reach +sawyer +train")
+
 # The `plex` program: the paper instance's table, the finetuning share, and bad input.
 set(PLEX_CONFIGS ${PROJECT_SOURCE_DIR}/experiments/configs)
 add_test(NAME cli.model_summary_paper

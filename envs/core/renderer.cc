@@ -1,5 +1,6 @@
 #include "envs/core/renderer.h"
 
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -10,6 +11,10 @@ namespace plex::envs {
 
 Renderer::Renderer(mjModel* m, int max_width, int max_height) {
   InstallMujocoHandlers();
+  // llvmpipe rasterising on the calling thread is faster for tiny images than its thread pool
+  // (measured in bench_envs) and lets parallel envs scale; a user's own setting wins. Mesa
+  // reads it when the first context is created.
+  setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
   // the offscreen buffer is what we read back: keep it at the image size, no MSAA
   m->vis.global.offwidth = max_width;
   m->vis.global.offheight = max_height;

@@ -13,6 +13,10 @@ int Dispatch(const std::vector<Command>& commands, const char* program) {
   } catch (const plex::UserError& e) {
     std::cerr << program << ": " << e.what() << "\n";
     return 2;
+  } catch (const std::exception& e) {
+    // not the user's fault (a MuJoCo or GL failure): say what failed, exit non-zero
+    std::cerr << program << ": error: " << e.what() << "\n";
+    return 1;
   }
   return 0;
 }
