@@ -105,7 +105,7 @@ std::string BaseXmlHead() {
 
 std::string BaseXmlCameras() {
   std::string s;
-  s += "    <camera name=\"corner\" " + LookAt({-0.85, 1.45, 0.75}, {0.0, 0.68, 0.05}) + "/>\n";
+  s += "    <camera name=\"corner\" " + LookAt({-0.62, 1.3, 0.62}, {0.02, 0.7, 0.06}) + "/>\n";
   s += "    <camera name=\"topview\" pos=\"0 0.68 1.45\" xyaxes=\"1 0 0 0 1 0\"/>\n";
   s += "    <camera name=\"behind\" " + LookAt({0.0, -0.35, 0.95}, {0.0, 0.7, 0.0}) + "/>\n";
   s += "    <camera name=\"side\" " + LookAt({1.1, 0.65, 0.55}, {0.0, 0.68, 0.05}) + "/>\n";
