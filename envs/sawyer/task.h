@@ -39,7 +39,9 @@ class Task {
   virtual ~Task() = default;
   virtual TaskInfo Info() const { return {}; }
   // MJCF placed inside <worldbody> (bodies, joints, geoms, sites). Keep scenes lean: primitive
-  // geoms, few of them, so 84x84 rendering stays fast.
+  // geoms, few of them, so 84x84 rendering stays fast. Note: a jointless body is welded to the
+  // world, so MuJoCo's parent-child filter does not stop its geoms touching a moving child
+  // (a drawer in its cabinet): use contype/conaffinity bits or <contact><exclude> for those.
   virtual std::string WorldXml() const = 0;
   // MJCF placed at the top level after <worldbody> (<equality>, <tendon>, <contact>, ...).
   virtual std::string ExtraXml() const { return ""; }

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "envs/sawyer/tasks.h"
 
@@ -42,12 +43,14 @@ Vec3 Sample(Rng& rng, const Vec3& low, const Vec3& high) {
 
 // printf into a std::string, for MJCF with numbers in it.
 std::string Fmt(const char* fmt, ...) {
-  char buf[4096];
-  va_list args;
+  va_list args, again;
   va_start(args, fmt);
-  std::vsnprintf(buf, sizeof(buf), fmt, args);
+  va_copy(again, args);
+  std::string out(std::vsnprintf(nullptr, 0, fmt, args), '\0');
+  std::vsnprintf(out.data(), out.size() + 1, fmt, again);
+  va_end(again);
   va_end(args);
-  return buf;
+  return out;
 }
 
 constexpr double kGripClose = 1.0, kGripOpen = -1.0;
@@ -66,46 +69,48 @@ constexpr double kButtonTravel = 0.045;
 constexpr double kButtonSuccess = 0.02;  // pressed to within this of the fully-pressed position
 
 struct ButtonSpec {
-  bool topdown;  // pressed along -z from above (else along +y, away from the robot)
-  bool wall;     // a wall between the robot and the button
+  bool topdown;    // pressed along -z from above (else along +y, away from the robot)
+  bool wall;       // a wall between the robot and the button
   Vec3 low, high;  // housing position box
 };
 
-// Front button: housing face at local y = 0, cap 0.06 in front of it at height 0.11; the wall
-// stands 0.065 in front of the cap and is taller than the hand at pressing height.
-// Top button: housing top at z = 0.1, cap 0.05 above it; the wall (top 0.2) stands in front.
-constexpr Vec3 kFrontCap{0, -0.06, 0.11};
-constexpr Vec3 kTopCap{0, 0, 0.15};
-constexpr double kFrontWallY = -0.125, kFrontWallTop = 0.17;
-constexpr double kTopWallY = -0.11, kTopWallTop = 0.2;
+// Where things are in the housing's frame. Front: housing face at y = 0, the cap 0.06 in front
+// of it at height 0.11, a wall 0.065 in front of the cap, taller than the hand at pressing
+// height. Top: housing top at z = 0.1, the cap 0.05 above it, a 0.2 high wall in front.
+struct ButtonGeom {
+  const char* box;   // the housing box's pos and size attributes
+  Vec3 cap;          // the cap's rest position
+  Vec3 press;        // unit press direction
+  const char* stem;  // the plunger's fromto in the button's frame
+  double wall_y, wall_top;
+};
+constexpr ButtonGeom kFrontButton{
+    R"(pos="0 0.05 0.09" size="0.07 0.05 0.09")", {0, -0.06, 0.11}, {0, 1, 0}, "0 0 0 0 0.06 0", -0.125, 0.17};
+constexpr ButtonGeom kTopButton{
+    R"(pos="0 0 0.05" size="0.06 0.06 0.05")", {0, 0, 0.15}, {0, 0, -1}, "0 0 0 0 0 -0.05", -0.11, 0.2};
+const ButtonGeom& GeomOf(const ButtonSpec& spec) { return spec.topdown ? kTopButton : kFrontButton; }
 
 class Button : public Task {
  public:
-  explicit Button(const ButtonSpec& spec) : spec_(spec) {}
+  explicit Button(const ButtonSpec& spec) : spec_(spec), g_(GeomOf(spec)) {}
 
   std::string WorldXml() const override {
-    const char* joint =
-        R"(<joint name="button_slide" type="slide" axis="%s" range="0 %.3f" stiffness="100" springref="-0.02" damping="2"/>)";
-    std::string xml = "    <body name=\"button_housing\" pos=\"0 0.85 0\">\n";
-    if (spec_.topdown) {
-      xml += "      <geom name=\"button_box\" type=\"box\" pos=\"0 0 0.05\" size=\"0.06 0.06 0.05\" rgba=\"0.25 0.3 0.5 1\"/>\n";
-      if (spec_.wall)
-        xml += Fmt("      <geom name=\"button_wall\" type=\"box\" pos=\"0 %.3f %.3f\" size=\"0.12 0.01 %.3f\" rgba=\"0.85 0.85 0.8 1\"/>\n",
-                   kTopWallY, kTopWallTop / 2, kTopWallTop / 2);
-      xml += Fmt("      <body name=\"button\" pos=\"%.3f %.3f %.3f\">\n        ", kTopCap[0], kTopCap[1], kTopCap[2]);
-      xml += Fmt(joint, "0 0 -1", kButtonTravel);
-      xml += "\n        <geom name=\"button_cap\" type=\"cylinder\" fromto=\"0 0 0 0 0 -0.05\" size=\"0.022\" rgba=\"0.85 0.12 0.12 1\"/>\n";
-    } else {
-      xml += "      <geom name=\"button_box\" type=\"box\" pos=\"0 0.05 0.09\" size=\"0.07 0.05 0.09\" rgba=\"0.25 0.3 0.5 1\"/>\n";
-      if (spec_.wall)
-        xml += Fmt("      <geom name=\"button_wall\" type=\"box\" pos=\"0 %.3f %.3f\" size=\"0.12 0.01 %.3f\" rgba=\"0.85 0.85 0.8 1\"/>\n",
-                   kFrontWallY, kFrontWallTop / 2, kFrontWallTop / 2);
-      xml += Fmt("      <body name=\"button\" pos=\"%.3f %.3f %.3f\">\n        ", kFrontCap[0], kFrontCap[1], kFrontCap[2]);
-      xml += Fmt(joint, "0 1 0", kButtonTravel);
-      xml += "\n        <geom name=\"button_cap\" type=\"cylinder\" fromto=\"0 0 0 0 0.06 0\" size=\"0.022\" rgba=\"0.85 0.12 0.12 1\"/>\n";
-    }
-    xml += "      </body>\n    </body>\n";
-    return xml;
+    const std::string wall =
+        spec_.wall
+            ? Fmt(R"(      <geom name="button_wall" type="box" pos="0 %.3f %.3f" size="0.12 0.01 %.3f" rgba="0.85 0.85 0.8 1"/>)"
+                  "\n",
+                  g_.wall_y, g_.wall_top / 2, g_.wall_top / 2)
+            : "";
+    return Fmt(R"(    <body name="button_housing" pos="0 0.85 0">
+      <geom name="button_box" type="box" %s rgba="0.25 0.3 0.5 1"/>
+%s      <body name="button" pos="%.3f %.3f %.3f">
+        <joint name="button_slide" type="slide" axis="%g %g %g" range="0 %.3f" stiffness="100" springref="-0.02" damping="2"/>
+        <geom name="button_cap" type="cylinder" fromto="%s" size="0.022" rgba="0.85 0.12 0.12 1"/>
+      </body>
+    </body>
+)",
+               g_.box, wall.c_str(), g_.cap[0], g_.cap[1], g_.cap[2], g_.press[0], g_.press[1], g_.press[2],
+               kButtonTravel, g_.stem);
   }
   // the housing is welded to the world, so MuJoCo's parent-child filter does not apply
   std::string ExtraXml() const override {
@@ -120,8 +125,7 @@ class Button : public Task {
     const Vec3 p = Sample(rng, spec_.low, spec_.high);
     s.SetBodyPos(housing_, p);
     s.SetQpos(slide_, 0);
-    const Vec3 press = spec_.topdown ? Vec3{0, 0, -kButtonTravel} : Vec3{0, kButtonTravel, 0};
-    goal_ = Add(Add(p, spec_.topdown ? kTopCap : kFrontCap), press);
+    goal_ = Add(Add(p, g_.cap), Scale(g_.press, kButtonTravel));
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {
@@ -135,6 +139,7 @@ class Button : public Task {
 
  private:
   ButtonSpec spec_;
+  const ButtonGeom& g_;
   int housing_ = -1, button_ = -1, slide_ = -1;
   Vec3 goal_{0, 0, 0};
 };
@@ -157,7 +162,7 @@ class ButtonExpert : public Expert {
     const Vec3 stand{b[0], b[1] - 0.03, press_z};
     if (spec_.wall && h[1] < b[1] - 0.04) {
       // in front of (or above) the wall: climb first, then cross at the clearance height
-      const double clear = kFrontWallTop + 0.05;
+      const double clear = kFrontButton.wall_top + 0.05;
       if (h[2] < clear - 0.02) return MoveTo(h, {b[0], h[1], clear}, 10, kGripClose);
       return MoveTo(h, {b[0], stand[1], clear}, 10, kGripClose);
     }
@@ -170,7 +175,7 @@ class ButtonExpert : public Expert {
     const Vec3& h = o.hand;
     const Vec3& b = o.pos1;
     if (spec_.wall && h[1] < b[1] - 0.06) {
-      const double clear = kTopWallTop + 0.05;
+      const double clear = kTopButton.wall_top + 0.05;
       if (h[2] < clear - 0.03) return MoveTo(h, {b[0], h[1], clear}, 10, kGripClose);
       return MoveTo(h, {b[0], b[1], clear}, 10, kGripClose);
     }
@@ -203,9 +208,10 @@ constexpr char kKnobContact[] =
     R"(priority="1" condim="4" friction="2 0.01 0.001" solref="0.005 1" solimp="0.99 0.999 0.001")";
 
 struct LeverSpec {
-  bool side;
+  bool side;             // points along +x and swings about y (else points at the robot)
   bool grasp;            // swing it with a grasp (else press it down from above)
-  double pivot_z, length;
+  double pivot_z;        // hinge height above the table
+  double length;         // pivot to knob along the arm
   double lo, hi;         // joint range (rad)
   double start, target;  // angles at reset and at the goal (rad)
   double success_dist;   // knob within this of its goal position, or
@@ -219,37 +225,36 @@ class Lever : public Task {
  public:
   explicit Lever(const LeverSpec& spec) : spec_(spec) {}
 
-  TaskInfo Info() const override {
-    TaskInfo info;
-    info.hand_low[2] = 0.01;  // the grasp of a lowered knob puts the tcp near the table
-    return info;
-  }
   std::string WorldXml() const override {
     const LeverSpec& p = spec_;
     const double box_h = (p.pivot_z + 0.03) / 2;
     const Vec3 k = KnobOffset(p);
     const char* axis = p.side ? "0 -1 0" : "-1 0 0";
-    std::string xml = "    <body name=\"lever_housing\" pos=\"0 0.8 0\">\n";
-    xml += Fmt("      <geom name=\"lever_box\" type=\"box\" pos=\"%.3f %.3f %.3f\" size=\"0.04 0.04 %.3f\" rgba=\"0.3 0.45 0.35 1\"/>\n",
-               p.side ? -0.04 : 0.0, p.side ? 0.0 : 0.04, box_h, box_h);
-    xml += Fmt("      <body name=\"lever\" pos=\"0 0 %.3f\">\n", p.pivot_z);
     // MuJoCo's friction loss is soft and lets a raised arm creep down under gravity, so a
     // raised rest pose is held against its upper limit by a preloaded spring
-    const std::string spring = p.start >= p.hi ? Fmt(" stiffness=\"0.3\" springref=\"%.4f\"", p.hi + 0.3) : "";
-    xml += Fmt("        <joint name=\"lever_hinge\" axis=\"%s\" range=\"%.4f %.4f\" damping=\"0.3\" frictionloss=\"0.1\"%s/>\n", axis,
-               p.lo, p.hi, spring.c_str());
+    const std::string spring = p.start >= p.hi ? Fmt(R"( stiffness="0.3" springref="%.4f")", p.hi + 0.3) : "";
     const Vec3 tip = p.side ? Vec3{p.length, 0, 0} : k;
-    xml += Fmt("        <geom name=\"lever_arm\" type=\"capsule\" fromto=\"0 0 0 %.3f %.3f 0\" size=\"0.01\" density=\"300\" rgba=\"%s\"/>\n",
-               tip[0], tip[1], p.arm_rgba);
-    if (p.side)
-      xml += Fmt("        <geom name=\"lever_stub\" type=\"capsule\" fromto=\"%.3f 0 0 %.3f %.3f 0\" size=\"0.01\" density=\"300\" rgba=\"%s\"/>\n",
-                 tip[0], k[0], k[1], p.arm_rgba);
-    xml += Fmt("        <body name=\"lever_knob\" pos=\"%.3f %.3f %.3f\">\n", k[0], k[1], k[2]);
-    xml += Fmt("          <joint name=\"lever_knob_spin\" axis=\"%s\" damping=\"0.001\"/>\n", axis);
-    xml += Fmt("          <geom name=\"lever_ball\" type=\"sphere\" size=\"%.3f\" density=\"300\" rgba=\"%s\" %s/>\n", kKnobRadius,
-               p.knob_rgba, kKnobContact);
-    xml += "        </body>\n      </body>\n    </body>\n";
-    return xml;
+    const std::string stub =
+        p.side
+            ? Fmt(R"(        <geom name="lever_stub" type="capsule" fromto="%.3f 0 0 %.3f %.3f 0" size="0.01" density="300" rgba="%s"/>)"
+                  "\n",
+                  tip[0], k[0], k[1], p.arm_rgba)
+            : "";
+    return Fmt(R"(    <body name="lever_housing" pos="0 0.8 0">
+      <geom name="lever_box" type="box" pos="%.3f %.3f %.3f" size="0.04 0.04 %.3f" rgba="0.3 0.45 0.35 1"/>
+      <body name="lever" pos="0 0 %.3f">
+        <joint name="lever_hinge" axis="%s" range="%.4f %.4f" damping="0.3" frictionloss="0.1"%s/>
+        <geom name="lever_arm" type="capsule" fromto="0 0 0 %.3f %.3f 0" size="0.01" density="300" rgba="%s"/>
+%s        <body name="lever_knob" pos="%.3f %.3f %.3f">
+          <joint name="lever_knob_spin" axis="%s" damping="0.001"/>
+          <geom name="lever_ball" type="sphere" size="%.3f" density="300" rgba="%s" %s/>
+        </body>
+      </body>
+    </body>
+)",
+               p.side ? -0.04 : 0.0, p.side ? 0.0 : 0.04, box_h, box_h, p.pivot_z, axis, p.lo, p.hi, spring.c_str(),
+               tip[0], tip[1], p.arm_rgba, stub.c_str(), k[0], k[1], k[2], axis, kKnobRadius, p.knob_rgba,
+               kKnobContact);
   }
   std::string ExtraXml() const override {
     return "  <contact><exclude body1=\"lever_housing\" body2=\"lever\"/></contact>\n";
@@ -331,48 +336,49 @@ class LeverExpert : public Expert {
 };
 
 // Handles: a 0.14 m arm pivoting 0.11 above the table, +-0.45 rad (knob travel ~0.12 m).
-constexpr LeverSpec kHandlePress{false, false, 0.11, 0.14, -0.45, 0.45, 0.45, -0.45, 0.04, 0,
-                                 {-0.1, 0.8, 0}, {0.1, 0.9, 0}, "0.15 0.15 0.15 1", "0.95 0.5 0.1 1"};
-constexpr LeverSpec kHandlePressSide{true, false, 0.11, 0.14, -0.45, 0.45, 0.45, -0.45, 0.04, 0,
-                                     {-0.35, 0.6, 0}, {-0.25, 0.75, 0}, "0.15 0.15 0.15 1", "0.95 0.5 0.1 1"};
-constexpr LeverSpec kHandlePull{false, true, 0.11, 0.14, -0.45, 0.45, -0.45, 0.45, 0.04, 0,
-                                {-0.1, 0.8, 0}, {0.1, 0.9, 0}, "0.15 0.15 0.15 1", "0.95 0.5 0.1 1"};
-constexpr LeverSpec kHandlePullSide{true, true, 0.11, 0.14, -0.45, 0.45, -0.45, 0.45, 0.04, 0,
-                                    {-0.35, 0.6, 0}, {-0.25, 0.75, 0}, "0.15 0.15 0.15 1", "0.95 0.5 0.1 1"};
-// lever-pull: a 0.16 m lever, horizontal toward the robot at reset, raised 90 deg.
-constexpr LeverSpec kLeverPull{false, true, 0.12, 0.16, 0, kPi / 2 + 0.05, 0, kPi / 2, 0, 7.5 * kPi / 180,
-                               {-0.1, 0.75, 0}, {0.1, 0.85, 0}, "0.75 0.75 0.8 1", "0.15 0.35 0.9 1"};
+// lever-pull: a 0.16 m lever, horizontal toward the robot at reset, raised 90 deg to its limit.
+constexpr char kHandleArm[] = "0.15 0.15 0.15 1", kHandleKnob[] = "0.95 0.5 0.1 1";
+// clang-format off
+//                                   side   grasp  pivot len   lo     hi               start target   dist  angle
+constexpr LeverSpec kHandlePress    {false, false, 0.11, 0.14, -0.45, 0.45,            0.45, -0.45,   0.04, 0,
+                                     {-0.1, 0.8, 0}, {0.1, 0.9, 0}, kHandleArm, kHandleKnob};
+constexpr LeverSpec kHandlePressSide{true,  false, 0.11, 0.14, -0.45, 0.45,            0.45, -0.45,   0.04, 0,
+                                     {-0.35, 0.6, 0}, {-0.25, 0.75, 0}, kHandleArm, kHandleKnob};
+constexpr LeverSpec kHandlePull     {false, true,  0.11, 0.14, -0.45, 0.45,           -0.45,  0.45,   0.04, 0,
+                                     {-0.1, 0.8, 0}, {0.1, 0.9, 0}, kHandleArm, kHandleKnob};
+constexpr LeverSpec kHandlePullSide {true,  true,  0.11, 0.14, -0.45, 0.45,           -0.45,  0.45,   0.04, 0,
+                                     {-0.35, 0.6, 0}, {-0.25, 0.75, 0}, kHandleArm, kHandleKnob};
+constexpr LeverSpec kLeverPull      {false, true,  0.12, 0.16,  0,    kPi / 2 + 0.05,  0,     kPi / 2, 0,    7.5 * kPi / 180,
+                                     {-0.1, 0.75, 0}, {0.1, 0.85, 0}, "0.75 0.75 0.8 1", "0.15 0.35 0.9 1"};
+// clang-format on
 
 // ---------------------------------------------------------------------------------------------
 // Rotaries: a part on a vertical hinge whose rim feature (object 1: the faucet handle's end, the
 // dial's peg) points at the robot (-y) at reset and is pushed round by 90 deg.
 
 struct RotarySpec {
-  bool dial;             // a dial with a peg (else a faucet with a handle)
-  double sign;           // +1 counter-clockwise seen from above (the feature moves toward +x)
-  double success_dist;   // feature within this of its goal position
-  Vec3 low, high;        // base position box
+  bool dial;            // a dial with a peg (else a faucet with a handle)
+  double sign;          // +1 counter-clockwise seen from above (the feature moves toward +x)
+  double success_dist;  // feature within this of its goal position
+  Vec3 low, high;       // base position box
 };
 
+// faucet: handle height, axis-to-knob length, knob radius; dial: peg centre height, axis-to-peg
+// distance, peg radius
 constexpr double kFaucetZ = 0.12, kFaucetLen = 0.15, kFaucetKnob = 0.016;
-constexpr double kDialZ = 0.055, kDialPegR = 0.045, kDialPeg = 0.008;
+constexpr double kDialZ = 0.055, kDialPegR = 0.055, kDialPeg = 0.011;
 
 class Rotary : public Task {
  public:
   explicit Rotary(const RotarySpec& spec) : spec_(spec) {}
 
-  TaskInfo Info() const override {
-    TaskInfo info;
-    if (spec_.dial) info.hand_low[2] = 0.03;  // the fingertips must come down to the peg
-    return info;
-  }
   std::string WorldXml() const override {
     if (spec_.dial)
       return Fmt(R"(    <body name="dial_base" pos="0 0.75 0">
-      <geom name="dial_plate" type="cylinder" pos="0 0 0.0025" size="0.065 0.0025" rgba="0.3 0.3 0.33 1"/>
+      <geom name="dial_plate" type="cylinder" pos="0 0 0.0025" size="0.08 0.0025" rgba="0.3 0.3 0.33 1"/>
       <body name="dial">
         <joint name="dial_hinge" axis="0 0 1" damping="0.05" frictionloss="0.01"/>
-        <geom name="dial_disc" type="cylinder" pos="0 0 0.02" size="0.055 0.015" rgba="0.15 0.3 0.75 1"/>
+        <geom name="dial_disc" type="cylinder" pos="0 0 0.02" size="0.068 0.015" rgba="0.15 0.3 0.75 1"/>
         <geom name="dial_peg" type="cylinder" pos="0 %.3f %.3f" size="%.3f 0.02" rgba="0.95 0.8 0.1 1"/>
         <site name="dial_feature" pos="0 %.3f %.3f" size="0.002" rgba="0 0 0 0"/>
       </body>
@@ -391,7 +397,8 @@ class Rotary : public Task {
       </body>
     </body>
 )",
-               (kFaucetZ - 0.015) / 2, (kFaucetZ - 0.015) / 2, kFaucetZ, -kFaucetLen, -kFaucetLen, kFaucetKnob, -kFaucetLen);
+               (kFaucetZ - 0.015) / 2, (kFaucetZ - 0.015) / 2, kFaucetZ, -kFaucetLen, -kFaucetLen, kFaucetKnob,
+               -kFaucetLen);
   }
   std::string ExtraXml() const override {
     const char* n = spec_.dial ? "dial" : "faucet";
@@ -460,46 +467,42 @@ class RotaryExpert : public Expert {
 
 constexpr RotarySpec kFaucetOpen{false, 1.0, 0.07, {-0.1, 0.8, 0}, {0.1, 0.85, 0}};
 constexpr RotarySpec kFaucetClose{false, -1.0, 0.07, {-0.1, 0.8, 0}, {0.1, 0.85, 0}};
-constexpr RotarySpec kDialTurn{true, 1.0, 0.02, {-0.1, 0.7, 0}, {0.1, 0.8, 0}};
+constexpr RotarySpec kDialTurn{true, 1.0, 0.03, {-0.1, 0.7, 0}, {0.1, 0.8, 0}};
 
-// Factories: captureless lambdas over the specs above.
-template <typename T, typename Spec, const Spec& S>
-std::unique_ptr<Task> MakeTask() {
-  return std::make_unique<T>(S);
-}
-template <typename E, typename Spec, const Spec& S>
-std::unique_ptr<Expert> MakeExpertOf() {
-  return std::make_unique<E>(S);
+// One task table line for a task class, its expert class and the spec both are built from.
+template <typename T, typename E, const auto& kSpec>
+TaskEntry Entry(const char* name, const char* description) {
+  return {name, description, [] { return std::unique_ptr<Task>(new T(kSpec)); },
+          [] { return std::unique_ptr<Expert>(new E(kSpec)); }};
 }
 
 }  // namespace
 
 void AddButtonHandleTasks(std::vector<TaskEntry>* out) {
-  out->push_back({"button-press", "press a button on the front of a box along +y",
-                  MakeTask<Button, ButtonSpec, kButtonPress>, MakeExpertOf<ButtonExpert, ButtonSpec, kButtonPress>});
-  out->push_back({"button-press-wall", "press a front button from behind a wall the hand must climb over",
-                  MakeTask<Button, ButtonSpec, kButtonPressWall>, MakeExpertOf<ButtonExpert, ButtonSpec, kButtonPressWall>});
-  out->push_back({"button-press-topdown", "press a button on top of a box downward",
-                  MakeTask<Button, ButtonSpec, kButtonTopdown>, MakeExpertOf<ButtonExpert, ButtonSpec, kButtonTopdown>});
-  out->push_back({"button-press-topdown-wall", "press a button on top of a box behind a tall wall",
-                  MakeTask<Button, ButtonSpec, kButtonTopdownWall>,
-                  MakeExpertOf<ButtonExpert, ButtonSpec, kButtonTopdownWall>});
-  out->push_back({"handle-press", "press a raised handle pointing at the robot down",
-                  MakeTask<Lever, LeverSpec, kHandlePress>, MakeExpertOf<LeverExpert, LeverSpec, kHandlePress>});
-  out->push_back({"handle-press-side", "press a raised handle pointing sideways down",
-                  MakeTask<Lever, LeverSpec, kHandlePressSide>, MakeExpertOf<LeverExpert, LeverSpec, kHandlePressSide>});
-  out->push_back({"handle-pull", "grasp a lowered handle pointing at the robot and pull it up",
-                  MakeTask<Lever, LeverSpec, kHandlePull>, MakeExpertOf<LeverExpert, LeverSpec, kHandlePull>});
-  out->push_back({"handle-pull-side", "grasp a lowered handle pointing sideways and pull it up",
-                  MakeTask<Lever, LeverSpec, kHandlePullSide>, MakeExpertOf<LeverExpert, LeverSpec, kHandlePullSide>});
-  out->push_back({"lever-pull", "swing a horizontal lever up by 90 degrees",
-                  MakeTask<Lever, LeverSpec, kLeverPull>, MakeExpertOf<LeverExpert, LeverSpec, kLeverPull>});
-  out->push_back({"faucet-open", "turn a faucet handle 90 degrees counter-clockwise",
-                  MakeTask<Rotary, RotarySpec, kFaucetOpen>, MakeExpertOf<RotaryExpert, RotarySpec, kFaucetOpen>});
-  out->push_back({"faucet-close", "turn a faucet handle 90 degrees clockwise",
-                  MakeTask<Rotary, RotarySpec, kFaucetClose>, MakeExpertOf<RotaryExpert, RotarySpec, kFaucetClose>});
-  out->push_back({"dial-turn", "turn a dial 90 degrees by pushing the peg on its rim",
-                  MakeTask<Rotary, RotarySpec, kDialTurn>, MakeExpertOf<RotaryExpert, RotarySpec, kDialTurn>});
+  out->push_back(
+      Entry<Button, ButtonExpert, kButtonPress>("button-press", "press a button on the front of a box along +y"));
+  out->push_back(Entry<Button, ButtonExpert, kButtonPressWall>(
+      "button-press-wall", "press a button on the front of a box, reaching over a wall in front of it"));
+  out->push_back(
+      Entry<Button, ButtonExpert, kButtonTopdown>("button-press-topdown", "press a button on top of a box down"));
+  out->push_back(Entry<Button, ButtonExpert, kButtonTopdownWall>(
+      "button-press-topdown-wall", "press a button on top of a box down, coming over a tall wall in front of it"));
+  out->push_back(
+      Entry<Lever, LeverExpert, kHandlePress>("handle-press", "press a raised handle pointing at the robot down"));
+  out->push_back(
+      Entry<Lever, LeverExpert, kHandlePressSide>("handle-press-side", "press a raised handle pointing sideways down"));
+  out->push_back(Entry<Lever, LeverExpert, kHandlePull>("handle-pull",
+                                                        "grasp a lowered handle pointing at the robot and pull it up"));
+  out->push_back(Entry<Lever, LeverExpert, kHandlePullSide>("handle-pull-side",
+                                                            "grasp a lowered handle pointing sideways and pull it up"));
+  out->push_back(Entry<Lever, LeverExpert, kLeverPull>(
+      "lever-pull", "grasp a horizontal lever's knob and swing the lever up 90 degrees"));
+  out->push_back(Entry<Rotary, RotaryExpert, kFaucetOpen>(
+      "faucet-open", "turn a faucet handle 90 degrees counter-clockwise by pushing its end"));
+  out->push_back(Entry<Rotary, RotaryExpert, kFaucetClose>(
+      "faucet-close", "turn a faucet handle 90 degrees clockwise by pushing its end"));
+  out->push_back(
+      Entry<Rotary, RotaryExpert, kDialTurn>("dial-turn", "turn a dial 90 degrees by pushing the peg on its rim"));
 }
 
 }  // namespace plex::envs::sawyer

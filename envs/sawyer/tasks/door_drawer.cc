@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <utility>
 
 #include "envs/sawyer/tasks.h"
 
@@ -38,13 +39,11 @@ struct Articulation {
   double q_start = 0, q_goal = 0;
   bool x_only = false;  // success on the x distance only (else the 3-D distance)
   double threshold = 0.05;
-  TaskInfo info;
 };
 
 class ArticulatedTask : public Task {
  public:
   explicit ArticulatedTask(Articulation a) : a_(std::move(a)) {}
-  TaskInfo Info() const override { return a_.info; }
   std::string WorldXml() const override { return a_.xml; }
   void Bind(Scene& s) override {
     root_ = s.Body(a_.root);
@@ -91,16 +90,15 @@ constexpr double kOpen = -1.0, kClose = 1.0;
 // lever points outward (-x, past the door's left edge, so the corner camera sees it) when
 // unlocked and hangs straight down when locked; the lock tip site is object 1.
 
-constexpr double kLockLen = 0.07;             // hinge to tip site
-const Vec3 kLockTip{-kLockLen, 0, 0};         // tip site in the lever frame
-const Vec3 kLockAxis{0, -1, 0};               // +angle turns the tip from -x down to -z
+const Vec3 kLockTip{-0.07, 0, 0};  // the tip site in the lever frame (as in the MJCF)
+const Vec3 kLockAxis{0, -1, 0};    // +angle turns the tip from -x down to -z
 
 std::string DoorLockXml() {
   return R"(    <body name="doorlock_door" pos="0 0.82 0">
       <geom name="doorlock_panel" type="box" pos="0 0 0.15" size="0.12 0.02 0.15" rgba="0.55 0.65 0.82 1"/>
       <geom name="doorlock_post" type="box" pos="0.135 0 0.16" size="0.015 0.03 0.16" rgba="0.35 0.3 0.28 1"/>
-      <geom name="doorlock_keeper" type="box" pos="-0.08 -0.025 0.075" size="0.012 0.005 0.012" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
-      <body name="doorlock_lever" pos="-0.08 -0.05 0.16">
+      <geom name="doorlock_keeper" type="box" pos="-0.1 -0.025 0.075" size="0.012 0.005 0.012" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
+      <body name="doorlock_lever" pos="-0.1 -0.05 0.16">
         <joint name="doorlock_lever" type="hinge" axis="0 -1 0" range="0 1.5708" damping="0.05" frictionloss="0.1"/>
         <geom name="doorlock_hub" type="cylinder" fromto="0 0.03 0 0 -0.008 0" size="0.016" rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"/>
         <geom name="doorlock_bar" type="capsule" fromto="-0.025 0 0 -0.085 0 0" size="0.01" density="50" rgba="0.95 0.75 0.1 1"/>
@@ -137,17 +135,22 @@ std::vector<double> DoorLockExpert(const StateView& o, bool unlock) {
   const double theta = AngleAbout(o.quat1, kLockAxis);
   const double u = hinge[0] - o.hand[0], w = hinge[2] - o.hand[2];
   const double phi = std::atan2(w, u), rho = std::sqrt(u * u + w * w);
-  const Vec3 pre = unlock ? LockPolar(hinge, 0.06, theta + 0.6) : LockPolar(hinge, 0.065, theta - 0.6);
+  // approach points >= 0.035 m off the lever line: the pads (0.016 half-width) and the bar
+  // (0.01 radius) stay apart anywhere within 0.02 m of them
+  const Vec3 pre = unlock ? LockPolar(hinge, 0.06, theta + 0.9) : LockPolar(hinge, 0.065, theta - 0.6);
   const Vec3 push = unlock ? Vec3{hinge[0] - 0.04, hinge[1], hinge[2] - 0.095}
                            : Vec3{hinge[0] - 0.03, hinge[1], hinge[2] - 0.06};
   const bool pushing_side = unlock ? (phi > theta + 0.05 && rho > 0.03 && rho < 0.13)
                                    : (phi < theta - 0.05 && rho > 0.03 && rho < 0.11);
   const bool y_in = std::abs(o.hand[1] - hinge[1]) < 0.015;
   if (y_in && pushing_side) return MoveTo(o.hand, push, kP, kClose);
-  const bool xz_at_pre = std::abs(o.hand[0] - pre[0]) < 0.012 && std::abs(o.hand[2] - pre[2]) < 0.012;
+  const bool xz_at_pre = std::hypot(o.hand[0] - pre[0], o.hand[2] - pre[2]) < 0.02;
   if (xz_at_pre) return MoveTo(o.hand, pre, kP, kClose);
   return MoveTo(o.hand, {pre[0], hinge[1] - 0.07, pre[2]}, kP, kClose);
 }
+
+std::vector<double> LockExpert(const StateView& o) { return DoorLockExpert(o, false); }
+std::vector<double> UnlockExpert(const StateView& o) { return DoorLockExpert(o, true); }
 
 // ---------------------------------------------------------------------------------------------
 // door-open / door-close: a door leaf on a vertical hinge in a static frame, with an L-shaped
@@ -157,7 +160,7 @@ std::vector<double> DoorLockExpert(const StateView& o, bool unlock) {
 // it never meets the leaf as the door turns. Opening swings the free edge 90 degrees toward
 // the robot.
 
-const Vec3 kDoorGrip{-0.2, -0.06, 0.215};  // handle site (the post's middle) in the leaf frame
+const Vec3 kDoorGrip{-0.2, -0.06, 0.215};  // handle site (the post's middle) in the leaf frame, as in the MJCF
 const Vec3 kDoorAxis{0, 0, 1};
 constexpr double kDoorSafeZ = 0.3;        // the hand's travel height, above the post
 
@@ -191,7 +194,8 @@ Quat YawQuat(double angle) { return {std::cos(angle / 2), 0, 0, std::sin(angle /
 
 // Works in the leaf frame: the hand belongs just behind the post along the arc's tangent (the
 // closed pads touch the post 0.026 from its axis). Engaged, it aims a bounded step further
-// along the arc; otherwise it comes back to a point behind the post, from above if it is far.
+// along the arc; otherwise it comes back to a point behind the post, from above if it is not
+// already behind it.
 std::vector<double> DoorExpert(const StateView& o) {
   const Vec3 hinge = Sub(o.pos1, Rotate(o.quat1, kDoorGrip));
   const double alpha = AngleAbout(o.quat1, kDoorAxis);
@@ -212,8 +216,9 @@ std::vector<double> DoorExpert(const StateView& o) {
     const double next = alpha + sgn * std::min(0.15, std::abs(alpha_goal - alpha));
     return MoveTo(o.hand, Add(hinge, Rotate(YawQuat(next), behind(0.026))), kP, kClose);
   }
+  // from behind the post the hand can head straight for the approach point without meeting it
   const Vec3 pre = Add(hinge, Rotate(o.quat1, behind(0.045)));
-  if (DistXY(o.hand, pre) < 0.02) return MoveTo(o.hand, pre, kP, kClose);
+  if (along < -0.02 && DistXY(o.hand, pre) < 0.06) return MoveTo(o.hand, pre, kP, kClose);
   if (o.hand[2] < kDoorSafeZ - 0.02) return MoveTo(o.hand, {o.hand[0], o.hand[1], kDoorSafeZ}, kP, kClose);
   return MoveTo(o.hand, {pre[0], pre[1], kDoorSafeZ}, kP, kClose);
 }
@@ -251,16 +256,18 @@ Articulation Drawer(bool close) {
   return a;
 }
 
+// The slot between the bar and the drawer front is 0.05 deep; the pads (0.024 thick) go in at
+// its middle, 0.033 behind the bar's axis, and touch the bar 0.02 behind it when pulling.
 std::vector<double> DrawerOpenExpert(const StateView& o) {
   const Vec3& h = o.pos1;
-  const Vec3 hook{h[0], h[1] + 0.03, h[2] - 0.008};  // between the bar and the drawer front
-  if (DistXY(o.hand, hook) > 0.02) {
-    if (o.hand[2] < h[2] + 0.04) return MoveTo(o.hand, {o.hand[0], o.hand[1], h[2] + 0.08}, kP, kClose);
-    return MoveTo(o.hand, {hook[0], hook[1], h[2] + 0.08}, kP, kClose);
-  }
-  if (o.hand[2] > hook[2] + 0.015) return MoveTo(o.hand, hook, kP, kClose);
-  // the pads touch the bar 0.022 behind its centre, so this pulls the handle onto the goal
-  return MoveTo(o.hand, {o.goal[0], o.goal[1] + 0.022, hook[2]}, kP, kClose);
+  const Vec3 hook{h[0], h[1] + 0.033, h[2] - 0.008};
+  const double dx = o.hand[0] - hook[0], dy = o.hand[1] - hook[1];
+  const bool low = o.hand[2] < hook[2] + 0.02;
+  if (low && std::abs(dx) < 0.03 && dy > -0.02 && dy < 0.015)
+    return MoveTo(o.hand, {o.goal[0], o.goal[1] + 0.02, hook[2]}, kP, kClose);  // handle onto goal
+  if (std::abs(dx) < 0.025 && std::abs(dy) < 0.013) return MoveTo(o.hand, hook, kP, kClose);
+  if (o.hand[2] < h[2] + 0.025) return MoveTo(o.hand, {o.hand[0], o.hand[1], h[2] + 0.05}, kP, kClose);
+  return MoveTo(o.hand, {hook[0], hook[1], h[2] + 0.05}, kP, kClose);
 }
 
 std::vector<double> DrawerCloseExpert(const StateView& o) {
@@ -305,16 +312,19 @@ Articulation Window(bool close) {
 }
 
 // Come in from the front beside the grip (on the side away from the goal), then push it along
-// x; the closed pads touch the grip 0.026 from its centre.
+// x; the closed pads touch the grip 0.026 from its axis. The approach point is 0.045 from the
+// axis, so anywhere within 0.015 of it the pads clear the grip while moving in y.
 std::vector<double> WindowExpert(const StateView& o) {
   const Vec3& h = o.pos1;
   const double dir = o.goal[0] > h[0] ? 1.0 : -1.0;
-  const Vec3 side{h[0] - dir * 0.035, h[1], h[2] + 0.01};
-  const bool xz_in = std::abs(o.hand[0] - side[0]) < 0.015 && std::abs(o.hand[2] - side[2]) < 0.015;
-  const bool y_in = std::abs(o.hand[1] - side[1]) < 0.012;
-  if (xz_in && y_in) return MoveTo(o.hand, {o.goal[0] - dir * 0.026, side[1], side[2]}, kP, kClose);
-  if (xz_in) return MoveTo(o.hand, side, kP, kClose);
-  return MoveTo(o.hand, {side[0], side[1] - 0.06, side[2]}, kP, kClose);
+  const double z = h[2] + 0.01;  // pads over the grip, palm above it
+  const double trailing = dir * (h[0] - o.hand[0]);
+  if (std::abs(o.hand[1] - h[1]) < 0.02 && std::abs(o.hand[2] - z) < 0.025 && trailing > 0.015 && trailing < 0.08)
+    return MoveTo(o.hand, {o.goal[0] - dir * 0.026, h[1], z}, kP, kClose);
+  const Vec3 side{h[0] - dir * 0.045, h[1], z};
+  if (std::hypot(o.hand[0] - side[0], o.hand[2] - side[2]) < 0.015) return MoveTo(o.hand, side, kP, kClose);
+  // otherwise line up in front of the grip, where the pads cannot touch it
+  return MoveTo(o.hand, {side[0], std::min(o.hand[1], h[1] - 0.04), z}, kP, kClose);
 }
 
 }  // namespace
@@ -322,16 +332,10 @@ std::vector<double> WindowExpert(const StateView& o) {
 void AddDoorDrawerTasks(std::vector<TaskEntry>* out) {
   out->push_back({"door-lock", "turn the lock lever on a door face down to locked",
                   [] { return std::unique_ptr<Task>(new ArticulatedTask(DoorLock(false))); },
-                  [] {
-                    return std::unique_ptr<Expert>(
-                        new FunctionExpert([](const StateView& o) { return DoorLockExpert(o, false); }));
-                  }});
+                  [] { return std::unique_ptr<Expert>(new FunctionExpert(LockExpert)); }});
   out->push_back({"door-unlock", "push the hanging lock lever on a door face back up to unlocked",
                   [] { return std::unique_ptr<Task>(new ArticulatedTask(DoorLock(true))); },
-                  [] {
-                    return std::unique_ptr<Expert>(
-                        new FunctionExpert([](const StateView& o) { return DoorLockExpert(o, true); }));
-                  }});
+                  [] { return std::unique_ptr<Expert>(new FunctionExpert(UnlockExpert)); }});
   out->push_back({"door-open", "pull a hinged door open by its handle, 90 degrees toward the robot",
                   [] { return std::unique_ptr<Task>(new ArticulatedTask(Door(false))); },
                   [] { return std::unique_ptr<Expert>(new FunctionExpert(DoorExpert)); }});

@@ -125,28 +125,54 @@ class FreeObjectTask : public Task {
 
 // ---- shared expert -------------------------------------------------------------------------
 
-constexpr double kGraspXy = 0.02, kGraspZ = 0.015;  // hand-to-grasp-point tolerances
-constexpr double kClosed = 0.65;                    // finger opening below this: fingers on the object
+// Grasping starts with the hand within these of the grasp point; a held object may then slip
+// in the fingers (noisy actions loosen the grip now and then) by up to the hold tolerances.
+constexpr double kGraspXy = 0.02, kGraspZ = 0.01;
+constexpr double kHoldXy = 0.03, kHoldZ = 0.03;
+constexpr double kClosed = 0.65;  // finger opening below this: fingers on the object
 
 // How the expert carries the grasped object (object 1) to its target (goal + offset).
 struct CarryPlan {
-  double p = 10;           // gain of delta = p * (target - current)
+  // gain of delta = p * (target - current). Meta-World's 10-25 work without noise; 50 holds
+  // the hand within the grasp tolerances far more often under the data's action noise
+  double p = 50;
   double safe_z = -1;      // object height for moves across the table (< 0: straight line)
   Vec3 offset{0, 0, 0};    // object-1 target relative to the goal
   bool release = false;    // placing tasks: open at the target and withdraw upward
+  // the hand closes this far above (< 0: below) object 1's position; a block is best held with
+  // the pads (tcp - 0.005 .. tcp + 0.045) over its whole height
+  double grasp_dz = -0.01;
 };
 
 // Stateless pick-and-carry expert, Meta-World style: every phase is read off the observation,
-// so it recovers from a dropped object or a noisy step.
-std::vector<double> Carry(const StateView& o, const CarryPlan& plan) {
+// so it recovers from a dropped object or a noisy step. Besides the current frame it reads the
+// previous frame's finger opening: a lift starts only once the fingers have stopped closing
+// (lifting a lid by a half-closed grip tilts it out of the fingers).
+class CarryExpert : public Expert {
+ public:
+  explicit CarryExpert(const CarryPlan& plan) : plan_(plan) {}
+  std::vector<double> Act(const Observation& obs) override;
+
+ private:
+  CarryPlan plan_;
+};
+
+std::vector<double> CarryExpert::Act(const Observation& obs) {
+  const CarryPlan& plan = plan_;
+  const StateView o(obs.state);
+  const double prev_opening = obs.state[21];  // the previous frame starts at 18
+  const Vec3& hand = o.hand;
   const Vec3 target = Add(o.goal, plan.offset);
-  const double hand_dxy = DistXY(o.hand, o.pos1), hand_dz = o.hand[2] - o.pos1[2];
-  const bool at_grasp = hand_dxy < kGraspXy && std::abs(hand_dz) < kGraspZ;
+  const Vec3 grasp = Add(o.pos1, {0, 0, plan.grasp_dz});
+  const double hand_dxy = DistXY(o.hand, o.pos1), hand_dz = std::abs(o.hand[2] - o.pos1[2]);
+  const bool at_grasp = hand_dxy < kGraspXy && std::abs(o.hand[2] - grasp[2]) < kGraspZ;
+  const bool settled = prev_opening - o.opening < 0.02;
+  const bool holding = o.opening < kClosed && hand_dxy < kHoldXy && hand_dz < kHoldZ;
   if (plan.release && DistXY(o.pos1, target) < 0.02 && std::abs(o.pos1[2] - target[2]) < 0.015) {
-    if (o.opening < 0.9 && at_grasp) return MoveTo(o.hand, o.hand, plan.p, -1.0);  // let go in place
-    return MoveTo(o.hand, {o.hand[0], o.hand[1], target[2] + 0.15}, plan.p, -1.0);    // withdraw
+    if (o.opening < 0.9 && holding) return MoveTo(hand, hand, plan.p, -1.0);  // let go in place
+    return MoveTo(hand, {hand[0], hand[1], target[2] + 0.15}, plan.p, -1.0);  // withdraw
   }
-  if (at_grasp && o.opening < kClosed) {
+  if (holding && settled) {
     // drive the object (not the hand) so a grasp offset does not matter; across the table the
     // object first rises to safe_z and travels at that height, then descends onto the target
     Vec3 via = target;
@@ -156,9 +182,15 @@ std::vector<double> Carry(const StateView& o, const CarryPlan& plan) {
     }
     return MoveTo(o.pos1, via, plan.p, 1.0);
   }
-  if (at_grasp) return MoveTo(o.hand, o.hand, plan.p, 1.0);                                   // close
-  if (hand_dxy > kGraspXy) return MoveTo(o.hand, Add(o.pos1, {0, 0, 0.1}), plan.p, -1.0);  // above
-  return MoveTo(o.hand, o.pos1, plan.p, -1.0);                                              // descend
+  // close while following the grasp point, which keeps the fingers centred under noise
+  if (at_grasp || holding) return MoveTo(hand, grasp, plan.p, 1.0);
+  if (hand_dxy > kGraspXy) return MoveTo(hand, Add(o.pos1, {0, 0, 0.1}), plan.p, -1.0);  // above
+  return MoveTo(hand, grasp, plan.p, -1.0);                                              // descend
+}
+
+template <const CarryPlan& kPlan>
+std::unique_ptr<Expert> MakeCarryExpert() {
+  return std::unique_ptr<Expert>(new CarryExpert(kPlan));
 }
 
 // ---- pick-place ----------------------------------------------------------------------------
@@ -177,7 +209,7 @@ class PickPlace : public FreeObjectTask {
   bool Success(const Scene& s) const override { return GoalDist(s) < 0.07; }
 };
 
-std::vector<double> PickPlaceExpert(const StateView& o) { return Carry(o, {10.0}); }
+constexpr CarryPlan kPickPlacePlan{50.0};
 
 // ---- pick-place-wall -----------------------------------------------------------------------
 
@@ -203,9 +235,7 @@ class PickPlaceWall : public FreeObjectTask {
 };
 
 // the block's bottom clears the wall top by 5 cm
-std::vector<double> PickPlaceWallExpert(const StateView& o) {
-  return Carry(o, {10.0, kWallTop + kBlockHalf + 0.05});
-}
+constexpr CarryPlan kPickPlaceWallPlan{50.0, kWallTop + kBlockHalf + 0.05};
 
 // ---- bin-picking ---------------------------------------------------------------------------
 
@@ -242,9 +272,7 @@ class BinPicking : public FreeObjectTask {
   bool Success(const Scene& s) const override { return GoalDist(s) < 0.05; }
 };
 
-std::vector<double> BinPickingExpert(const StateView& o) {
-  return Carry(o, {25.0, kBinWall + kBlockHalf + 0.04, {0, 0, 0}, true});
-}
+constexpr CarryPlan kBinPickingPlan{50.0, kBinWall + kBlockHalf + 0.04, {0, 0, 0}, true};
 
 // ---- hand-insert ---------------------------------------------------------------------------
 
@@ -281,9 +309,7 @@ class HandInsert : public FreeObjectTask {
   PitTable table_{"handins"};
 };
 
-std::vector<double> HandInsertExpert(const StateView& o) {
-  return Carry(o, {10.0, kBlockHalf + 0.04, {0, 0, 0}, true});
-}
+constexpr CarryPlan kHandInsertPlan{50.0, kBlockHalf + 0.04, {0, 0, 0}, true};
 
 // ---- pick-out-of-hole ----------------------------------------------------------------------
 
@@ -317,25 +343,29 @@ class PickOutOfHole : public FreeObjectTask {
   PitTable table_{"pickhole"};
 };
 
-std::vector<double> PickOutOfHoleExpert(const StateView& o) { return Carry(o, {10.0, kBlockHalf + 0.04}); }
+constexpr CarryPlan kPickOutOfHolePlan{50.0, kBlockHalf + 0.04};
 
 // ---- shelf-place ---------------------------------------------------------------------------
 
-// shelf-place: put a block on a shelf board at the back. The shelf (board between two posts,
-// a low lip at the back; no back panel, which would hide the board from the corner camera)
+// shelf-place: put a block on a shelf board at the back. The shelf (a board on four thin legs
+// with a low lip at the back; side and back panels would hide the table from the corner camera)
 // moves with the goal, the block's centre resting on the board.
-constexpr double kShelfTop = 0.28;
+constexpr double kShelfTop = 0.28, kShelfHalfX = 0.15, kShelfHalfY = 0.07;
 
 class ShelfPlace : public FreeObjectTask {
  public:
   std::string WorldXml() const override {
     const char* wood = "0.45 0.3 0.2 1";
+    const double bx = kShelfHalfX, by = kShelfHalfY, leg = 0.012, top = kShelfTop;
     std::string xml = BlockXml("shelf_obj", {0, 0.55, 0.02}, "0.9 0.8 0.1 1");
     xml += "    <body name=\"shelf_frame\" pos=\"0 0.85 0\">\n";
-    xml += BoxGeom("", {-0.15, -0.08, kShelfTop - 0.02}, {0.15, 0.08, kShelfTop}, wood);
-    xml += BoxGeom("", {-0.17, -0.08, 0}, {-0.15, 0.08, 0.5}, wood);
-    xml += BoxGeom("", {0.15, -0.08, 0}, {0.17, 0.08, 0.5}, wood);
-    xml += BoxGeom("", {-0.15, 0.07, kShelfTop}, {0.15, 0.08, kShelfTop + 0.03}, wood);
+    xml += BoxGeom("", {-bx, -by, top - 0.02}, {bx, by, top}, wood);
+    xml += BoxGeom("", {-bx, by - 0.01, top}, {bx, by, top + 0.03}, wood);
+    for (double sx : {-1.0, 1.0})
+      for (double sy : {-1.0, 1.0}) {
+        const double x = sx * (bx - leg), y = sy * (by - leg);
+        xml += BoxGeom("", {x - leg, y - leg, 0}, {x + leg, y + leg, top - 0.02}, wood);
+      }
     return xml + "    </body>\n";
   }
   void Bind(Scene& s) override {
@@ -357,9 +387,7 @@ class ShelfPlace : public FreeObjectTask {
   int frame_ = -1;
 };
 
-std::vector<double> ShelfPlaceExpert(const StateView& o) {
-  return Carry(o, {10.0, kShelfTop + kBlockHalf + 0.04, {0, 0, 0}, true});
-}
+constexpr CarryPlan kShelfPlacePlan{50.0, kShelfTop + kBlockHalf + 0.04, {0, 0, 0}, true};
 
 // ---- box-close -----------------------------------------------------------------------------
 
@@ -367,7 +395,7 @@ std::vector<double> ShelfPlaceExpert(const StateView& o) {
 // grasp point) with the lid's orientation; the goal is the centre of the box's rim.
 constexpr double kBoxHalf = 0.06, kBoxHeight = 0.08;
 constexpr double kLidHalf = 0.065, kLidThick = 0.008;  // half sizes
-constexpr double kHandleHalf[3] = {0.015, 0.03, 0.015};
+constexpr double kHandleHalf[3] = {0.015, 0.03, 0.02};
 constexpr double kHandleAbove = kLidThick + kHandleHalf[2];  // handle centre above the plate centre
 
 class BoxClose : public Task {
@@ -421,36 +449,30 @@ class BoxClose : public Task {
 };
 
 // the handle's target is where it sits with the lid on the rim; the plate clears the rim by 4 cm
-std::vector<double> BoxCloseExpert(const StateView& o) {
-  return Carry(o, {25.0, kBoxHeight + kLidThick * 2 + kHandleHalf[2] + 0.04, {0, 0, kLidThick + kHandleAbove}, true});
-}
+constexpr CarryPlan kBoxClosePlan{50.0, kBoxHeight + kLidThick * 2 + kHandleHalf[2] + 0.04,
+                                  {0, 0, kLidThick + kHandleAbove}, true, 0.0};
 
 template <class T>
 std::unique_ptr<Task> Make() {
   return std::unique_ptr<Task>(new T);
 }
-template <std::vector<double> (*F)(const StateView&)>
-std::unique_ptr<Expert> MakeFnExpert() {
-  return std::unique_ptr<Expert>(new FunctionExpert(F));
-}
-
 }  // namespace
 
 void AddPickPlaceTasks(std::vector<TaskEntry>* out) {
   out->push_back({"bin-picking", "grasp a cube in the left bin and drop it into the right bin", Make<BinPicking>,
-                  MakeFnExpert<BinPickingExpert>});
+                  MakeCarryExpert<kBinPickingPlan>});
   out->push_back({"hand-insert", "carry a block into a square hole in the table", Make<HandInsert>,
-                  MakeFnExpert<HandInsertExpert>});
+                  MakeCarryExpert<kHandInsertPlan>});
   out->push_back({"box-close", "lift a lid by its handle and put it on an open box", Make<BoxClose>,
-                  MakeFnExpert<BoxCloseExpert>});
+                  MakeCarryExpert<kBoxClosePlan>});
   out->push_back({"pick-place", "grasp a block and carry it to a goal point in the air", Make<PickPlace>,
-                  MakeFnExpert<PickPlaceExpert>});
+                  MakeCarryExpert<kPickPlacePlan>});
   out->push_back({"pick-place-wall", "lift a block over a wall to a goal point behind it", Make<PickPlaceWall>,
-                  MakeFnExpert<PickPlaceWallExpert>});
+                  MakeCarryExpert<kPickPlaceWallPlan>});
   out->push_back({"pick-out-of-hole", "lift a block out of a hole in the table to a goal point in the air",
-                  Make<PickOutOfHole>, MakeFnExpert<PickOutOfHoleExpert>});
+                  Make<PickOutOfHole>, MakeCarryExpert<kPickOutOfHolePlan>});
   out->push_back({"shelf-place", "put a block on a shelf board at the back of the table", Make<ShelfPlace>,
-                  MakeFnExpert<ShelfPlaceExpert>});
+                  MakeCarryExpert<kShelfPlacePlan>});
 }
 
 }  // namespace plex::envs::sawyer

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "envs/sawyer/tasks.h"
 
@@ -35,11 +37,11 @@ struct Box {
 
 // Heights of the hand's tcp (the point between the fingertips) for work on the table top.
 constexpr double kHandLowZ = 0.007;  // the pads' bottom (tcp - 0.005) stays just above the table
-constexpr double kGraspZ = 0.01;  // pads around a 4 cm object low down (a high grip tips it), palm clear above
+constexpr double kGraspZ = 0.01;     // pads low on a 4 cm object (a high grip tips it), palm above it
 // carrying lifts the object 1 cm: pinched between two pads it would pivot about the pinch axis
 // if its bottom dragged on the table
 constexpr double kCarryZ = kGraspZ + 0.01;
-constexpr double kAboveZ = 0.1;     // approach height, clear of every object in the family
+constexpr double kAboveZ = 0.1;      // approach height, clear of every object in the family
 
 // Objects of the family (metres).
 constexpr double kPuckRadius = 0.02, kPuckHalfHeight = 0.02;
@@ -65,11 +67,14 @@ void HideBaseTable(Scene& s) {
   m->geom_contype[table] = m->geom_conaffinity[table] = 0;
 }
 
-std::string TableBox(const std::string& name, double x0, double x1, double y0, double y1) {
+// A piece of table top (z -0.06..0) over [x0, x1] x [y0, y1]; `extra` adds attributes, e.g. to
+// make it drawn only or colliding only.
+std::string TableBox(const std::string& name, double x0, double x1, double y0, double y1,
+                     const char* extra = "") {
   return Format(
       "      <geom name=\"%s\" type=\"box\" pos=\"%.4f %.4f -0.03\" size=\"%.4f %.4f 0.03\" "
-      "rgba=\"0.72 0.6 0.45 1\"/>\n",
-      name.c_str(), (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2);
+      "rgba=\"0.72 0.6 0.45 1\" %s/>\n",
+      name.c_str(), (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2, extra);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -278,8 +283,10 @@ class Soccer : public Task {
         "    <body name=\"soccer_net\" pos=\"0 0.85 0\">\n",
         kBallRadius, kBallRadius);
     const double side_x = kNetHalfWidth + 0.005;
-    xml += Format("      <geom type=\"box\" pos=\"0 0.055 0.04\" size=\"%.3f 0.005 0.04\" rgba=\"0.95 0.95 0.95 1\"/>\n",
-                  side_x + 0.005);
+    // a tall back wall stops the ball; low sides let the palm pass over them
+    xml += Format(
+        "      <geom type=\"box\" pos=\"0 0.055 0.04\" size=\"%.3f 0.005 0.04\" rgba=\"0.95 0.95 0.95 1\"/>\n",
+        side_x + 0.005);
     for (double sx : {-side_x, side_x})
       xml += Format("      <geom type=\"box\" pos=\"%.3f 0.005 0.0225\" size=\"0.005 0.05 0.0225\" "
                     "rgba=\"0.95 0.95 0.95 1\"/>\n",
@@ -381,7 +388,7 @@ class Sweep : public CubeTask {
   }
   void Bind(Scene& s) override {
     CubeTask::Bind(s);
-    // the (visual) table leg must not stick out past the new edge
+    // the suite's table leg (drawn only) must not stick out past the new edge
     mjModel* m = s.model();
     const int leg = s.Geom("table_leg");
     const double x0 = m->geom_pos[3 * leg] - m->geom_size[3 * leg], x1 = kSweepEdgeX - 0.05;
@@ -402,16 +409,25 @@ class SweepInto : public CubeTask {
  public:
   SweepInto() : CubeTask("sweepinto_cube") {}
   std::string WorldXml() const override {
-    // the table top as four boxes around the hole plus the hole's floor, in one body placed at
-    // the hole; the boxes reach past the suite's table so a shifted hole leaves no gap. The
-    // front box spans the whole width: a cube resting across a seam between boxes gets kicked
-    // by the neighbour's edge.
+    // The table top around the hole, in one body placed at the hole; the boxes reach past the
+    // suite's table so a shifted hole leaves no gap. Drawn and colliding pieces differ: the
+    // light is per vertex, so drawn boxes whose corners do not line up shade as visible bands
+    // (hence a 3 x 3 grid less the hole); a box resting across a seam between colliding boxes
+    // gets kicked by the neighbour's edge (hence full-width front and back boxes, seams only
+    // next to the hole).
     constexpr double h = kHoleHalf;
+    constexpr char kDrawOnly[] = "contype=\"0\" conaffinity=\"0\"";
+    constexpr char kCollideOnly[] = "group=\"3\"";
+    const double xs[] = {-0.76, -h, h, 0.76}, ys[] = {-0.66, -h, h, 0.31};
     std::string xml = "    <body name=\"sweepinto_table\" pos=\"0 0.84 0\">\n";
-    xml += TableBox("sweepinto_front", -0.76, 0.76, -0.66, -h);
-    xml += TableBox("sweepinto_left", -0.76, -h, -h, h);
-    xml += TableBox("sweepinto_right", h, 0.76, -h, h);
-    xml += TableBox("sweepinto_back", -0.76, 0.76, h, 0.31);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (i != 1 || j != 1)
+          xml += TableBox(Format("sweepinto_top%d%d", i, j), xs[i], xs[i + 1], ys[j], ys[j + 1], kDrawOnly);
+    xml += TableBox("sweepinto_front", xs[0], xs[3], ys[0], ys[1], kCollideOnly);
+    xml += TableBox("sweepinto_left", xs[0], xs[1], ys[1], ys[2], kCollideOnly);
+    xml += TableBox("sweepinto_right", xs[2], xs[3], ys[1], ys[2], kCollideOnly);
+    xml += TableBox("sweepinto_back", xs[0], xs[3], ys[2], ys[3], kCollideOnly);
     xml += Format("      <geom name=\"sweepinto_floor\" type=\"box\" pos=\"0 0 %.3f\" size=\"%.3f %.3f 0.01\" "
                   "rgba=\"0.25 0.2 0.15 1\"/>\n",
                   kHoleFloorZ - 0.01, h + 0.005, h + 0.005);

@@ -114,7 +114,8 @@ class PlateSlide : public Task {
 // comes in low from that far out on the goal side (the mouth) instead of from above.
 std::vector<double> PlateExpert(const StateView& o, double approach) {
   constexpr double kHover = 0.05;     // pads clear the plate top
-  constexpr double kDragSpeed = 0.4;  // faster and the pads slip on the plate
+  constexpr double kP = 50.0;  // a high gain keeps the pads on the plate under action noise
+  constexpr double kDragSpeed = 0.7;  // faster and the pads slip on the plate
   constexpr double kPadBelowTcp = 0.005;
   const Vec3& plate = o.pos1;
   // the pads (5 mm below the tcp) touch the plate top
@@ -124,14 +125,14 @@ std::vector<double> PlateExpert(const StateView& o, double approach) {
     // get above the plate, through the mouth if it is covered
     Vec3 target = o.hand[2] > kHover + 0.015 ? Add(plate, Scale(DirXY(plate, o.goal), approach)) : plate;
     target[2] = kHover;
-    return MoveTo(o.hand, target, 10.0, 1.0);
+    return MoveTo(o.hand, target, kP, 1.0);
   }
   // press down, then drag while pressing. The tcp aims 3 mm below where the pads touch the
   // plate top: the depth sets the pressing force (the expert integrates the mocap down until
   // the hand gets there), enough for the pads' friction to beat the table's
   const double press_z = plate[2] + kPlateHalfHeight + kPadBelowTcp - kPressDepth;
-  if (!on_plate) return MoveTo(o.hand, {plate[0], plate[1], press_z}, 10.0, 1.0);
-  std::vector<double> a = MoveTo(o.hand, {o.goal[0], o.goal[1], press_z}, 10.0, 1.0);
+  if (!on_plate) return MoveTo(o.hand, {plate[0], plate[1], press_z}, kP, 1.0);
+  std::vector<double> a = MoveTo(o.hand, {o.goal[0], o.goal[1], press_z}, kP, 1.0);
   for (int i = 0; i < 2; ++i) a[i] = std::clamp(a[i], -kDragSpeed, kDragSpeed);
   return a;
 }
@@ -235,27 +236,30 @@ class CoffeeMug : public Task {
 };
 
 // Grasp and carry. The tcp goes 3 mm below the mug centre: the pads hold it around its middle
-// and the palm still clears its top.
-// `from_front`: the mug is under the machine head, so the hand comes in low from the front.
+// and the palm still clears its top. `from_front`: the mug is under the machine head, so the
+// hand comes in low from the front.
 std::vector<double> MugExpert(const StateView& o, bool from_front) {
+  constexpr double kP = 50.0;          // a high gain keeps the grasp centred under action noise
   constexpr double kCarrySpeed = 0.5;  // faster and the mug slips and tilts in the grasp
   const Vec3 grasp = Add(o.pos1, {0, 0, -0.003});
   const Vec3 rel = Sub(o.hand, grasp);
   const double dxy = DistXY(o.hand, grasp);
-  const bool at_mug = dxy < 0.02 && std::abs(rel[2]) < 0.015;
-  if (at_mug && o.opening < 0.72) {
-    // closed on the mug: carry it 2 cm above the table to the goal
-    std::vector<double> a = MoveTo(o.hand, Add(o.goal, {0, 0, 0.02}), 10.0, 1.0);
+  // The fingers stopped on the mug (fully closed reads 0, around the mug about 0.5): carry it
+  // 2 cm above the table. The fingers are force-driven, so a held mug drifts along x between
+  // them.
+  const bool held = o.opening > 0.25 && o.opening < 0.72 && std::abs(rel[0]) < 0.04 && std::abs(rel[1]) < 0.02 &&
+                    std::abs(rel[2]) < 0.025;
+  if (held) {
+    std::vector<double> a = MoveTo(o.hand, Add(o.goal, {0, 0, 0.02}), kP, 1.0);
     for (int i = 0; i < 2; ++i) a[i] = std::clamp(a[i], -kCarrySpeed, kCarrySpeed);
     return a;
   }
-  if (at_mug) return MoveTo(o.hand, grasp, 10.0, 1.0);  // close
-  if (dxy > 0.02) {
-    if (from_front && o.hand[2] > grasp[2] + 0.02) return MoveTo(o.hand, Add(grasp, {0, -0.12, 0}), 10.0, -1.0);
-    if (from_front) return MoveTo(o.hand, grasp, 10.0, -1.0);  // slide in, fingers around the mug
-    return MoveTo(o.hand, Add(grasp, {0, 0, 0.1}), 10.0, -1.0);
-  }
-  return MoveTo(o.hand, grasp, 10.0, -1.0);  // above it: descend
+  if (dxy < 0.02 && std::abs(rel[2]) < 0.012) return MoveTo(o.hand, grasp, kP, 1.0);  // close
+  if (dxy < 0.02) return MoveTo(o.hand, grasp, kP, -1.0);                             // descend
+  if (!from_front) return MoveTo(o.hand, Add(grasp, {0, 0, 0.1}), kP, -1.0);          // get above it
+  // from the front: get low in front of it, then slide in with the fingers around it
+  if (o.hand[2] > grasp[2] + 0.02) return MoveTo(o.hand, Add(grasp, {0, -0.12, 0}), kP, -1.0);
+  return MoveTo(o.hand, grasp, kP, -1.0);
 }
 
 const MugLayout kCoffeePushLayout{{-0.1, 0.55, 0}, {0.1, 0.65, 0}, {-0.05, 0.75, 0}, {0.05, 0.8, 0}, false};
@@ -293,11 +297,12 @@ class CoffeeButton : public Task {
   Vec3 goal_{0, 0.7, kButtonRest[2]};
 };
 
-// Line the palm up with the button in front of it, then push through.
+// Line the palm up with the button in front of it, then push through. The palm is much wider
+// than the button, so x needs less care than z.
 std::vector<double> CoffeeButtonExpert(const StateView& o) {
   const Vec3 aim = {o.pos1[0], o.pos1[1], o.pos1[2] - kPalmAboveTcp};
-  const bool lined_up = std::abs(o.hand[0] - aim[0]) < 0.01 && std::abs(o.hand[2] - aim[2]) < 0.01;
-  if (!lined_up) return MoveTo(o.hand, Add(aim, {0, -0.1, 0}), 25.0, -1.0);
+  const bool lined_up = std::abs(o.hand[0] - aim[0]) < 0.03 && std::abs(o.hand[2] - aim[2]) < 0.015;
+  if (!lined_up) return MoveTo(o.hand, Add(aim, {0, -0.07, 0}), 25.0, -1.0);
   return MoveTo(o.hand, Add(aim, {0, 0.05, 0}), 25.0, -1.0);
 }
 

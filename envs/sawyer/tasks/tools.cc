@@ -1,7 +1,9 @@
 // Tool-use tasks: basketball, assembly, disassemble, peg-insert-side, peg-unplug-side, hammer,
 // stick-push, stick-pull. Every one starts with a grasp. Our fingers close along world x, so
-// each grasped part (ball, nut handle, peg, hammer handle, stick) is 0.02-0.05 m wide in x and
+// each grasped part (ball, nut handle, peg, hammer handle, stick) is 0.03-0.05 m wide in x and
 // long parts lie along y; the "sideways" motions (insertion, hammering, pushing) run along y.
+// Grasped parts get torsional friction 0.05 (condim 4 with the pads): with less they pivot round
+// the pads' normal (world x) under their own weight.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -43,7 +45,7 @@ bool Grasp(const StateView& o, const Vec3& grip, double width, std::vector<doubl
   else if (dxy > 0.02)
     *act = MoveTo(o.hand, {grip[0], grip[1], grip[2] + 0.1}, kP, -1.0);
   else
-    *act = MoveTo(o.hand, grip, 10.0, -1.0);  // descend slower: the weld lags, fast descents overshoot
+    *act = MoveTo(o.hand, grip, kP, -1.0);
   return true;
 }
 
@@ -73,10 +75,12 @@ constexpr double kHoopZ = 0.25;
 class Basketball : public ToolTask {
  public:
   std::string WorldXml() const override {
-    // a square rim (inner half-width 0.06, so the closed fingers fit through) on a post behind it
+    // a square rim (inner half-width 0.06, so the closed fingers fit through) on a post behind it;
+    // the ball's contact is stiffer than the default, in which the pads sink deep into a ball this
+    // light
     return R"(    <body name="basketball_ball" pos="0 0.6 0.025">
       <freejoint name="basketball_ball"/>
-      <geom type="sphere" size="0.025" rgba="0.95 0.45 0.1 1" density="1000" friction="1.5 0.01 0.001" condim="6" solref="0.01 1" solimp="0.95 0.99 0.001"/>
+      <geom type="sphere" size="0.025" rgba="0.95 0.45 0.1 1" density="1000" friction="1.5 0.05 0.001" condim="6" solref="0.01 1" solimp="0.95 0.99 0.001"/>
     </body>
     <body name="basketball_hoop" pos="0 0.875 0">
       <geom type="box" pos="0 0.084 0.128" size="0.012 0.012 0.128" rgba="0.3 0.3 0.33 1"/>
@@ -125,14 +129,14 @@ std::vector<double> BasketballExpert(const StateView& o) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// assembly / disassemble: a square nut (four walls round a 0.044 m hole, a handle sticking out
+// assembly / disassemble: a square nut (four walls round a 0.05 m hole, a handle sticking out
 // towards the robot) and a peg (radius 0.012, 0.08 tall) fixed on the table. Assembly: carry the
 // nut over the peg and lower it round it (success: nut centre within 0.02 xy of the peg and below
 // 0.05). Disassemble: the nut starts on the peg; lift it off (success: nut centre above 0.14,
 // its bottom 0.045 over the peg top).
 constexpr double kPegTop = 0.08;
 constexpr double kNutHalfZ = 0.015;
-const Vec3 kNutGrip{0, -0.075, 0};  // handle grip point in the nut frame
+const Vec3 kNutGrip{0, -0.078, 0};  // handle grip point in the nut frame
 
 class NutTask : public ToolTask {
  public:
@@ -143,11 +147,11 @@ class NutTask : public ToolTask {
     </body>
     <body name="assembly_nut" pos="0 0.6 0.015">
       <freejoint name="assembly_nut"/>
-      <geom type="box" pos="0 0.032 0" size="0.042 0.01 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
-      <geom type="box" pos="0 -0.032 0" size="0.042 0.01 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
-      <geom type="box" pos="0.032 0 0" size="0.01 0.022 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
-      <geom type="box" pos="-0.032 0 0" size="0.01 0.022 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
-      <geom type="box" pos="0 -0.072 0" size="0.012 0.03 0.012" rgba="0.85 0.8 0.2 1" density="300" friction="1.5 0.01 0.001" condim="4"/>
+      <geom type="box" pos="0 0.035 0" size="0.045 0.01 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
+      <geom type="box" pos="0 -0.035 0" size="0.045 0.01 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
+      <geom type="box" pos="0.035 0 0" size="0.01 0.025 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
+      <geom type="box" pos="-0.035 0 0" size="0.01 0.025 0.015" rgba="0.2 0.35 0.85 1" density="300"/>
+      <geom type="box" pos="0 -0.075 0" size="0.015 0.03 0.015" rgba="0.85 0.8 0.2 1" density="300" friction="1.5 0.05 0.001" condim="4"/>
     </body>
 )";
   }
@@ -192,11 +196,12 @@ class NutTask : public ToolTask {
 std::vector<double> AssemblyExpert(const StateView& o) {
   std::vector<double> a;
   const Vec3& nut = o.pos1;
-  if (Grasp(o, PointOn(nut, o.quat1, kNutGrip), 0.024, &a)) return a;
+  if (Grasp(o, PointOn(nut, o.quat1, kNutGrip), 0.03, &a)) return a;
   const double lift = kPegTop + kNutHalfZ + 0.04;  // nut bottom 0.04 over the peg top
   const double dxy = DistXY(nut, o.goal);
-  // lower once centred (the 0.01 clearance keeps it centred once round the peg)
-  if (dxy < 0.008 || (nut[2] < kPegTop + 0.02 && dxy < 0.012)) return Carry(o, nut, {o.goal[0], o.goal[1], 0.02});
+  // lower once centred (0.013 clearance; once round the peg it stays centred)
+  if (dxy < 0.01 || (nut[2] < kPegTop + 0.02 && dxy < 0.015))
+    return Carry(o, nut, {o.goal[0], o.goal[1], 0.02});
   if (nut[2] > lift - 0.015) return Carry(o, nut, {o.goal[0], o.goal[1], lift});
   return Carry(o, nut, {nut[0], nut[1], lift});  // straight up first
 }
@@ -204,7 +209,7 @@ std::vector<double> AssemblyExpert(const StateView& o) {
 std::vector<double> DisassembleExpert(const StateView& o) {
   std::vector<double> a;
   const Vec3& nut = o.pos1;
-  if (Grasp(o, PointOn(nut, o.quat1, kNutGrip), 0.024, &a)) return a;
+  if (Grasp(o, PointOn(nut, o.quat1, kNutGrip), 0.03, &a)) return a;
   return Carry(o, nut, Add(o.goal, {0, 0, 0.01}));  // straight up the peg
 }
 
@@ -233,7 +238,7 @@ class PegSideTask : public ToolTask {
     </body>
     <body name="pegside_peg" pos="0 0.55 0.015">
       <freejoint name="pegside_peg"/>
-      <geom type="box" size="0.015 0.08 0.015" rgba="0.2 0.75 0.3 1" density="400" friction="1.5 0.01 0.001" condim="4"/>
+      <geom type="box" size="0.015 0.08 0.015" rgba="0.2 0.75 0.3 1" density="400" friction="1.5 0.05 0.001" condim="4"/>
     </body>
 )";
   }
@@ -301,7 +306,7 @@ std::vector<double> PegUnplugExpert(const StateView& o) {
 constexpr double kNailZ = 0.08;
 constexpr double kNailTravel = 0.06;
 const Vec3 kHammerGrip{0, 0.02, 0};
-const Vec3 kHammerFace{0, 0.136, 0.008};  // centre of the head's striking face
+const Vec3 kHammerFace{0, 0.136, 0.005};  // centre of the head's striking face
 
 class Hammer : public ToolTask {
  public:
@@ -315,10 +320,10 @@ class Hammer : public ToolTask {
         <geom name="hammer_nailhead" type="cylinder" fromto="0 -0.066 0 0 -0.06 0" size="0.02" rgba="0.85 0.15 0.15 1"/>
       </body>
     </body>
-    <body name="hammer" pos="0 0.5 0.012">
+    <body name="hammer" pos="0 0.5 0.015">
       <freejoint name="hammer"/>
-      <geom type="box" size="0.012 0.1 0.012" rgba="0.55 0.35 0.15 1" density="300" friction="1.5 0.01 0.001" condim="4"/>
-      <geom type="box" pos="0 0.118 0.008" size="0.04 0.018 0.02" rgba="0.2 0.2 0.25 1" density="400"/>
+      <geom type="box" size="0.015 0.1 0.015" rgba="0.55 0.35 0.15 1" density="200" friction="1.5 0.05 0.001" condim="4"/>
+      <geom type="box" pos="0 0.118 0.005" size="0.04 0.018 0.02" rgba="0.2 0.2 0.25 1" density="400"/>
     </body>
 )";
   }
@@ -331,7 +336,7 @@ class Hammer : public ToolTask {
     nail_head_ = s.Geom("hammer_nailhead");
   }
   void Reset(Scene& s, Rng& rng) override {
-    const Vec3 hammer{rng.Uniform(-0.1, 0.1), rng.Uniform(0.45, 0.55), 0.012};
+    const Vec3 hammer{rng.Uniform(-0.1, 0.1), rng.Uniform(0.45, 0.55), 0.015};
     const Vec3 block{rng.Uniform(-0.1, 0.1), rng.Uniform(0.8, 0.85), 0.0};
     s.SetFreePose(hammer_, hammer);
     s.SetBodyPos(block_, block);
@@ -354,17 +359,18 @@ class Hammer : public ToolTask {
 
 std::vector<double> HammerExpert(const StateView& o) {
   std::vector<double> a;
-  if (Grasp(o, PointOn(o.pos1, o.quat1, kHammerGrip), 0.024, &a)) return a;
+  if (Grasp(o, PointOn(o.pos1, o.quat1, kHammerGrip), 0.03, &a)) return a;
   const Vec3 face = PointOn(o.pos1, o.quat1, kHammerFace);
   const Vec3& nail = o.pos2;
   const bool aligned = std::abs(face[0] - nail[0]) < 0.015 && std::abs(face[2] - nail[2]) < 0.012;
-  // gentler than kP: the heavy head swings in the grip when the hand jerks
-  if (aligned && face[1] > nail[1] - 0.06) return Carry(o, face, Add(o.goal, {0, 0.02, 0}), 10.0);  // drive it in
-  return Carry(o, face, Add(nail, {0, -0.05, 0}), 10.0);  // head in front of the nail
+  // gentler than kP: the head swings in the grip when the hand jerks
+  if (aligned && face[1] > nail[1] - 0.06)
+    return Carry(o, face, Add(o.goal, {0, 0.02, 0}), 10.0);  // drive it in
+  return Carry(o, face, Add(nail, {0, -0.05, 0}), 10.0);     // head in front of the nail
 }
 
 // ---------------------------------------------------------------------------------------------
-// stick-push / stick-pull: a stick (0.02 x 0.22, lying along y) and a thermos (cylinder r 0.04,
+// stick-push / stick-pull: a stick (0.03 x 0.22, lying along y) and a thermos (cylinder r 0.04,
 // 0.1 tall) that slides on the table with friction 0.5 (an explicit contact pair: MuJoCo takes
 // the larger of two geoms' frictions, and the table's 1 would tip it over rather than slide it).
 // Push: the thermos is pushed with the stick's tip to a goal further away (success: within 0.08
@@ -373,18 +379,18 @@ std::vector<double> HammerExpert(const StateView& o) {
 constexpr double kThermosR = 0.04;
 const Vec3 kStickGrip{0, -0.06, 0};
 const Vec3 kStickTip{0, 0.11, 0};
-const Vec3 kStickHook{0.055, 0.1, 0};  // centre of the pull stick's hook
-constexpr double kStickZ = 0.02;       // stick centre height while pushing / pulling
+const Vec3 kStickHook{0.06, 0.1, 0};  // centre of the pull stick's hook
+constexpr double kStickZ = 0.02;      // stick centre height while pushing / pulling
 
 class StickTask : public ToolTask {
  public:
   explicit StickTask(bool pull) : pull_(pull) {}
   std::string WorldXml() const override {
-    std::string xml = R"(    <body name="stick" pos="0 0.52 0.01">
+    std::string xml = R"(    <body name="stick" pos="0 0.52 0.015">
       <freejoint name="stick"/>
-      <geom type="box" size="0.01 0.11 0.01" rgba="0.85 0.7 0.3 1" density="400" friction="1.5 0.01 0.001" condim="4"/>
+      <geom type="box" size="0.015 0.11 0.015" rgba="0.85 0.7 0.3 1" density="200" friction="1.5 0.05 0.001" condim="4"/>
 )";
-    if (pull_) xml += R"(      <geom type="box" pos="0.055 0.1 0" size="0.045 0.01 0.01" rgba="0.85 0.7 0.3 1" density="400"/>
+    if (pull_) xml += R"(      <geom type="box" pos="0.06 0.1 0" size="0.045 0.01 0.015" rgba="0.85 0.7 0.3 1" density="200"/>
 )";
     xml += R"(    </body>
     <body name="stick_thermos" pos="0 0.75 0.05">
@@ -411,11 +417,11 @@ class StickTask : public ToolTask {
   void Reset(Scene& s, Rng& rng) override {
     Vec3 stick, thermos, goal;
     if (pull_) {
-      stick = {rng.Uniform(-0.2, -0.1), rng.Uniform(0.5, 0.55), 0.01};
+      stick = {rng.Uniform(-0.2, -0.1), rng.Uniform(0.5, 0.55), 0.015};
       thermos = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.78, 0.82), 0.05};
       goal = {thermos[0], rng.Uniform(0.58, 0.62), 0.05};
     } else {
-      stick = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.5, 0.55), 0.01};
+      stick = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.5, 0.55), 0.015};
       thermos = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.72, 0.75), 0.05};
       goal = {thermos[0] + rng.Uniform(-0.06, 0.06), rng.Uniform(0.88, 0.92), 0.05};
     }
@@ -440,7 +446,7 @@ class StickTask : public ToolTask {
 
 std::vector<double> StickPushExpert(const StateView& o) {
   std::vector<double> a;
-  if (Grasp(o, PointOn(o.pos1, o.quat1, kStickGrip), 0.02, &a)) return a;
+  if (Grasp(o, PointOn(o.pos1, o.quat1, kStickGrip), 0.03, &a)) return a;
   const Vec3 tip = PointOn(o.pos1, o.quat1, kStickTip);
   const Vec3& th = o.pos2;
   // push direction (xy) and the tip's place on the thermos' far side from the goal
@@ -448,7 +454,7 @@ std::vector<double> StickPushExpert(const StateView& o) {
   dir[2] = 0;
   const double n = std::max(1e-6, std::hypot(dir[0], dir[1]));
   dir = Scale(dir, 1.0 / n);
-  const double contact = kThermosR + 0.01;  // thermos radius + stick half-width
+  const double contact = kThermosR + 0.01;  // tip to thermos centre when pushing, with a margin
   const Vec3 d = Sub(th, tip);
   const double along = d[0] * dir[0] + d[1] * dir[1];
   const double lateral = -d[0] * dir[1] + d[1] * dir[0];
@@ -462,7 +468,7 @@ std::vector<double> StickPushExpert(const StateView& o) {
 
 std::vector<double> StickPullExpert(const StateView& o) {
   std::vector<double> a;
-  if (Grasp(o, PointOn(o.pos1, o.quat1, kStickGrip), 0.02, &a)) return a;
+  if (Grasp(o, PointOn(o.pos1, o.quat1, kStickGrip), 0.03, &a)) return a;
   const Vec3 hook = PointOn(o.pos1, o.quat1, kStickHook);
   const Vec3& th = o.pos2;
   // hook just behind the thermos; the shaft then passes 0.015 to its left
@@ -480,33 +486,30 @@ std::unique_ptr<Task> Make(Args... args) {
   return std::unique_ptr<Task>(new T(args...));
 }
 
+template <FunctionExpert::Fn kFn>
+std::unique_ptr<Expert> MakeExpert() {
+  return std::unique_ptr<Expert>(new FunctionExpert(kFn));
+}
+
 }  // namespace
 
 void AddToolTasks(std::vector<TaskEntry>* out) {
-  out->push_back({"basketball", "grasp a ball and put it into the hoop",
-                  [] { return Make<Basketball>(); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(BasketballExpert)); }});
+  out->push_back({"basketball", "grasp a ball and put it into the hoop", [] { return Make<Basketball>(); },
+                  MakeExpert<BasketballExpert>});
   out->push_back({"assembly", "grasp a nut by its handle and put it over a peg",
-                  [] { return Make<NutTask>(false); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(AssemblyExpert)); }});
+                  [] { return Make<NutTask>(false); }, MakeExpert<AssemblyExpert>});
   out->push_back({"disassemble", "grasp a nut by its handle and lift it off a peg",
-                  [] { return Make<NutTask>(true); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(DisassembleExpert)); }});
+                  [] { return Make<NutTask>(true); }, MakeExpert<DisassembleExpert>});
   out->push_back({"peg-insert-side", "grasp a peg and insert it sideways into a hole in a block",
-                  [] { return Make<PegSideTask>(false); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(PegInsertExpert)); }});
+                  [] { return Make<PegSideTask>(false); }, MakeExpert<PegInsertExpert>});
   out->push_back({"peg-unplug-side", "grasp a peg stuck sideways in a block and pull it out",
-                  [] { return Make<PegSideTask>(true); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(PegUnplugExpert)); }});
-  out->push_back({"hammer", "grasp a hammer and drive a nail into a block",
-                  [] { return Make<Hammer>(); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(HammerExpert)); }});
+                  [] { return Make<PegSideTask>(true); }, MakeExpert<PegUnplugExpert>});
+  out->push_back({"hammer", "grasp a hammer and drive a nail into a block with it",
+                  [] { return Make<Hammer>(); }, MakeExpert<HammerExpert>});
   out->push_back({"stick-push", "grasp a stick and push a thermos to the goal with it",
-                  [] { return Make<StickTask>(false); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(StickPushExpert)); }});
+                  [] { return Make<StickTask>(false); }, MakeExpert<StickPushExpert>});
   out->push_back({"stick-pull", "grasp a hooked stick and pull a thermos towards the robot with it",
-                  [] { return Make<StickTask>(true); },
-                  [] { return std::unique_ptr<Expert>(new FunctionExpert(StickPullExpert)); }});
+                  [] { return Make<StickTask>(true); }, MakeExpert<StickPullExpert>});
 }
 
 }  // namespace plex::envs::sawyer
