@@ -1,9 +1,13 @@
 // Tasks: bin-picking, hand-insert, box-close, pick-place, pick-place-wall, pick-out-of-hole,
-// shelf-place. All are grasp-and-carry tasks sharing one block helper and one expert (Carry).
+// shelf-place. All are grasp-and-carry tasks: they share the block, a table with a pit and one
+// parametrised expert (CarryExpert).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "envs/sawyer/tasks.h"
 
@@ -129,19 +133,22 @@ class FreeObjectTask : public Task {
 // in the fingers (noisy actions loosen the grip now and then) by up to the hold tolerances.
 constexpr double kGraspXy = 0.02, kGraspZ = 0.01;
 constexpr double kHoldXy = 0.03, kHoldZ = 0.03;
-constexpr double kClosed = 0.65;  // finger opening below this: fingers on the object
+// finger opening: below kClosed the fingers are on the object (about 0.5 for the 0.04 m blocks
+// and handle); below kEmpty they closed past where any object would be, i.e. missed it
+constexpr double kClosed = 0.65, kEmpty = 0.1;
+constexpr double kRiseXy = 0.25;  // the largest xy action while an object rises to its safe height
 
 // How the expert carries the grasped object (object 1) to its target (goal + offset).
 struct CarryPlan {
-  // gain of delta = p * (target - current). Meta-World's 10-25 work without noise; 50 holds
-  // the hand within the grasp tolerances far more often under the data's action noise
-  double p = 50;
-  double safe_z = -1;      // object height for moves across the table (< 0: straight line)
-  Vec3 offset{0, 0, 0};    // object-1 target relative to the goal
-  bool release = false;    // placing tasks: open at the target and withdraw upward
+  double safe_z = -1;    // object height for moves across the table (< 0: straight line)
+  Vec3 offset{0, 0, 0};  // object-1 target relative to the goal
+  bool release = false;  // placing tasks: open at the target and withdraw upward
   // the hand closes this far above (< 0: below) object 1's position; a block is best held with
   // the pads (tcp - 0.005 .. tcp + 0.045) over its whole height
   double grasp_dz = -0.01;
+  // gain of delta = p * (target - current). Meta-World's 10-25 work without noise; 50 keeps
+  // the hand within the grasp tolerances far more often under the data's action noise
+  double p = 50;
 };
 
 // Stateless pick-and-carry expert, Meta-World style: every phase is read off the observation,
@@ -160,14 +167,15 @@ class CarryExpert : public Expert {
 std::vector<double> CarryExpert::Act(const Observation& obs) {
   const CarryPlan& plan = plan_;
   const StateView o(obs.state);
-  const double prev_opening = obs.state[21];  // the previous frame starts at 18
   const Vec3& hand = o.hand;
+  const double prev_opening = obs.state[21];  // the previous frame starts at 18
   const Vec3 target = Add(o.goal, plan.offset);
   const Vec3 grasp = Add(o.pos1, {0, 0, plan.grasp_dz});
-  const double hand_dxy = DistXY(o.hand, o.pos1), hand_dz = std::abs(o.hand[2] - o.pos1[2]);
-  const bool at_grasp = hand_dxy < kGraspXy && std::abs(o.hand[2] - grasp[2]) < kGraspZ;
+  const double hand_dxy = DistXY(hand, o.pos1), hand_dz = std::abs(hand[2] - o.pos1[2]);
+  const bool at_grasp = hand_dxy < kGraspXy && std::abs(hand[2] - grasp[2]) < kGraspZ;
   const bool settled = prev_opening - o.opening < 0.02;
-  const bool holding = o.opening < kClosed && hand_dxy < kHoldXy && hand_dz < kHoldZ;
+  const bool empty = o.opening < kEmpty;
+  const bool holding = !empty && o.opening < kClosed && hand_dxy < kHoldXy && hand_dz < kHoldZ;
   if (plan.release && DistXY(o.pos1, target) < 0.02 && std::abs(o.pos1[2] - target[2]) < 0.015) {
     if (o.opening < 0.9 && holding) return MoveTo(hand, hand, plan.p, -1.0);  // let go in place
     return MoveTo(hand, {hand[0], hand[1], target[2] + 0.15}, plan.p, -1.0);  // withdraw
@@ -175,17 +183,20 @@ std::vector<double> CarryExpert::Act(const Observation& obs) {
   if (holding && settled) {
     // drive the object (not the hand) so a grasp offset does not matter; across the table the
     // object first rises to safe_z and travels at that height, then descends onto the target
-    Vec3 via = target;
-    if (plan.safe_z >= 0 && DistXY(o.pos1, target) > 0.02) {
-      via = {target[0], target[1], std::max(plan.safe_z, target[2])};
-      if (o.pos1[2] < plan.safe_z - 0.02) via = {o.pos1[0], o.pos1[1], plan.safe_z};
+    if (plan.safe_z < 0 || DistXY(o.pos1, target) < 0.02) return MoveTo(o.pos1, target, plan.p, 1.0);
+    std::vector<double> a = MoveTo(o.pos1, {target[0], target[1], std::max(plan.safe_z, target[2])}, plan.p, 1.0);
+    if (o.pos1[2] < plan.safe_z - 0.02) {
+      // rising: creep towards the target at a quarter speed, which stays clear of the obstacle
+      // (it is farther than a quarter of the rise) and stops noise walking the object off
+      const double n = std::hypot(a[0], a[1]);
+      if (n > kRiseXy) a[0] *= kRiseXy / n, a[1] *= kRiseXy / n;
     }
-    return MoveTo(o.pos1, via, plan.p, 1.0);
+    return a;
   }
   // close while following the grasp point, which keeps the fingers centred under noise
-  if (at_grasp || holding) return MoveTo(hand, grasp, plan.p, 1.0);
+  if (!empty && (at_grasp || holding)) return MoveTo(hand, grasp, plan.p, 1.0);
   if (hand_dxy > kGraspXy) return MoveTo(hand, Add(o.pos1, {0, 0, 0.1}), plan.p, -1.0);  // above
-  return MoveTo(hand, grasp, plan.p, -1.0);                                              // descend
+  return MoveTo(hand, grasp, plan.p, -1.0);  // descend (or reopen after a miss)
 }
 
 template <const CarryPlan& kPlan>
@@ -209,7 +220,7 @@ class PickPlace : public FreeObjectTask {
   bool Success(const Scene& s) const override { return GoalDist(s) < 0.07; }
 };
 
-constexpr CarryPlan kPickPlacePlan{50.0};
+constexpr CarryPlan kPickPlacePlan{};
 
 // ---- pick-place-wall -----------------------------------------------------------------------
 
@@ -235,7 +246,7 @@ class PickPlaceWall : public FreeObjectTask {
 };
 
 // the block's bottom clears the wall top by 5 cm
-constexpr CarryPlan kPickPlaceWallPlan{50.0, kWallTop + kBlockHalf + 0.05};
+constexpr CarryPlan kPickPlaceWallPlan{kWallTop + kBlockHalf + 0.05};
 
 // ---- bin-picking ---------------------------------------------------------------------------
 
@@ -272,7 +283,8 @@ class BinPicking : public FreeObjectTask {
   bool Success(const Scene& s) const override { return GoalDist(s) < 0.05; }
 };
 
-constexpr CarryPlan kBinPickingPlan{50.0, kBinWall + kBlockHalf + 0.04, {0, 0, 0}, true};
+// over the walls with 4 cm to spare, down onto the right bin's floor, let go
+constexpr CarryPlan kBinPickingPlan{kBinWall + kBlockHalf + 0.04, {0, 0, 0}, true};
 
 // ---- hand-insert ---------------------------------------------------------------------------
 
@@ -309,7 +321,8 @@ class HandInsert : public FreeObjectTask {
   PitTable table_{"handins"};
 };
 
-constexpr CarryPlan kHandInsertPlan{50.0, kBlockHalf + 0.04, {0, 0, 0}, true};
+// just clear of the table top, then straight down into the pit
+constexpr CarryPlan kHandInsertPlan{kBlockHalf + 0.04, {0, 0, 0}, true};
 
 // ---- pick-out-of-hole ----------------------------------------------------------------------
 
@@ -343,7 +356,8 @@ class PickOutOfHole : public FreeObjectTask {
   PitTable table_{"pickhole"};
 };
 
-constexpr CarryPlan kPickOutOfHolePlan{50.0, kBlockHalf + 0.04};
+// straight up out of the pit first
+constexpr CarryPlan kPickOutOfHolePlan{kBlockHalf + 0.04};
 
 // ---- shelf-place ---------------------------------------------------------------------------
 
@@ -387,7 +401,8 @@ class ShelfPlace : public FreeObjectTask {
   int frame_ = -1;
 };
 
-constexpr CarryPlan kShelfPlacePlan{50.0, kShelfTop + kBlockHalf + 0.04, {0, 0, 0}, true};
+// up above the board first, across, then down onto it
+constexpr CarryPlan kShelfPlacePlan{kShelfTop + kBlockHalf + 0.04, {0, 0, 0}, true};
 
 // ---- box-close -----------------------------------------------------------------------------
 
@@ -395,7 +410,7 @@ constexpr CarryPlan kShelfPlacePlan{50.0, kShelfTop + kBlockHalf + 0.04, {0, 0, 
 // grasp point) with the lid's orientation; the goal is the centre of the box's rim.
 constexpr double kBoxHalf = 0.06, kBoxHeight = 0.08;
 constexpr double kLidHalf = 0.065, kLidThick = 0.008;  // half sizes
-constexpr double kHandleHalf[3] = {0.015, 0.03, 0.02};
+constexpr double kHandleHalf[3] = {0.02, 0.03, 0.02};
 constexpr double kHandleAbove = kLidThick + kHandleHalf[2];  // handle centre above the plate centre
 
 class BoxClose : public Task {
@@ -449,17 +464,19 @@ class BoxClose : public Task {
 };
 
 // the handle's target is where it sits with the lid on the rim; the plate clears the rim by 4 cm
-constexpr CarryPlan kBoxClosePlan{50.0, kBoxHeight + kLidThick * 2 + kHandleHalf[2] + 0.04,
-                                  {0, 0, kLidThick + kHandleAbove}, true, 0.0};
+// (lid plate bottom = handle - kHandleAbove - kLidThick); the pads close at the handle's centre
+constexpr CarryPlan kBoxClosePlan{kBoxHeight + kHandleAbove + kLidThick + 0.04, {0, 0, kLidThick + kHandleAbove},
+                                  true, 0.0};
 
 template <class T>
 std::unique_ptr<Task> Make() {
   return std::unique_ptr<Task>(new T);
 }
+
 }  // namespace
 
 void AddPickPlaceTasks(std::vector<TaskEntry>* out) {
-  out->push_back({"bin-picking", "grasp a cube in the left bin and drop it into the right bin", Make<BinPicking>,
+  out->push_back({"bin-picking", "move a cube from the left bin into the right bin", Make<BinPicking>,
                   MakeCarryExpert<kBinPickingPlan>});
   out->push_back({"hand-insert", "carry a block into a square hole in the table", Make<HandInsert>,
                   MakeCarryExpert<kHandInsertPlan>});

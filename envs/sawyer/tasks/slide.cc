@@ -1,11 +1,11 @@
 // Sliding tasks: plate-slide, plate-slide-side, plate-slide-back, plate-slide-back-side,
 // coffee-push, coffee-pull, coffee-button.
 //
-// Plate tasks: a flat round plate is slid on the table into (or out of) an open cabinet with a
-// see-through walls and roof. The hand cannot grasp it (it is wider than the open fingers), so the
-// expert presses down on it and drags it with the pads' friction (2 against the table's 1).
-// Coffee tasks: a machine with an overhanging head (spout below, a spring-loaded button on
-// its front face) and a mug narrow enough to grasp.
+// Plate tasks: a flat plate is slid on the table into (or out of) an open cabinet with
+// see-through walls and roof. The plate is wider than the open fingers, so the expert presses
+// down on it and drags it with the pads' friction (2 against the table's 1).
+// Coffee tasks: a machine with an overhanging head (spout below, a spring-loaded button on its
+// front face) and a mug narrow enough to grasp.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -37,7 +37,6 @@ Vec3 SampleXY(Rng& rng, const Vec3& lo, const Vec3& hi) {
 constexpr double kPlateHalf = 0.045;  // square, so it rests and slides on a multi-point contact
 constexpr double kPlateHalfHeight = 0.01;
 constexpr double kPlateSuccess = 0.07;
-constexpr double kPressDepth = 0.003;
 
 struct PlateLayout {
   Vec3 plate_lo, plate_hi;  // plate start box (xy)
@@ -55,8 +54,7 @@ class PlateSlide : public Task {
 
   TaskInfo Info() const override {
     TaskInfo info;
-    // the pads must reach the plate top (z 0.02) and press on it: the mocap may go lower than
-    // the hand can, the difference is the pressing force
+    // the pads (5 mm below the tcp) must get down to the plate top (z 0.02) and press on it
     info.hand_low[2] = 0.0;
     return info;
   }
@@ -113,17 +111,21 @@ class PlateSlide : public Task {
 // Press-and-drag. `approach` > 0 when the plate starts under the cabinet roof: the hand then
 // comes in low from that far out on the goal side (the mouth) instead of from above.
 std::vector<double> PlateExpert(const StateView& o, double approach) {
-  constexpr double kHover = 0.05;     // pads clear the plate top
-  constexpr double kP = 50.0;  // a high gain keeps the pads on the plate under action noise
-  constexpr double kDragSpeed = 0.7;  // faster and the pads slip on the plate
+  constexpr double kP = 50.0;          // a high gain keeps the pads on the plate under action noise
+  constexpr double kHover = 0.05;      // pads clear the plate top
+  constexpr double kDragSpeed = 0.6;   // faster and the pads creep towards the plate's edge
   constexpr double kPadBelowTcp = 0.005;
+  constexpr double kPressDepth = 0.003;
   const Vec3& plate = o.pos1;
   // the pads (5 mm below the tcp) touch the plate top
   const bool on_plate = o.hand[2] < plate[2] + kPlateHalfHeight + 0.008;
   const double dxy = DistXY(o.hand, plate);
   if (dxy > (on_plate ? 0.035 : 0.02)) {
-    // get above the plate, through the mouth if it is covered
-    Vec3 target = o.hand[2] > kHover + 0.015 ? Add(plate, Scale(DirXY(plate, o.goal), approach)) : plate;
+    // get above the plate, through the mouth if it is covered; from below hover height go up
+    // first, or the pads catch the plate's edge and flip it
+    Vec3 target = plate;
+    if (o.hand[2] > kHover + 0.015) target = Add(plate, Scale(DirXY(plate, o.goal), approach));
+    if (o.hand[2] < kHover - 0.01 && dxy > 0.04) target = o.hand;
     target[2] = kHover;
     return MoveTo(o.hand, target, kP, 1.0);
   }
@@ -137,35 +139,43 @@ std::vector<double> PlateExpert(const StateView& o, double approach) {
   return a;
 }
 
+// plate box, goal box, plate starts inside, side cabinet
 const PlateLayout kPlateSlideLayout{{-0.05, 0.58, 0}, {0.05, 0.62, 0}, {-0.1, 0.85, 0}, {0.1, 0.9, 0}, false, false};
-const PlateLayout kPlateSlideSideLayout{{-0.05, 0.58, 0}, {0.05, 0.62, 0}, {-0.3, 0.54, 0}, {-0.25, 0.66, 0}, false, true};
-const PlateLayout kPlateSlideBackLayout{{-0.05, 0.85, 0}, {0.05, 0.88, 0}, {-0.1, 0.58, 0}, {0.1, 0.65, 0}, true, false};
-const PlateLayout kPlateSlideBackSideLayout{{-0.3, 0.55, 0}, {-0.25, 0.65, 0}, {-0.05, 0.55, 0}, {0.15, 0.65, 0}, true, true};
+const PlateLayout kPlateSlideSideLayout{
+    {-0.05, 0.58, 0}, {0.05, 0.62, 0}, {-0.3, 0.54, 0}, {-0.25, 0.66, 0}, false, true};
+const PlateLayout kPlateSlideBackLayout{
+    {-0.05, 0.85, 0}, {0.05, 0.88, 0}, {-0.1, 0.58, 0}, {0.1, 0.65, 0}, true, false};
+const PlateLayout kPlateSlideBackSideLayout{
+    {-0.3, 0.55, 0}, {-0.25, 0.65, 0}, {-0.05, 0.55, 0}, {0.15, 0.65, 0}, true, true};
 
 // ---------------------------------------------------------------------------------------------
 // Coffee tasks
 
-constexpr double kMugRadius = 0.025;
 constexpr double kMugHalfHeight = 0.035;
 constexpr double kMugSuccess = 0.07;
 constexpr Vec3 kButtonRest{0.025, -0.08, 0.30};  // button centre in the machine frame
-constexpr double kButtonTravel = 0.03;    // full press
-constexpr double kButtonSuccess = 0.01;   // within 1 cm of full press: pressed >= 2 cm
-constexpr double kPalmAboveTcp = 0.055;   // the palm centre above the tcp: it presses the button
+constexpr double kButtonTravel = 0.03;   // full press
+constexpr double kButtonSuccess = 0.01;  // within 1 cm of full press: pressed >= 2 cm
+constexpr double kPalmAboveTcp = 0.055;  // the palm centre above the tcp: it presses the button
 
 // The machine, with its origin on the table under the spout: a pillar to the right (+x) and a
 // head on top of it overhanging the spot, a spout below the head and a button (a slide joint
 // pushed along +y) on the head's front face. Nothing stands behind the spot, so the mug stays
 // in view of the corner camera, which looks from behind the table.
-// The machine is welded to the world, so MuJoCo's parent-child filter does not apply to the
-// button sliding into the head: exclude that pair explicitly.
-constexpr const char* kCoffeeExcludeXml = R"(  <contact>
+class CoffeeMachineTask : public Task {
+ public:
+  // The machine is welded to the world, so MuJoCo's parent-child filter does not keep the
+  // button from colliding with the head it slides into: exclude that pair.
+  std::string ExtraXml() const override {
+    return R"(  <contact>
     <exclude body1="coffee_machine" body2="coffee_button"/>
   </contact>
 )";
+  }
 
-std::string CoffeeMachineXml() {
-  return R"(    <body name="coffee_machine" pos="0 0.75 0">
+ protected:
+  static std::string MachineXml() {
+    return R"(    <body name="coffee_machine" pos="0 0.75 0">
       <geom type="box" pos="0.1 0 0.17" size="0.05 0.08 0.17" rgba="0.2 0.2 0.24 1"/>
       <geom type="box" pos="0.025 0 0.30" size="0.075 0.06 0.04" rgba="0.75 0.75 0.78 1"/>
       <geom type="cylinder" pos="0 0 0.245" size="0.012 0.015" rgba="0.2 0.2 0.24 1" contype="0" conaffinity="0"/>
@@ -175,7 +185,8 @@ std::string CoffeeMachineXml() {
       </body>
     </body>
 )";
-}
+  }
+};
 
 struct MugLayout {
   Vec3 mug_lo, mug_hi;    // mug start box (xy)
@@ -183,26 +194,28 @@ struct MugLayout {
   bool start_under;       // the mug starts under the spout (coffee-pull); else the goal is there
 };
 
-class CoffeeMug : public Task {
+class CoffeeMug : public CoffeeMachineTask {
  public:
   explicit CoffeeMug(const MugLayout& layout) : layout_(layout) {}
 
   TaskInfo Info() const override {
     TaskInfo info;
-    info.hand_low[2] = 0.02;  // low enough to grasp the mug at its middle
+    info.hand_low[2] = 0.02;  // the pads stay off the table, still low enough to grasp the mug's middle
     return info;
   }
 
   std::string WorldXml() const override {
-    // the handle faces the robot, between the fingers when they close on the mug along x
-    return CoffeeMachineXml() + R"(    <body name="coffee_mug" pos="0 0.6 0.035">
+    // 5 cm across (the open fingers span 7.4 cm); the handle faces the robot, between the
+    // fingers when they close on the mug along x. The fingers are light (10 g), so they sink
+    // deep into the default soft contact and let the mug roll in the grasp: the mug's contacts
+    // use a stiffer solref (solmix makes its own win).
+    return MachineXml() + R"(    <body name="coffee_mug" pos="0 0.6 0.035">
       <freejoint name="coffee_mug"/>
-      <geom type="cylinder" size="0.025 0.035" density="800" rgba="0.95 0.55 0.15 1"/>
+      <geom type="cylinder" size="0.025 0.035" density="800" solmix="100" solref="0.005 1" rgba="0.95 0.55 0.15 1"/>
       <geom type="box" pos="0 -0.032 0.003" size="0.006 0.01 0.02" density="800" rgba="0.95 0.55 0.15 1"/>
     </body>
 )";
   }
-  std::string ExtraXml() const override { return kCoffeeExcludeXml; }
   void Bind(Scene& s) override {
     mug_ = s.Joint("coffee_mug");
     mug_body_ = s.Body("coffee_mug");
@@ -236,30 +249,44 @@ class CoffeeMug : public Task {
 };
 
 // Grasp and carry. The tcp goes 3 mm below the mug centre: the pads hold it around its middle
-// and the palm still clears its top. `from_front`: the mug is under the machine head, so the
-// hand comes in low from the front.
-std::vector<double> MugExpert(const StateView& o, bool from_front) {
+// and the palm still clears its top. `under_head`: the mug starts under the machine head, so
+// the hand comes in low from the front.
+std::vector<double> MugExpert(const StateView& o, bool under_head) {
   constexpr double kP = 50.0;          // a high gain keeps the grasp centred under action noise
-  constexpr double kCarrySpeed = 0.5;  // faster and the mug slips and tilts in the grasp
+  constexpr double kCarrySpeed = 0.5;  // faster and the mug slips in the grasp
+  constexpr double kSlideSpeed = 0.3;  // sliding in faster overshoots the mug centre
   const Vec3 grasp = Add(o.pos1, {0, 0, -0.003});
   const Vec3 rel = Sub(o.hand, grasp);
   const double dxy = DistXY(o.hand, grasp);
-  // The fingers stopped on the mug (fully closed reads 0, around the mug about 0.5): carry it
-  // 2 cm above the table. The fingers are force-driven, so a held mug drifts along x between
-  // them.
+  // The fingers stopped on the mug (fully closed reads 0, around the mug about 0.65): carry
+  // it 2 cm above the table, one axis first so the fingers stay clear of the machine's pillar
+  // (out from under the head first, in line with the spout first). The fingers are
+  // force-driven, so a held mug can drift along x between them.
   const bool held = o.opening > 0.25 && o.opening < 0.72 && std::abs(rel[0]) < 0.04 && std::abs(rel[1]) < 0.02 &&
                     std::abs(rel[2]) < 0.025;
   if (held) {
-    std::vector<double> a = MoveTo(o.hand, Add(o.goal, {0, 0, 0.02}), kP, 1.0);
+    Vec3 carry = Add(o.goal, {0, 0, 0.02});
+    if (under_head && std::abs(o.hand[1] - carry[1]) > 0.02) carry[0] = o.hand[0];
+    if (!under_head && std::abs(o.hand[0] - carry[0]) > 0.02) carry[1] = o.hand[1];
+    std::vector<double> a = MoveTo(o.hand, carry, kP, 1.0);
     for (int i = 0; i < 2; ++i) a[i] = std::clamp(a[i], -kCarrySpeed, kCarrySpeed);
     return a;
   }
-  if (dxy < 0.02 && std::abs(rel[2]) < 0.012) return MoveTo(o.hand, grasp, kP, 1.0);  // close
-  if (dxy < 0.02) return MoveTo(o.hand, grasp, kP, -1.0);                             // descend
-  if (!from_front) return MoveTo(o.hand, Add(grasp, {0, 0, 0.1}), kP, -1.0);          // get above it
-  // from the front: get low in front of it, then slide in with the fingers around it
+  // close, centring gently: chasing a mug the fingers already touch would drag it along
+  if (dxy < 0.02 && std::abs(rel[2]) < 0.012) {
+    std::vector<double> a = MoveTo(o.hand, grasp, kP, 1.0);
+    for (int i = 0; i < 2; ++i) a[i] *= 0.1;
+    return a;
+  }
+  if (dxy < 0.02) return MoveTo(o.hand, grasp, kP, -1.0);                     // descend
+  if (!under_head) return MoveTo(o.hand, Add(grasp, {0, 0, 0.1}), kP, -1.0);  // get above it
+  // get low in front of it, then slide in with the fingers around it
   if (o.hand[2] > grasp[2] + 0.02) return MoveTo(o.hand, Add(grasp, {0, -0.12, 0}), kP, -1.0);
-  return MoveTo(o.hand, grasp, kP, -1.0);
+  std::vector<double> a = MoveTo(o.hand, grasp, kP, -1.0);
+  if (dxy < 0.05) {
+    for (int i = 0; i < 2; ++i) a[i] = std::clamp(a[i], -kSlideSpeed, kSlideSpeed);
+  }
+  return a;
 }
 
 const MugLayout kCoffeePushLayout{{-0.1, 0.55, 0}, {0.1, 0.65, 0}, {-0.05, 0.75, 0}, {0.05, 0.8, 0}, false};
@@ -267,10 +294,9 @@ const MugLayout kCoffeePullLayout{{-0.05, 0.72, 0}, {0.05, 0.77, 0}, {-0.1, 0.55
 
 // coffee-button: press the machine's button along +y. Object 1 is the button; the goal is the
 // fully pressed button position.
-class CoffeeButton : public Task {
+class CoffeeButton : public CoffeeMachineTask {
  public:
-  std::string WorldXml() const override { return CoffeeMachineXml(); }
-  std::string ExtraXml() const override { return kCoffeeExcludeXml; }
+  std::string WorldXml() const override { return MachineXml(); }
   void Bind(Scene& s) override {
     machine_ = s.Body("coffee_machine");
     button_ = s.Joint("coffee_button");

@@ -29,11 +29,15 @@ Vec3 Rotate(const Quat& q, const Vec3& v) {
 // A point fixed in an object (object frame `local`), in world coordinates.
 Vec3 PointOn(const Vec3& pos, const Quat& quat, const Vec3& local) { return Add(pos, Rotate(quat, local)); }
 
-// Meta-World's pick phases as one stateless step: above the grip point, descend, close. Returns
-// true with `act` set while it is still getting hold, false once the part is held. "Held" (the
-// fingers stopped on the part's `width` along x, near the grip point) is looser than "at" so that
-// a held part lagging the hand a little is not let go; fingers closed on nothing read as not held.
-bool Grasp(const StateView& o, const Vec3& grip, double width, std::vector<double>* act) {
+// Meta-World's pick phases as one stateless step: above the point `part` to hold, descend, close.
+// Returns true with `act` set while it is still getting hold, false once the part is held. "Held"
+// (the fingers stopped on the part's `width` along x, near the grip point) is looser than "at" so
+// that a held part lagging the hand a little is not let go; fingers closed on nothing read as not
+// held.
+bool Grasp(const StateView& o, const Vec3& part, double width, std::vector<double>* act) {
+  // the tcp is at the pads' lower end: hold the part a little above it, so more of the pads
+  // overlap the part and a slip does not lose it at once
+  const Vec3 grip = Sub(part, {0, 0, 0.008});
   const double dxy = DistXY(o.hand, grip), dz = std::abs(o.hand[2] - grip[2]);
   const double touching = width / kOpenGap;  // the opening when the pads touch the part
   const bool on_part = o.opening < touching + 0.06 && o.opening > touching - 0.12;
@@ -52,6 +56,16 @@ bool Grasp(const StateView& o, const Vec3& grip, double width, std::vector<doubl
 // Moves a held part's point `part` towards `target` (the hand moves by the same offset).
 std::vector<double> Carry(const StateView& o, const Vec3& part, const Vec3& target, double p = kP) {
   return MoveTo(o.hand, Add(o.hand, Sub(target, part)), p, 1.0);
+}
+
+// Carry at about half the hand's full speed (the target is clipped to kReach ahead of the part):
+// a thermos shoved at full speed rocks and slides on.
+std::vector<double> CarrySlowly(const StateView& o, const Vec3& part, const Vec3& target) {
+  constexpr double kReach = 0.024;  // x kP = 0.6 of the full step
+  Vec3 d = Sub(target, part);
+  const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  if (n > kReach) d = Scale(d, kReach / n);
+  return Carry(o, part, Add(part, d));
 }
 
 // The shared part of every task here: a fixed goal point sampled at reset.
@@ -75,12 +89,12 @@ constexpr double kHoopZ = 0.25;
 class Basketball : public ToolTask {
  public:
   std::string WorldXml() const override {
-    // a square rim (inner half-width 0.06, so the closed fingers fit through) on a post behind it;
-    // the ball's contact is stiffer than the default, in which the pads sink deep into a ball this
-    // light
+    // a square rim (inner half-width 0.06, so the closed fingers fit through) on a post behind it.
+    // The ball's contact is stiffer than the default, in which the pads sink deep into a ball this
+    // light, and it has some rolling friction, so that a ball knocked or dropped stays in reach.
     return R"(    <body name="basketball_ball" pos="0 0.6 0.025">
       <freejoint name="basketball_ball"/>
-      <geom type="sphere" size="0.025" rgba="0.95 0.45 0.1 1" density="1000" friction="1.5 0.05 0.001" condim="6" solref="0.01 1" solimp="0.95 0.99 0.001"/>
+      <geom type="sphere" size="0.025" rgba="0.95 0.45 0.1 1" density="1000" friction="1.5 0.05 0.005" condim="6" solref="0.01 1" solimp="0.95 0.99 0.001"/>
     </body>
     <body name="basketball_hoop" pos="0 0.875 0">
       <geom type="box" pos="0 0.084 0.128" size="0.012 0.012 0.128" rgba="0.3 0.3 0.33 1"/>
@@ -200,7 +214,7 @@ std::vector<double> AssemblyExpert(const StateView& o) {
   const double lift = kPegTop + kNutHalfZ + 0.04;  // nut bottom 0.04 over the peg top
   const double dxy = DistXY(nut, o.goal);
   // lower once centred (0.013 clearance; once round the peg it stays centred)
-  if (dxy < 0.01 || (nut[2] < kPegTop + 0.02 && dxy < 0.015))
+  if (dxy < 0.012 || (nut[2] < kPegTop + 0.03 && dxy < 0.02))
     return Carry(o, nut, {o.goal[0], o.goal[1], 0.02});
   if (nut[2] > lift - 0.015) return Carry(o, nut, {o.goal[0], o.goal[1], lift});
   return Carry(o, nut, {nut[0], nut[1], lift});  // straight up first
@@ -288,7 +302,7 @@ std::vector<double> PegInsertExpert(const StateView& o) {
   if (Grasp(o, PointOn(o.pos1, o.quat1, kPegGrip), 0.03, &a)) return a;
   const Vec3 tip = PointOn(o.pos1, o.quat1, kPegTip);
   const double entrance = o.goal[1] - 0.09;
-  const bool aligned = std::abs(tip[0] - o.goal[0]) < 0.008 && std::abs(tip[2] - o.goal[2]) < 0.008;
+  const bool aligned = std::abs(tip[0] - o.goal[0]) < 0.01 && std::abs(tip[2] - o.goal[2]) < 0.01;
   if (aligned || tip[1] > entrance - 0.01) return Carry(o, tip, Add(o.goal, {0, 0.01, 0}));  // push in
   return Carry(o, tip, {o.goal[0], entrance - 0.03, o.goal[2]});  // line up in front of the hole
 }
@@ -311,7 +325,6 @@ const Vec3 kHammerFace{0, 0.136, 0.005};  // centre of the head's striking face
 class Hammer : public ToolTask {
  public:
   std::string WorldXml() const override {
-    // the nail is the block's child, so the two never collide (parent-child filtering)
     return R"(    <body name="hammer_block" pos="0 0.85 0">
       <geom type="box" pos="0 0.04 0.06" size="0.06 0.04 0.06" rgba="0.7 0.5 0.3 1"/>
       <body name="hammer_nail" pos="0 0 0.08">
@@ -325,6 +338,14 @@ class Hammer : public ToolTask {
       <geom type="box" size="0.015 0.1 0.015" rgba="0.55 0.35 0.15 1" density="200" friction="1.5 0.05 0.001" condim="4"/>
       <geom type="box" pos="0 0.118 0.005" size="0.04 0.018 0.02" rgba="0.2 0.2 0.25 1" density="400"/>
     </body>
+)";
+  }
+  std::string ExtraXml() const override {
+    // the nail runs inside the block (parent-child filtering does not apply: the static block
+    // counts as the world)
+    return R"(  <contact>
+    <exclude body1="hammer_block" body2="hammer_nail"/>
+  </contact>
 )";
   }
   void Bind(Scene& s) override {
@@ -363,23 +384,21 @@ std::vector<double> HammerExpert(const StateView& o) {
   const Vec3 face = PointOn(o.pos1, o.quat1, kHammerFace);
   const Vec3& nail = o.pos2;
   const bool aligned = std::abs(face[0] - nail[0]) < 0.015 && std::abs(face[2] - nail[2]) < 0.012;
-  // gentler than kP: the head swings in the grip when the hand jerks
-  if (aligned && face[1] > nail[1] - 0.06)
-    return Carry(o, face, Add(o.goal, {0, 0.02, 0}), 10.0);  // drive it in
-  return Carry(o, face, Add(nail, {0, -0.05, 0}), 10.0);     // head in front of the nail
+  if (aligned && face[1] > nail[1] - 0.06) return Carry(o, face, Add(o.goal, {0, 0.02, 0}));  // drive it in
+  return Carry(o, face, Add(nail, {0, -0.05, 0}));  // head in front of the nail
 }
 
 // ---------------------------------------------------------------------------------------------
-// stick-push / stick-pull: a stick (0.03 x 0.22, lying along y) and a thermos (cylinder r 0.04,
-// 0.1 tall) that slides on the table with friction 0.5 (an explicit contact pair: MuJoCo takes
-// the larger of two geoms' frictions, and the table's 1 would tip it over rather than slide it).
+// stick-push / stick-pull: a stick (0.03 x 0.28, lying along y) and a thermos (cylinder r 0.04,
+// 0.1 tall) that slides on the table with friction 0.5, so that it slides rather than rocks (an
+// explicit contact pair: MuJoCo takes the larger of two geoms' frictions, and the table's is 1).
 // Push: the thermos is pushed with the stick's tip to a goal further away (success: within 0.08
 // xy). Pull: the stick has a hook at its tip; reach over the thermos, lower the hook behind it and
 // pull it towards the robot (success: within 0.08 xy of the goal).
 constexpr double kThermosR = 0.04;
-const Vec3 kStickGrip{0, -0.06, 0};
-const Vec3 kStickTip{0, 0.11, 0};
-const Vec3 kStickHook{0.06, 0.1, 0};  // centre of the pull stick's hook
+const Vec3 kStickGrip{0, -0.03, 0};  // near the centre of mass: a long lever pitches the stick
+const Vec3 kStickTip{0, 0.14, 0};
+const Vec3 kStickHook{0.06, 0.13, 0};  // centre of the pull stick's hook
 constexpr double kStickZ = 0.02;      // stick centre height while pushing / pulling
 
 class StickTask : public ToolTask {
@@ -388,9 +407,9 @@ class StickTask : public ToolTask {
   std::string WorldXml() const override {
     std::string xml = R"(    <body name="stick" pos="0 0.52 0.015">
       <freejoint name="stick"/>
-      <geom type="box" size="0.015 0.11 0.015" rgba="0.85 0.7 0.3 1" density="200" friction="1.5 0.05 0.001" condim="4"/>
+      <geom type="box" size="0.015 0.14 0.015" rgba="0.85 0.7 0.3 1" density="200" friction="1.5 0.05 0.001" condim="4"/>
 )";
-    if (pull_) xml += R"(      <geom type="box" pos="0.06 0.1 0" size="0.045 0.01 0.015" rgba="0.85 0.7 0.3 1" density="200"/>
+    if (pull_) xml += R"(      <geom type="box" pos="0.06 0.13 0" size="0.045 0.01 0.015" rgba="0.85 0.7 0.3 1" density="200"/>
 )";
     xml += R"(    </body>
     <body name="stick_thermos" pos="0 0.75 0.05">
@@ -421,7 +440,7 @@ class StickTask : public ToolTask {
       thermos = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.78, 0.82), 0.05};
       goal = {thermos[0], rng.Uniform(0.58, 0.62), 0.05};
     } else {
-      stick = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.5, 0.55), 0.015};
+      stick = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.45, 0.5), 0.015};
       thermos = {rng.Uniform(-0.05, 0.05), rng.Uniform(0.72, 0.75), 0.05};
       goal = {thermos[0] + rng.Uniform(-0.06, 0.06), rng.Uniform(0.88, 0.92), 0.05};
     }
@@ -460,7 +479,7 @@ std::vector<double> StickPushExpert(const StateView& o) {
   const double lateral = -d[0] * dir[1] + d[1] * dir[0];
   if (along > contact - 0.015 && along < contact + 0.04 && std::abs(lateral) < 0.012) {
     const Vec3 end = Sub(o.goal, Scale(dir, contact - 0.01));
-    return Carry(o, tip, {end[0], end[1], kStickZ}, 5.0);
+    return CarrySlowly(o, tip, {end[0], end[1], kStickZ});
   }
   const Vec3 pre = Sub(th, Scale(dir, contact + 0.03));
   return Carry(o, tip, {pre[0], pre[1], kStickZ});
@@ -471,12 +490,12 @@ std::vector<double> StickPullExpert(const StateView& o) {
   if (Grasp(o, PointOn(o.pos1, o.quat1, kStickGrip), 0.03, &a)) return a;
   const Vec3 hook = PointOn(o.pos1, o.quat1, kStickHook);
   const Vec3& th = o.pos2;
-  // hook just behind the thermos; the shaft then passes 0.015 to its left
-  const Vec3 behind{th[0] - 0.01, th[1] + kThermosR + 0.022, kStickZ};
+  // the hook 0.02 behind the thermos, the shaft 0.015 clear of its left side
+  const Vec3 behind{th[0] - 0.01, th[1] + kThermosR + 0.03, kStickZ};
   const double high = 0.16;  // stick bottom over the thermos top
   if (hook[1] > th[1] + 0.03 && std::abs(hook[0] - behind[0]) < 0.02 && hook[2] < 0.05)
-    return Carry(o, hook, {o.goal[0] - 0.01, o.goal[1] + kThermosR + 0.005, kStickZ}, 5.0);  // pull
-  if (DistXY(hook, behind) < 0.012) return Carry(o, hook, behind);                  // lower
+    return CarrySlowly(o, hook, {o.goal[0] - 0.01, o.goal[1] + kThermosR + 0.005, kStickZ});  // pull
+  if (DistXY(hook, behind) < 0.018) return Carry(o, hook, behind);                  // lower
   if (hook[2] > high - 0.02) return Carry(o, hook, {behind[0], behind[1], high});     // over the thermos
   return Carry(o, hook, {hook[0], hook[1], high});                                   // straight up first
 }
