@@ -67,5 +67,32 @@ inline double DistXY(const Vec3& a, const Vec3& b) {
 }
 inline Vec3 Add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 inline Vec3 Sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec3 Scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+inline double Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 Cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+inline constexpr double kPi = 3.14159265358979323846;
+
+// v rotated by the unit quaternion q (w, x, y, z)
+inline Vec3 Rotate(const Quat& q, const Vec3& v) {
+  // t = 2 (q.xyz x v); v' = v + w t + q.xyz x t
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const Vec3 t = {2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]), 2 * (x * v[1] - y * v[0])};
+  return {v[0] + w * t[0] + (y * t[2] - z * t[1]), v[1] + w * t[1] + (z * t[0] - x * t[2]),
+          v[2] + w * t[2] + (x * t[1] - y * t[0])};
+}
+// Rodrigues: v rotated by `angle` about the unit vector `axis`
+inline Vec3 RotateAbout(const Vec3& v, const Vec3& axis, double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  return Add(Add(Scale(v, c), Scale(Cross(axis, v), s)), Scale(axis, Dot(axis, v) * (1 - c)));
+}
+// the angle of a rotation about a known unit axis, from its quaternion
+inline double AngleAbout(const Quat& q, const Vec3& axis) {
+  return 2 * std::atan2(q[1] * axis[0] + q[2] * axis[1] + q[3] * axis[2], q[0]);
+}
+// the quaternion of a rotation by `angle` about world z
+inline Quat YawQuat(double angle) { return {std::cos(angle / 2), 0, 0, std::sin(angle / 2)}; }
 
 }  // namespace plex::envs::sawyer

@@ -69,6 +69,9 @@ struct StateView {
   Vec3 goal;
 };
 
+// printf into a std::string, for MJCF with computed numbers in it.
+std::string Fmt(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+
 // Meta-World's expert building block: delta = p * (target - hand), clipped to [-1, 1] by the
 // suite, plus a gripper effort (-1 open, +1 close).
 std::vector<double> MoveTo(const Vec3& hand, const Vec3& target, double p, double grip);

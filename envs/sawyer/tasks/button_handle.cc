@@ -10,7 +10,6 @@
 //    a feature on its rim.
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -21,36 +20,8 @@
 namespace plex::envs::sawyer {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-Vec3 Scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 Cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-// Rodrigues: v rotated by `angle` about the unit vector `axis`.
-Vec3 Rotate(const Vec3& v, const Vec3& axis, double angle) {
-  const double c = std::cos(angle), s = std::sin(angle);
-  return Add(Add(Scale(v, c), Scale(Cross(axis, v), s)), Scale(axis, Dot(axis, v) * (1 - c)));
-}
-// The angle of a rotation about a known unit axis from its quaternion (w, x, y, z).
-double AngleAbout(const Quat& q, const Vec3& axis) {
-  return 2 * std::atan2(q[1] * axis[0] + q[2] * axis[1] + q[3] * axis[2], q[0]);
-}
 Vec3 Sample(Rng& rng, const Vec3& low, const Vec3& high) {
   return {rng.Uniform(low[0], high[0]), rng.Uniform(low[1], high[1]), rng.Uniform(low[2], high[2])};
-}
-
-// printf into a std::string, for MJCF with numbers in it.
-std::string Fmt(const char* fmt, ...) {
-  va_list args, again;
-  va_start(args, fmt);
-  va_copy(again, args);
-  std::string out(std::vsnprintf(nullptr, 0, fmt, args), '\0');
-  std::vsnprintf(out.data(), out.size() + 1, fmt, again);
-  va_end(again);
-  va_end(args);
-  return out;
 }
 
 constexpr double kGripClose = 1.0, kGripOpen = -1.0;
@@ -290,7 +261,7 @@ class Lever : public Task {
   static Vec3 Axis(const LeverSpec& p) { return p.side ? Vec3{0, -1, 0} : Vec3{-1, 0, 0}; }
   static Vec3 KnobOffset(const LeverSpec& p) { return p.side ? Vec3{p.length, -0.04, 0} : Vec3{0, -p.length, 0}; }
   static Vec3 KnobAt(const LeverSpec& p, const Vec3& pivot, double angle) {
-    return Add(pivot, Rotate(KnobOffset(p), Axis(p), angle));
+    return Add(pivot, RotateAbout(KnobOffset(p), Axis(p), angle));
   }
 
  private:
@@ -320,7 +291,7 @@ class LeverExpert : public Expert {
       // would wind the mocap target up toward the pivot until the grasp slips
       const Vec3 axis = Lever::Axis(spec_);
       const double angle = AngleAbout(o.quat1, axis);
-      const Vec3 radial = Rotate(Lever::KnobOffset(spec_), axis, angle);
+      const Vec3 radial = RotateAbout(Lever::KnobOffset(spec_), axis, angle);
       const double dir = spec_.target > angle ? 1.0 : -1.0;
       const Vec3 tangent = Scale(Cross(axis, radial), dir / std::sqrt(Dot(radial, radial)));
       const double step = std::min(0.03, std::abs(spec_.target - angle) * spec_.length);
@@ -416,7 +387,7 @@ class Rotary : public Task {
     s.SetBodyPos(base_, p);
     s.SetQpos(hinge_, 0);
     const double r = Radius(spec_);
-    goal_ = Add(p, Add(Rotate({0, -r, 0}, {0, 0, 1}, spec_.sign * kPi / 2), {0, 0, Height(spec_)}));
+    goal_ = Add(p, Add(RotateAbout({0, -r, 0}, {0, 0, 1}, spec_.sign * kPi / 2), {0, 0, Height(spec_)}));
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {

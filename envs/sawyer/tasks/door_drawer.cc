@@ -14,22 +14,6 @@
 namespace plex::envs::sawyer {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-// v rotated by the unit quaternion q (w, x, y, z)
-Vec3 Rotate(const Quat& q, const Vec3& v) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  // t = 2 (q.xyz x v); v' = v + w t + q.xyz x t
-  const Vec3 t = {2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]), 2 * (x * v[1] - y * v[0])};
-  return {v[0] + w * t[0] + (y * t[2] - z * t[1]), v[1] + w * t[1] + (z * t[0] - x * t[2]),
-          v[2] + w * t[2] + (x * t[1] - y * t[0])};
-}
-
-// the rotation angle of q about a unit axis (q assumed to be a rotation about that axis)
-double AngleAbout(const Quat& q, const Vec3& axis) {
-  return 2 * std::atan2(q[1] * axis[0] + q[2] * axis[1] + q[3] * axis[2], q[0]);
-}
-
 // One articulated object: its MJCF (a root body named `root`, a joint, a site on the moving
 // part whose body is `body`), where the root may be placed, and the joint's start and goal.
 struct Articulation {
@@ -189,8 +173,6 @@ Articulation Door(bool close) {
   a.threshold = 0.08;
   return a;
 }
-
-Quat YawQuat(double angle) { return {std::cos(angle / 2), 0, 0, std::sin(angle / 2)}; }
 
 // Works in the leaf frame: the hand belongs just behind the post along the arc's tangent (the
 // closed pads touch the post 0.026 from its axis). Engaged, it aims a bounded step further

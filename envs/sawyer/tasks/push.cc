@@ -2,7 +2,6 @@
 // sweep-into.
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -13,16 +12,6 @@
 
 namespace plex::envs::sawyer {
 namespace {
-
-// printf into a std::string, for MJCF with computed numbers
-std::string Format(const char* fmt, ...) {
-  char buf[2048];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof(buf), fmt, args);
-  va_end(args);
-  return buf;
-}
 
 // A reset box. A flat coordinate (lo == hi) draws nothing, so adding a fixed height to a box
 // does not shift the generator's stream.
@@ -71,7 +60,7 @@ void HideBaseTable(Scene& s) {
 // make it drawn only or colliding only.
 std::string TableBox(const std::string& name, double x0, double x1, double y0, double y1,
                      const char* extra = "") {
-  return Format(
+  return Fmt(
       "      <geom name=\"%s\" type=\"box\" pos=\"%.4f %.4f -0.03\" size=\"%.4f %.4f 0.03\" "
       "rgba=\"0.72 0.6 0.45 1\" %s/>\n",
       name.c_str(), (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2, extra);
@@ -180,7 +169,7 @@ class PuckTask : public Task {
   explicit PuckTask(const PuckSpec& spec) : spec_(spec) {}
   TaskInfo Info() const override { return spec_.hand_at_goal ? TaskInfo{} : LowHandInfo(); }
   std::string WorldXml() const override {
-    std::string xml = Format(
+    std::string xml = Fmt(
         "    <body name=\"puck\" pos=\"0 0.6 %.3f\">\n"
         "      <joint name=\"puck\" type=\"free\" damping=\"0.002\"/>\n"
         "      <geom type=\"cylinder\" size=\"%.3f %.3f\" rgba=\"0.2 0.4 0.8 1\" density=\"500\" %s/>\n"
@@ -188,7 +177,7 @@ class PuckTask : public Task {
         kPuckHalfHeight, kPuckRadius, kPuckHalfHeight, kStiffContact);
     if (spec_.wall) {
       const Wall& w = *spec_.wall;
-      xml += Format("    <geom name=\"puck_wall\" type=\"box\" pos=\"%.3f %.3f %.3f\" size=\"%.3f %.3f %.3f\" "
+      xml += Fmt("    <geom name=\"puck_wall\" type=\"box\" pos=\"%.3f %.3f %.3f\" size=\"%.3f %.3f %.3f\" "
                     "rgba=\"0.45 0.5 0.55 1\"/>\n",
                     w.x, w.y, w.height / 2, w.half_len, w.half_thick, w.height / 2);
     }
@@ -275,7 +264,7 @@ class Soccer : public Task {
   TaskInfo Info() const override { return LowHandInfo(); }
   std::string WorldXml() const override {
     // rolling is damped (grass) so a pushed ball stops within a few centimetres
-    std::string xml = Format(
+    std::string xml = Fmt(
         "    <body name=\"soccer_ball\" pos=\"0 0.65 %.3f\">\n"
         "      <joint name=\"soccer_ball\" type=\"free\" damping=\"0.02\"/>\n"
         "      <geom type=\"sphere\" size=\"%.3f\" density=\"300\" rgba=\"0.95 0.85 0.15 1\"/>\n"
@@ -284,11 +273,11 @@ class Soccer : public Task {
         kBallRadius, kBallRadius);
     const double side_x = kNetHalfWidth + 0.005;
     // a tall back wall stops the ball; low sides let the palm pass over them
-    xml += Format(
+    xml += Fmt(
         "      <geom type=\"box\" pos=\"0 0.055 0.04\" size=\"%.3f 0.005 0.04\" rgba=\"0.95 0.95 0.95 1\"/>\n",
         side_x + 0.005);
     for (double sx : {-side_x, side_x})
-      xml += Format("      <geom type=\"box\" pos=\"%.3f 0.005 0.0225\" size=\"0.005 0.05 0.0225\" "
+      xml += Fmt("      <geom type=\"box\" pos=\"%.3f 0.005 0.0225\" size=\"0.005 0.05 0.0225\" "
                     "rgba=\"0.95 0.95 0.95 1\"/>\n",
                     sx);
     xml += "    </body>\n";
@@ -346,7 +335,7 @@ constexpr double kHoleHalf = 0.04;    // the hole is 8 cm square (the cube 4 cm)
 constexpr double kHoleFloorZ = -0.06;  // the cube rests with its top 2 cm below the table top
 
 std::string CubeXml(const std::string& name, const char* rgba) {
-  return Format(
+  return Fmt(
       "    <body name=\"%s\" pos=\"0 0.65 %.3f\">\n"
       "      <freejoint name=\"%s\"/>\n"
       "      <geom type=\"box\" size=\"%.3f %.3f %.3f\" density=\"500\" rgba=\"%s\" %s/>\n"
@@ -423,12 +412,12 @@ class SweepInto : public CubeTask {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
         if (i != 1 || j != 1)
-          xml += TableBox(Format("sweepinto_top%d%d", i, j), xs[i], xs[i + 1], ys[j], ys[j + 1], kDrawOnly);
+          xml += TableBox(Fmt("sweepinto_top%d%d", i, j), xs[i], xs[i + 1], ys[j], ys[j + 1], kDrawOnly);
     xml += TableBox("sweepinto_front", xs[0], xs[3], ys[0], ys[1], kCollideOnly);
     xml += TableBox("sweepinto_left", xs[0], xs[1], ys[1], ys[2], kCollideOnly);
     xml += TableBox("sweepinto_right", xs[2], xs[3], ys[1], ys[2], kCollideOnly);
     xml += TableBox("sweepinto_back", xs[0], xs[3], ys[2], ys[3], kCollideOnly);
-    xml += Format("      <geom name=\"sweepinto_floor\" type=\"box\" pos=\"0 0 %.3f\" size=\"%.3f %.3f 0.01\" "
+    xml += Fmt("      <geom name=\"sweepinto_floor\" type=\"box\" pos=\"0 0 %.3f\" size=\"%.3f %.3f 0.01\" "
                   "rgba=\"0.25 0.2 0.15 1\"/>\n",
                   kHoleFloorZ - 0.01, h + 0.005, h + 0.005);
     xml += "    </body>\n";

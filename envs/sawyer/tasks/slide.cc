@@ -17,8 +17,6 @@
 namespace plex::envs::sawyer {
 namespace {
 
-Vec3 Scale(const Vec3& a, double k) { return {a[0] * k, a[1] * k, a[2] * k}; }
-
 // unit vector from a to b in the table plane (zero if they coincide)
 Vec3 DirXY(const Vec3& a, const Vec3& b) {
   const double d = DistXY(a, b);

@@ -16,16 +16,6 @@ namespace {
 constexpr double kP = 25.0;         // Meta-World's usual expert gain (10 or 25)
 constexpr double kOpenGap = 0.074;  // between the pads, fully open
 
-Vec3 Scale(const Vec3& v, double s) { return {v[0] * s, v[1] * s, v[2] * s}; }
-
-// v rotated by the unit quaternion q (w, x, y, z)
-Vec3 Rotate(const Quat& q, const Vec3& v) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  const Vec3 t = {2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]), 2 * (x * v[1] - y * v[0])};
-  return {v[0] + w * t[0] + (y * t[2] - z * t[1]), v[1] + w * t[1] + (z * t[0] - x * t[2]),
-          v[2] + w * t[2] + (x * t[1] - y * t[0])};
-}
-
 // A point fixed in an object (object frame `local`), in world coordinates.
 Vec3 PointOn(const Vec3& pos, const Quat& quat, const Vec3& local) { return Add(pos, Rotate(quat, local)); }
 
