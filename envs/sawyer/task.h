@@ -34,6 +34,18 @@ struct ObjectState {
   Quat quat2{0, 0, 0, 0};
 };
 
+// Object 1 (and optionally object 2) as the pose of a body.
+inline ObjectState BodyObjects(const Scene& s, int body1, int body2 = -1) {
+  ObjectState o;
+  o.pos1 = s.BodyPos(body1);
+  o.quat1 = s.BodyQuat(body1);
+  if (body2 >= 0) {
+    o.pos2 = s.BodyPos(body2);
+    o.quat2 = s.BodyQuat(body2);
+  }
+  return o;
+}
+
 class Task {
  public:
   virtual ~Task() = default;

@@ -100,10 +100,7 @@ class Button : public Task {
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(button_);
-    o.quat1 = s.BodyQuat(button_);
-    return o;
+    return BodyObjects(s, button_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return s.Qpos(slide_) > kButtonTravel - kButtonSuccess; }

@@ -105,10 +105,7 @@ void SampleApart(Rng& rng, const Vec3& obj_lo, const Vec3& obj_hi, const Vec3& g
 class FreeObjectTask : public Task {
  public:
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(body_);
-    o.quat1 = s.BodyQuat(body_);
-    return o;
+    return BodyObjects(s, body_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
 

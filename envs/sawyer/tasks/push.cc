@@ -198,10 +198,7 @@ class PuckTask : public Task {
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(puck_body_);
-    o.quat1 = s.BodyQuat(puck_body_);
-    return o;
+    return BodyObjects(s, puck_body_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override {
@@ -301,10 +298,7 @@ class Soccer : public Task {
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(ball_body_);
-    o.quat1 = s.BodyQuat(ball_body_);
-    return o;
+    return BodyObjects(s, ball_body_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(ball_body_), goal_) < 0.07; }
@@ -354,10 +348,7 @@ class CubeTask : public Task {
     cube_body_ = s.Body(cube_name_);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(cube_body_);
-    o.quat1 = s.BodyQuat(cube_body_);
-    return o;
+    return BodyObjects(s, cube_body_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
 

@@ -92,10 +92,7 @@ class PlateSlide : public Task {
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(plate_body_);
-    o.quat1 = s.BodyQuat(plate_body_);
-    return o;
+    return BodyObjects(s, plate_body_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(plate_body_), goal_) < kPlateSuccess; }
@@ -232,10 +229,7 @@ class CoffeeMug : public CoffeeMachineTask {
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(mug_body_);
-    o.quat1 = s.BodyQuat(mug_body_);
-    return o;
+    return BodyObjects(s, mug_body_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(mug_body_), goal_) < kMugSuccess; }
@@ -308,10 +302,7 @@ class CoffeeButton : public CoffeeMachineTask {
     s.SetGoalMarker(goal_);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(button_body_);
-    o.quat1 = s.BodyQuat(button_body_);
-    return o;
+    return BodyObjects(s, button_body_);
   }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(button_body_), goal_) < kButtonSuccess; }

@@ -111,10 +111,7 @@ class Basketball : public ToolTask {
     PlaceGoal(s, {hoop[0], hoop[1], kHoopZ});
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(ball_body_);
-    o.quat1 = s.BodyQuat(ball_body_);
-    return o;
+    return BodyObjects(s, ball_body_);
   }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(ball_body_), goal_) < 0.08; }
 
@@ -181,10 +178,7 @@ class NutTask : public ToolTask {
     s.SetFreePose(nut_, nut);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(nut_body_);
-    o.quat1 = s.BodyQuat(nut_body_);
-    return o;
+    return BodyObjects(s, nut_body_);
   }
   bool Success(const Scene& s) const override {
     const Vec3 nut = s.BodyPos(nut_body_);
@@ -271,10 +265,7 @@ class PegSideTask : public ToolTask {
     }
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(peg_body_);
-    o.quat1 = s.BodyQuat(peg_body_);
-    return o;
+    return BodyObjects(s, peg_body_);
   }
   bool Success(const Scene& s) const override {
     const Vec3 peg = s.BodyPos(peg_body_);
@@ -439,12 +430,7 @@ class StickTask : public ToolTask {
     PlaceGoal(s, goal);
   }
   ObjectState Objects(const Scene& s) const override {
-    ObjectState o;
-    o.pos1 = s.BodyPos(stick_body_);
-    o.quat1 = s.BodyQuat(stick_body_);
-    o.pos2 = s.BodyPos(thermos_body_);
-    o.quat2 = s.BodyQuat(thermos_body_);
-    return o;
+    return BodyObjects(s, stick_body_, thermos_body_);
   }
   bool Success(const Scene& s) const override { return DistXY(s.BodyPos(thermos_body_), goal_) < 0.08; }
 
