@@ -6,3 +6,9 @@ target_compile_definitions(bench_model_step PRIVATE PLEX_SOURCE_DIR="${PROJECT_S
 
 add_executable(bench_envs bench_envs.cc)
 target_link_libraries(bench_envs PRIVATE plex::envs)
+
+# Datasets: windows/s, resident memory, planner batches with and without the embedding cache.
+add_executable(bench_datasets bench_datasets.cc)
+plex_use_torch_pch(bench_datasets)
+target_link_libraries(bench_datasets PRIVATE plex::datasets)
+target_compile_definitions(bench_datasets PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

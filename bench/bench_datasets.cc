@@ -1,0 +1,168 @@
+// Datasets benchmark: sampled windows per second and resident memory for an 84x84 image
+// dataset (in RAM and lazy from HDF5), and planner-batch time with and without the embedding
+// cache (batch assembly + the frozen encoder's forward, vs assembly from cached features).
+// Usage: bench_datasets [--demos N] [--length T] [--batch B] [--batches N] [--config MODEL.yaml]
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "datasets/embedding_cache.h"
+#include "datasets/robomimic.h"
+#include "datasets/sampler.h"
+#include "plex/models/config.h"
+#include "plex/models/image_encoder.h"
+
+namespace {
+
+namespace ds = plex::datasets;
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double RssMiB() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  return 0;
+}
+
+ds::Episode SyntheticEpisode(int index, int64_t n) {
+  ds::Episode e;
+  e.name = "demo_" + std::to_string(index);
+  e.length = n;
+  auto& im = e.images["corner_image"];
+  im.height = im.width = 84;
+  im.data.resize(static_cast<size_t>(n * 84 * 84 * 3));
+  uint32_t x = 12345u + index;
+  for (size_t i = 0; i < im.data.size(); ++i) {
+    // smooth gradients plus a little noise: compresses like rendered scenes do
+    x = x * 1664525u + 1013904223u;
+    im.data[i] = static_cast<uint8_t>((i / 3 % 84) + (i / 252 % 84) + (x >> 29) + index);
+  }
+  auto& p = e.lowdim["proprio"];
+  p.dim = 8;
+  p.data.assign(static_cast<size_t>(n * 8), 0.1);
+  e.actions.dim = 4;
+  e.actions.data.assign(static_cast<size_t>(n * 4), 0.2);
+  e.successes.assign(static_cast<size_t>(n), 0);
+  for (int64_t t = n - 10; t < n; ++t) e.successes[t] = 1;
+  return e;
+}
+
+double WindowsPerSecond(std::shared_ptr<const ds::WindowSampler> s, int threads, int batches) {
+  ds::BatchLoader loader(s, ds::Split::kTrain, threads, 4);
+  loader.Next();  // warm-up
+  const auto t0 = Clock::now();
+  for (int i = 0; i < batches; ++i) loader.Next();
+  return batches * s->config().batch_size / Seconds(t0);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int demos = 40, length = 150, batch = 32, batches = 20;
+  std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--demos") demos = std::stoi(argv[i + 1]);
+    else if (a == "--length") length = std::stoi(argv[i + 1]);
+    else if (a == "--batch") batch = std::stoi(argv[i + 1]);
+    else if (a == "--batches") batches = std::stoi(argv[i + 1]);
+    else if (a == "--config") config = argv[i + 1];
+    else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
+  }
+  torch::set_num_threads(1);
+  const std::string dir = (std::filesystem::temp_directory_path() / ("plex_bench_ds_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  const std::string file = dir + "/bench.hdf5";
+  {
+    const auto t0 = Clock::now();
+    ds::WriterOptions o;
+    o.env_args = R"({"env_name": "bench", "type": 100, "env_kwargs": {}})";
+    ds::RobomimicWriter w(file, o);
+    for (int d = 0; d < demos; ++d) w.Add(SyntheticEpisode(d, length));
+    w.Finish({});
+    std::printf("wrote %d demos x %d frames of 84x84x3 (%.1f MiB raw, %.1f MiB gzip) in %.1f s\n", demos, length,
+                demos * double(length) * 84 * 84 * 3 / (1 << 20), std::filesystem::file_size(file) / double(1 << 20),
+                Seconds(t0));
+  }
+  const double raw = demos * double(length) * 84 * 84 * 3 / (1 << 20);
+  ds::SamplerConfig sc;
+  sc.context = 30;
+  sc.lookahead = 1;
+  sc.batch_size = batch;
+  sc.valid_fraction = 0;
+  ds::DatasetConfig dc;
+  dc.path = file;
+
+  const double rss0 = RssMiB();
+  auto t0 = Clock::now();
+  auto mem = ds::TrajectoryStore::Load(dc);
+  const double load_s = Seconds(t0);
+  const double rss1 = RssMiB();
+  std::printf("in-RAM store: load %.1f s, resident +%.1f MiB for %.1f MiB of frames (%.2fx raw); store's own count %.1f MiB\n",
+              load_s, rss1 - rss0, raw, (rss1 - rss0) / raw, mem->ResidentBytes() / double(1 << 20));
+  auto sampler = std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{mem});
+  for (int threads : {0, 1, 2}) {
+    const double wps = WindowsPerSecond(sampler, threads, batches);
+    std::printf("  windows of K+L = 31 frames, batch %d, %d loader thread(s): %.0f windows/s (%.0f frames/s); RSS %.1f MiB\n",
+                batch, threads, wps, wps * 31, RssMiB());
+  }
+  dc.lazy = true;
+  const double rss2 = RssMiB();
+  auto lazy = ds::TrajectoryStore::Load(dc);
+  std::printf("lazy store: resident +%.1f MiB (frames stay in the file)\n", RssMiB() - rss2);
+  auto lazy_sampler = std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{lazy});
+  for (int threads : {0, 2}) {
+    const double wps = WindowsPerSecond(lazy_sampler, threads, std::max(2, batches / 4));
+    std::printf("  lazy (gzip hyperslab reads), %d loader thread(s): %.0f windows/s\n", threads, wps);
+  }
+
+  // planner batches: images through the frozen encoder vs cached features
+  auto mc = plex::models::LoadModelConfig(config);
+  plex::models::ObsEncoder enc(mc.obs, 0);
+  enc->eval();
+  bool built = false;
+  t0 = Clock::now();
+  auto table = ds::LoadOrBuildEmbeddings(enc, *mem, dir + "/cache", 256, &built);
+  const double build_s = Seconds(t0);
+  t0 = Clock::now();
+  ds::LoadOrBuildEmbeddings(enc, *mem, dir + "/cache", 256, &built);
+  std::printf("embedding cache (%s trunk, F = %lld): built in %.1f s (%.0f frames/s), reloaded in %.2f s (hit: %s)\n",
+              mc.obs.image.trunk.c_str(), static_cast<long long>(table->dim), build_s, mem->total_frames() / build_s,
+              Seconds(t0), built ? "no" : "yes");
+  const int reps = std::max(3, batches / 4);
+  double with_images = 0, with_cache = 0;
+  {
+    torch::NoGradGuard ng;
+    for (int i = 0; i <= reps; ++i) {
+      const auto t = Clock::now();
+      auto b = sampler->Sample(ds::Split::kTrain, 1000 + i);
+      const int64_t B = b.batch.batch_size(), T = b.batch.length();
+      plex::models::TensorMap folded;
+      for (const auto& [k, v] : b.batch.obs) folded[k] = v.reshape({B * T, 3, 84, 84});
+      auto f = enc->forward(folded);
+      auto g = enc->forward(b.batch.goal);
+      (void)f;
+      (void)g;
+      if (i > 0) with_images += Seconds(t) / reps;
+    }
+  }
+  ds::WindowSampler cached(sc, {mem});
+  cached.UseEmbeddings({table});
+  for (int i = 0; i <= reps; ++i) {
+    const auto t = Clock::now();
+    auto b = cached.Sample(ds::Split::kTrain, 1000 + i);
+    if (i > 0) with_cache += Seconds(t) / reps;
+  }
+  std::printf("planner batch (B %d, T 31): images + frozen encoder %.1f ms, cached features %.2f ms (%.0fx faster)\n", batch,
+              1000 * with_images, 1000 * with_cache, with_images / with_cache);
+  std::filesystem::remove_all(dir);
+  return 0;
+}

@@ -1,0 +1,94 @@
+// Strict-YAML configs of the datasets component (plex/core/config.h): which files, which keys,
+// how windows and goals are drawn, the split, the mixture, the loader threads. No torch.
+//
+//   data:
+//     context: 30            # K
+//     lookahead: 1           # L; windows hold K + L frames
+//     batch_size: 256
+//     goal_style: first-success   # first-success | random-success | random-next | random-last | blank
+//     goal_n: 10             # N of random-next / random-last
+//     goal_source: other     # other (another trajectory of the same task, as the paper) | same
+//     valid_fraction: 0.1
+//     seed: 0
+//     threads: 2             # background batch-assembly threads (0: assemble on the caller)
+//     prefetch: 4            # batches ready ahead
+//     datasets:
+//       - {path: data/video, modality: video, weight: 1}
+//       - {path: data/play/door-lock.hdf5, modality: visuomotor, weight: 1, max_per_task: 75}
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "plex/core/config.h"
+
+namespace plex::datasets {
+
+struct DatasetConfig {
+  std::string path;                       // an .hdf5 file, or a directory of them (one per task)
+  std::string format = "auto";            // auto | robomimic | mw (the authors' Meta-World layout)
+  std::vector<std::string> image_keys;    // obs keys of the cameras; default corner_image (mw: observations)
+  std::vector<std::string> camera_names;  // Batch.obs names, same order; default: key minus "_image" (mw: corner)
+  std::vector<std::string> proprio_keys;  // low-dim obs keys concatenated into proprio; default proprio (mw: proprio_states)
+  std::string modality = "full";          // video (images + goal) | visuomotor (images, proprio, actions;
+                                          //   no task, blank goal) | full (everything)
+  double weight = 1.0;                    // mixture weight (> 0)
+  int max_per_task = 0;                   // cap on training trajectories per task (0: all)
+  std::string filter_key;                 // robomimic mask to read (e.g. 20_percent); empty: every demo
+  std::string split = "seeded";           // seeded (valid_fraction, seed) | file (mask/train, mask/valid)
+  bool lazy = false;                      // keep frames on disk, read windows by hyperslab
+  std::string task;                       // task name; default env_args.env_name (mw: metadata task or file stem)
+
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("path", &path);
+    a->Visit("format", &format, {"auto", "robomimic", "mw"});
+    a->Visit("image_keys", &image_keys);
+    a->Visit("camera_names", &camera_names);
+    a->Visit("proprio_keys", &proprio_keys);
+    a->Visit("modality", &modality, {"video", "visuomotor", "full"});
+    a->Visit("weight", &weight);
+    a->Visit("max_per_task", &max_per_task);
+    a->Visit("filter_key", &filter_key);
+    a->Visit("split", &split, {"seeded", "file"});
+    a->Visit("lazy", &lazy);
+    a->Visit("task", &task);
+  }
+  void Validate(const std::string& where) const;
+};
+
+struct SamplerConfig {
+  int context = 30;
+  int lookahead = 1;
+  int batch_size = 256;
+  std::string goal_style = "first-success";
+  int goal_n = 10;
+  std::string goal_source = "other";
+  double valid_fraction = 0.1;
+  uint64_t seed = 0;
+  int threads = 2;
+  int prefetch = 4;
+  std::vector<DatasetConfig> datasets;
+
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("context", &context);
+    a->Visit("lookahead", &lookahead);
+    a->Visit("batch_size", &batch_size);
+    a->Visit("goal_style", &goal_style, {"first-success", "random-success", "random-next", "random-last", "blank"});
+    a->Visit("goal_n", &goal_n);
+    a->Visit("goal_source", &goal_source, {"other", "same"});
+    a->Visit("valid_fraction", &valid_fraction);
+    a->Visit("seed", &seed);
+    a->Visit("threads", &threads);
+    a->Visit("prefetch", &prefetch);
+    a->Visit("datasets", &datasets);
+  }
+  void Validate(const std::string& where) const;
+  int window() const { return context + lookahead; }
+};
+
+// Reads the `data:` section of a YAML file (or the whole file without one) and validates it.
+SamplerConfig LoadSamplerConfig(const std::string& file);
+
+}  // namespace plex::datasets

@@ -1,0 +1,306 @@
+#include "datasets/gen_data.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "datasets/robomimic.h"
+#include "envs/registry.h"
+#include "envs/rollout.h"
+#include "envs/sawyer/sawyer_env.h"
+#include "plex/core/error.h"
+
+namespace plex::datasets {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string JsonString(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    switch (c) {
+      case '"': o += "\\\""; break;
+      case '\\': o += "\\\\"; break;
+      case '\n': o += "\\n"; break;
+      case '\t': o += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+          o += buf;
+        } else {
+          o += c;
+        }
+    }
+  }
+  return o + "\"";
+}
+
+std::string JsonNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  return buf;
+}
+
+uint64_t Fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+uint64_t Mix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+std::string Clock(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--";
+  const long t = static_cast<long>(s + 0.5);
+  char buf[32];
+  if (t >= 3600) std::snprintf(buf, sizeof(buf), "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+  else std::snprintf(buf, sizeof(buf), "%ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+// Settings that define a file's content: a resumed run must match them.
+std::string GenSettings(const GenDataOptions& o, const std::string& task, double noise) {
+  std::string cams;
+  for (const auto& c : o.cameras) cams += (cams.empty() ? "" : ",") + JsonString(c);
+  return "{\"kind\": " + JsonString(o.kind) + ", \"suite\": " + JsonString(o.suite) + ", \"task\": " + JsonString(task) +
+         ", \"episodes\": " + std::to_string(o.episodes) + ", \"noise_std\": " + JsonNumber(noise) +
+         ", \"seed\": " + std::to_string(o.seed) + ", \"image_size\": " + std::to_string(o.image_size) +
+         ", \"cameras\": [" + cams + "], \"max_episode_steps\": " + std::to_string(o.max_episode_steps) +
+         ", \"valid_fraction\": " + JsonNumber(o.valid_fraction) + ", \"next_obs\": " + (o.next_obs ? "true" : "false") +
+         ", \"stop_after_success\": 10, \"version\": " + JsonString(SuiteVersion()) + "}";
+}
+
+struct Progress {
+  std::mutex mu;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  bool tty = isatty(2);
+  bool enabled = true;
+  int64_t done = 0, total = 0, steps = 0, last_line = -1;
+  void Tick(const std::string& label, int64_t episode_steps) {
+    std::lock_guard<std::mutex> lock(mu);
+    ++done;
+    steps += episode_steps;
+    if (!enabled) return;
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double rate = done / std::max(el, 1e-9);
+    const int width = 24;
+    const int fill = static_cast<int>(width * done / std::max<int64_t>(total, 1));
+    char line[256];
+    std::snprintf(line, sizeof(line), "[%s%s] %lld/%lld episodes  %s  %.2f ep/s  %.0f steps/s  elapsed %s  ETA %s",
+                  std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(), static_cast<long long>(done),
+                  static_cast<long long>(total), label.c_str(), rate, steps / std::max(el, 1e-9), Clock(el).c_str(),
+                  Clock((total - done) / rate).c_str());
+    if (tty) {
+      std::fprintf(stderr, "\r%s\033[K", line);
+      if (done == total) std::fprintf(stderr, "\n");
+    } else {
+      const int64_t decile = 10 * done / std::max<int64_t>(total, 1);
+      if (decile != last_line || done == total) {
+        last_line = decile;
+        std::fprintf(stderr, "%s\n", line);
+      }
+    }
+  }
+};
+
+}  // namespace
+
+const char* SuiteVersion() { return "plex-envs-sawyer 0.1"; }
+
+uint64_t EpisodeSeed(uint64_t seed, const std::string& key, int episode) {
+  return Mix(Mix(seed) ^ Fnv1a(key) ^ Mix(static_cast<uint64_t>(episode) + 0x1234567ull));
+}
+
+GenDataReport GenerateData(const GenDataOptions& o) {
+  if (o.suite != "sawyer") throw plex::UserError("gen-data: unknown suite '" + o.suite + "' (suites: sawyer)");
+  if (o.kind != "video" && o.kind != "play" && o.kind != "target")
+    throw plex::UserError("gen-data: --kind must be video, play or target, not '" + o.kind + "'");
+  if (o.episodes <= 0) throw plex::UserError("gen-data: --episodes must be positive");
+  if (o.out_dir.empty()) throw plex::UserError("gen-data: --out DIR is required");
+  const double noise = o.noise_std >= 0 ? o.noise_std : (o.kind == "play" ? 1.0 : 0.0);
+  const auto tasks = plex::envs::ResolveTasks(o.tasks);
+  // every task must be registered before anything runs (the suite grows as tasks land)
+  std::vector<std::string> missing;
+  for (const auto& t : tasks) {
+    try {
+      plex::envs::MakeExpert(t);
+    } catch (const plex::UserError&) {
+      missing.push_back(t);
+    }
+  }
+  if (!missing.empty()) {
+    std::string m;
+    for (const auto& t : missing) m += (m.empty() ? "" : ", ") + t;
+    throw plex::UserError("gen-data: " + std::to_string(missing.size()) + " of " + std::to_string(tasks.size()) +
+                          " selected tasks are not registered yet: " + m + " (see `plex envs list`)");
+  }
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw plex::UserError("gen-data: cannot create '" + o.out_dir + "': " + ec.message());
+
+  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  GenDataReport report;
+  const auto t0 = std::chrono::steady_clock::now();
+  Progress progress;
+  progress.enabled = o.progress;
+
+  struct Job {
+    std::string task, path, settings;
+  };
+  std::vector<Job> jobs;
+  for (const auto& task : tasks) {
+    const std::string path = (fs::path(o.out_dir) / (task + ".hdf5")).string();
+    const std::string settings = GenSettings(o, task, noise);
+    // a temporary file left by an interrupted run is never resumed from
+    for (const auto& entry : fs::directory_iterator(o.out_dir)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind(task + ".hdf5.tmp-", 0) == 0) fs::remove(entry.path(), ec);
+    }
+    if (fs::exists(path)) {
+      std::string found;
+      try {
+        RobomimicReader r(path);  // validates the file
+        h5::Handle f = h5::OpenFile(path, false);
+        h5::Handle data = h5::OpenGroup(f.id(), "data", path);
+        found = h5::ReadStringAttr(data.id(), "plex_gen", path).value_or("");
+      } catch (const plex::UserError& e) {
+        throw plex::UserError("gen-data: " + path + " exists but cannot be read (" + e.what() + "); delete it to regenerate");
+      }
+      if (found != settings)
+        throw plex::UserError("gen-data: " + path + " exists with other settings (" + found + "); delete it or use another --out");
+      report.skipped.push_back(path);
+      if (o.progress) std::fprintf(stderr, "%s: done already, skipped\n", path.c_str());
+      continue;
+    }
+    jobs.push_back({task, path, settings});
+  }
+  progress.total = static_cast<int64_t>(jobs.size()) * o.episodes;
+
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const Job& job = jobs[j];
+    const std::string label = job.task + " (" + std::to_string(j + 1) + "/" + std::to_string(jobs.size()) + ")";
+    plex::envs::EnvConfig ec_cfg;
+    ec_cfg.task = job.task;
+    ec_cfg.render = true;
+    ec_cfg.image_size = o.image_size;
+    ec_cfg.cameras = o.cameras;
+    ec_cfg.max_episode_steps = o.max_episode_steps;
+
+    std::string model_xml, env_kwargs;
+    {
+      auto env = plex::envs::MakeEnv(ec_cfg);
+      const auto& s = env->spec();
+      if (auto* sw = dynamic_cast<plex::envs::sawyer::SawyerEnv*>(env.get())) model_xml = plex::envs::sawyer::SceneXml(sw->task());
+      std::string cams;
+      for (const auto& c : s.cameras) cams += (cams.empty() ? "" : ", ") + JsonString(c);
+      env_kwargs = "{\"suite\": " + JsonString(s.suite) + ", \"task\": " + JsonString(s.task) + ", \"image_size\": " +
+                   std::to_string(o.image_size) + ", \"cameras\": [" + cams + "], \"max_episode_steps\": " +
+                   std::to_string(s.max_episode_steps) + ", \"control_dt\": " + JsonNumber(s.control_dt) +
+                   ", \"action_dim\": " + std::to_string(s.action_dim) + ", \"proprio_dim\": " + std::to_string(s.proprio_dim) +
+                   ", \"state_dim\": " + std::to_string(s.state_dim) + "}";
+    }
+    WriterOptions wo;
+    // env type 100: not one of Robomimic's (1 robosuite, 2 gym, 3 ig_momart); our suite
+    wo.env_args = "{\"env_name\": " + JsonString(job.task) + ", \"env_version\": " + JsonString(SuiteVersion()) +
+                  ", \"type\": 100, \"env_kwargs\": " + env_kwargs + "}";
+    wo.gzip = o.gzip;
+    wo.data_attrs["plex_gen"] = job.settings;
+    wo.data_attrs["image_convention"] = "RGB uint8 [N,H,W,3], row 0 = top of the picture, not mirrored";
+    RobomimicWriter writer(job.path, wo);
+
+    std::atomic<int> next{0};
+    std::atomic<int64_t> steps{0}, successes{0};
+    std::mutex err_mu;
+    std::string error;
+    auto worker = [&] {
+      try {
+        auto env = plex::envs::MakeEnv(ec_cfg);
+        auto expert = plex::envs::MakeExpert(job.task);
+        const auto& spec = env->spec();
+        plex::envs::RolloutOptions ro;
+        ro.noise_std = noise;
+        ro.stop_after_success = 10;
+        for (int i; (i = next++) < o.episodes;) {
+          const uint64_t seed = EpisodeSeed(o.seed, o.kind + ":" + job.task, i);  // play and target differ
+          Episode e;
+          e.name = "demo_" + std::to_string(i);
+          // the simulator state before the first action: a reset with the same seed is the
+          // same state RunExpertEpisode starts from
+          env->Reset(seed);
+          std::vector<double> sim = env->SimState();
+          auto add_obs = [&](const plex::envs::Observation& ob, std::map<std::string, ImageSeq>* im,
+                             std::map<std::string, LowDim>* ld) {
+            for (size_t c = 0; c < spec.cameras.size() && c < ob.images.size(); ++c) {
+              ImageSeq& s = (*im)[spec.cameras[c] + "_image"];
+              s.height = ob.images[c].height;
+              s.width = ob.images[c].width;
+              s.data.insert(s.data.end(), ob.images[c].rgb.begin(), ob.images[c].rgb.end());
+            }
+            LowDim& p = (*ld)["proprio"];
+            p.dim = static_cast<int64_t>(ob.proprio.size());
+            p.data.insert(p.data.end(), ob.proprio.begin(), ob.proprio.end());
+            LowDim& st = (*ld)["state"];
+            st.dim = static_cast<int64_t>(ob.state.size());
+            st.data.insert(st.data.end(), ob.state.begin(), ob.state.end());
+          };
+          const auto stats = plex::envs::RunExpertEpisode(*env, *expert, seed, ro, [&](const plex::envs::RecordedStep& s) {
+            add_obs(*s.obs, &e.images, &e.lowdim);
+            if (o.next_obs) add_obs(s.result->obs, &e.next_images, &e.next_lowdim);
+            e.actions.dim = static_cast<int64_t>(s.action->size());
+            e.actions.data.insert(e.actions.data.end(), s.action->begin(), s.action->end());
+            e.states.dim = static_cast<int64_t>(sim.size());
+            e.states.data.insert(e.states.data.end(), sim.begin(), sim.end());
+            sim = env->SimState();
+            e.rewards.push_back(s.result->reward);
+            e.dones.push_back(s.result->terminated || s.result->truncated);
+            e.successes.push_back(s.result->success);
+            ++e.length;
+          });
+          if (!e.dones.empty()) e.dones.back() = 1;  // robomimic: done on the last step
+          e.success = stats.success;
+          e.model_file = model_xml;
+          e.ep_meta = "{\"task\": " + JsonString(job.task) + ", \"episode\": " + std::to_string(i) + ", \"seed\": " +
+                      std::to_string(seed) + ", \"noise_std\": " + JsonNumber(noise) + ", \"kind\": " + JsonString(o.kind) +
+                      ", \"first_success\": " + std::to_string(stats.first_success) + "}";
+          writer.Add(e);
+          steps += e.length;
+          successes += stats.success;
+          progress.Tick(label, e.length);
+        }
+      } catch (const std::exception& ex) {
+        std::lock_guard<std::mutex> lock(err_mu);
+        if (error.empty()) error = ex.what();
+        next = o.episodes;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < std::min(threads, o.episodes); ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    if (!error.empty()) throw plex::UserError("gen-data: " + job.task + ": " + error);  // writer removes its temp file
+    std::vector<std::string> names;
+    for (int i = 0; i < o.episodes; ++i) names.push_back("demo_" + std::to_string(i));
+    writer.Finish(SplitMasks(names, o.valid_fraction, o.seed));
+    report.written.push_back(job.path);
+    report.episodes += o.episodes;
+    report.steps += steps;
+    report.successes += successes;
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace plex::datasets

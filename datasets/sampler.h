@@ -1,0 +1,131 @@
+// Training windows for every PLEX stage, as plex::models::Batch tensors
+// (../shared/notes/plex-reference.md, "Sampling").
+//
+// A window holds T = K + L consecutive frames ending at a step drawn uniformly from the
+// trajectory; trajectories are drawn in proportion to their length, datasets by mixture
+// weight. Steps before the start are left padding: zero images / proprio / actions, mask 0,
+// timestep 0; real steps carry their absolute episode timestep.
+//
+// Goal image styles (goal_style), from another trajectory of the same task (goal_source:
+// other, the paper's default; falls back to the same one when the task has a single
+// trajectory in the split) or the same trajectory:
+//   first-success   the first frame whose success flag is set (the last frame if none)
+//   random-success  a uniformly drawn success frame (the last frame if none)
+//   random-next     a frame among the N after the window's end (same trajectory; clamped)
+//   random-last     a frame among the trajectory's last N
+//   blank           zeros
+// Modalities per dataset: video (images + goal; no proprio/actions), visuomotor (images,
+// proprio, actions; blank goal: play data has no task), full (everything). In a mixed batch
+// the per-sample flags has_actions / has_proprio / has_goal say what is real.
+//
+// Determinism: batch i of a split is drawn from a generator seeded by (seed, split, i), so
+// BatchLoader gives the same batches whatever its thread count.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "datasets/config.h"
+#include "datasets/store.h"
+#include "plex/models/batch.h"
+
+namespace plex::datasets {
+
+struct EmbeddingTable;
+
+enum class Split { kTrain, kValid };
+
+// Batch.obs / Batch.goal key of cached per-frame encoder features (see embedding_cache.h):
+// obs["features"] [B,T,F] float32, goal["features"] [B,F].
+inline constexpr const char* kFeaturesKey = "features";
+
+struct WindowRef {
+  int dataset = 0;
+  int traj = 0;
+  int64_t end = 0;         // last step of the window (inclusive)
+  int goal_traj = -1;      // -1: blank goal
+  int64_t goal_step = -1;
+};
+
+struct SampledBatch {
+  models::Batch batch;
+  torch::Tensor has_actions;  // [B] float, 1 where actions are real (not video-only data)
+  torch::Tensor has_proprio;  // [B] float
+  torch::Tensor has_goal;     // [B] float, 0 for blank goals
+  torch::Tensor dataset;      // [B] int64 dataset index
+  std::vector<WindowRef> windows;
+};
+
+class WindowSampler {
+ public:
+  // All stores must share cameras and image size; proprio / action sizes must agree where
+  // present.
+  WindowSampler(SamplerConfig config, std::vector<std::shared_ptr<const TrajectoryStore>> stores);
+  // Loads every dataset of the config.
+  static std::shared_ptr<WindowSampler> FromConfig(const SamplerConfig& config);
+
+  std::vector<WindowRef> Draw(Split split, uint64_t batch_index) const;
+  SampledBatch Assemble(const std::vector<WindowRef>& windows) const;
+  SampledBatch Sample(Split split, uint64_t batch_index) const { return Assemble(Draw(split, batch_index)); }
+
+  // Planner batches from cached features instead of images (one table per dataset, in order).
+  void UseEmbeddings(std::vector<std::shared_ptr<const EmbeddingTable>> tables);
+  bool uses_embeddings() const { return !tables_.empty(); }
+
+  const SamplerConfig& config() const { return config_; }
+  const std::vector<std::shared_ptr<const TrajectoryStore>>& stores() const { return stores_; }
+  // Trajectory indices of a dataset in a split (after caps).
+  const std::vector<int>& Indices(Split split, int dataset) const;
+  int64_t proprio_dim() const { return proprio_dim_; }
+  int64_t action_dim() const { return action_dim_; }
+
+ private:
+  struct Pool {  // one dataset's trajectories in one split
+    std::vector<int> trajs;
+    std::vector<int64_t> cum;  // cumulative lengths, for length-proportional draws
+    std::map<std::string, std::vector<int>> by_task;
+  };
+  void BuildPools();
+
+  SamplerConfig config_;
+  std::vector<std::shared_ptr<const TrajectoryStore>> stores_;
+  std::vector<Pool> train_, valid_;
+  std::vector<std::shared_ptr<const EmbeddingTable>> tables_;
+  int64_t proprio_dim_ = 0, action_dim_ = 0, H_ = 0, W_ = 0;
+  std::vector<std::string> cameras_;
+};
+
+// Assembles batches on background threads, `prefetch` ahead, delivered in batch-index order.
+// With threads = 0, Next() assembles on the caller.
+class BatchLoader {
+ public:
+  BatchLoader(std::shared_ptr<const WindowSampler> sampler, Split split, int threads, int prefetch,
+              uint64_t first_batch = 0);
+  ~BatchLoader();
+  BatchLoader(const BatchLoader&) = delete;
+  BatchLoader& operator=(const BatchLoader&) = delete;
+
+  SampledBatch Next();
+
+ private:
+  void Work();
+
+  std::shared_ptr<const WindowSampler> sampler_;
+  Split split_;
+  int prefetch_;
+  uint64_t next_out_, next_job_;
+  std::map<uint64_t, SampledBatch> ready_;
+  std::string error_;
+  bool stop_ = false;
+  std::mutex mu_;
+  std::condition_variable cv_work_, cv_ready_;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace plex::datasets

@@ -1,0 +1,68 @@
+// plex data inspect FILE | plex gen-data ...: datasets from the command line (datasets/).
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "datasets/gen_data.h"
+#include "datasets/mw_layout.h"
+#include "datasets/robomimic.h"
+#include "plex/cli/commands.h"
+#include "plex/core/error.h"
+
+namespace plex::cli {
+namespace {
+
+int Inspect(const std::string& path, bool all) {
+  if (plex::datasets::IsMwLayout(path)) {
+    std::cout << plex::datasets::MwLayoutReader(path).Inspect();
+    return 0;
+  }
+  plex::datasets::RobomimicReader r(path);
+  std::cout << plex::datasets::FormatInspect(r.info(), all);
+  return 0;
+}
+
+int GenData(const plex::datasets::GenDataOptions& o) {
+  const auto r = plex::datasets::GenerateData(o);
+  for (const auto& p : r.written) std::printf("wrote %s\n", p.c_str());
+  for (const auto& p : r.skipped) std::printf("skipped %s (complete)\n", p.c_str());
+  if (r.episodes > 0)
+    std::printf("%lld episodes, %lld steps, %.1f%% successful, %.1f s (%.0f steps/s)\n", static_cast<long long>(r.episodes),
+                static_cast<long long>(r.steps), 100.0 * r.successes / r.episodes, r.seconds, r.steps / std::max(r.seconds, 1e-9));
+  return 0;
+}
+
+}  // namespace
+
+void AddDataCommands(CLI::App& app, std::vector<Command>* out) {
+  auto* data = app.add_subcommand("data", "datasets: inspect Robomimic-format and PLEX Meta-World HDF5 files");
+  data->require_subcommand(1);
+  auto path = std::make_shared<std::string>();
+  auto all = std::make_shared<bool>(false);
+  auto* inspect = data->add_subcommand("inspect", "demos, lengths, keys with shapes and dtypes, masks, env_args");
+  inspect->add_option("file", *path, "HDF5 file")->required();
+  inspect->add_flag("--all", *all, "list every demo's length");
+  out->push_back({inspect, [path, all] { return Inspect(*path, *all); }});
+
+  auto o = std::make_shared<plex::datasets::GenDataOptions>();
+  auto* gen = app.add_subcommand("gen-data", "expert demos / noisy play data, one Robomimic HDF5 file per task");
+  gen->add_option("--suite", o->suite, "task suite")->check(CLI::IsMember({"sawyer"}));
+  gen->add_option("--tasks", o->tasks, "task names (comma-separated), ml45-train, ml45-test or all");
+  gen->add_option("--kind", o->kind, "video (clean MTVD) | play (noisy VMT) | target (clean TTD)")
+      ->check(CLI::IsMember({"video", "play", "target"}));
+  gen->add_option("--episodes", o->episodes, "episodes per task")->check(CLI::PositiveNumber);
+  gen->add_option("--noise-std", o->noise_std, "Gaussian action noise std (default: play 1.0, otherwise 0)");
+  gen->add_option("--seed", o->seed, "seed; episode i of task t uses a seed derived from (seed, t, i)");
+  gen->add_option("--out", o->out_dir, "output directory (DIR/<task>.hdf5)")->required();
+  gen->add_option("--threads", o->threads, "worker threads (0: every core)")->check(CLI::NonNegativeNumber);
+  gen->add_option("--image-size", o->image_size, "square image size")->check(CLI::Range(8, 512));
+  gen->add_option("--cameras", o->cameras, "cameras to record (corner, topview, behind, side)")->delimiter(',');
+  gen->add_option("--max-steps", o->max_episode_steps, "episode horizon (0: the suite's 500)")->check(CLI::NonNegativeNumber);
+  gen->add_option("--valid-fraction", o->valid_fraction, "share of demos in mask/valid")->check(CLI::Range(0.0, 1.0));
+  gen->add_option("--gzip", o->gzip, "gzip level, 0 = none")->check(CLI::Range(0, 9));
+  gen->add_flag("!--no-next-obs", o->next_obs, "do not write next_obs/ (halves the file)");
+  gen->add_flag("!--no-progress", o->progress, "no progress bar");
+  out->push_back({gen, [o] { return GenData(*o); }});
+}
+
+}  // namespace plex::cli

@@ -1,0 +1,108 @@
+// gen-data on the registered "reach" task at a tiny size: files are deterministic per seed
+// whatever the thread count, resumable, and refuse to mix settings.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "datasets/gen_data.h"
+#include "datasets/robomimic.h"
+#include "plex/core/error.h"
+#include "tests/datasets/test_util.h"
+
+namespace plex::datasets {
+namespace {
+
+using plex::testing::TempDir;
+
+GenDataOptions Tiny(const std::string& out, int threads) {
+  GenDataOptions o;
+  o.tasks = "reach";
+  o.kind = "play";
+  o.episodes = 3;
+  o.seed = 11;
+  o.out_dir = out;
+  o.threads = threads;
+  o.image_size = 16;
+  o.max_episode_steps = 25;
+  o.valid_fraction = 0.34;
+  o.progress = false;
+  return o;
+}
+
+TEST(GenData, DeterministicAcrossThreadCountsAndResumable) {
+  TempDir dir;
+  const auto r1 = GenerateData(Tiny(dir / "a", 1));
+  const auto r2 = GenerateData(Tiny(dir / "b", 3));
+  ASSERT_EQ(r1.written.size(), 1u);
+  EXPECT_EQ(r1.steps, r2.steps);
+  RobomimicReader a(dir / "a/reach.hdf5"), b(dir / "b/reach.hdf5");
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_NE(a.info().env_args.find("\"env_name\": \"reach\""), std::string::npos);
+  EXPECT_NE(a.info().env_args.find(SuiteVersion()), std::string::npos);
+  EXPECT_EQ(a.info().masks.at("valid").size(), 1u);
+  EXPECT_EQ(a.info().masks.at("train").size(), 2u);
+  ReadOptions o;
+  o.image_keys = {"corner_image"};
+  o.lowdim_keys = {"proprio", "state"};
+  o.read_states = true;
+  for (size_t i = 0; i < 3; ++i) {
+    const Episode x = a.Read(i, o), y = b.Read(i, o);
+    EXPECT_EQ(x.length, y.length);
+    EXPECT_LE(x.length, 25);
+    EXPECT_EQ(x.images.at("corner_image").data, y.images.at("corner_image").data);
+    EXPECT_EQ(x.images.at("corner_image").height, 16);
+    EXPECT_EQ(x.actions.data, y.actions.data);
+    EXPECT_EQ(x.states.data, y.states.data);
+    EXPECT_EQ(x.lowdim.at("proprio").dim, 8);
+    EXPECT_EQ(x.lowdim.at("state").dim, 39);
+    EXPECT_EQ(x.actions.dim, 4);
+    EXPECT_EQ(x.dones.back(), 1);
+    EXPECT_EQ(x.successes.size(), static_cast<size_t>(x.length));
+    EXPECT_FALSE(x.model_file.empty());
+    // noisy play actions: clipped to +-(1 - 1e-5)
+    for (double v : x.actions.data) EXPECT_LE(std::abs(v), 1.0);
+  }
+  const auto& k = *a.info().demos[0].Find("next_obs/corner_image");
+  EXPECT_EQ(k.shape[0], a.info().demos[0].num_samples);
+  // different episodes differ
+  EXPECT_NE(a.Read(0, o).actions.data, a.Read(1, o).actions.data);
+  // Robomimic's loading steps, in Python, on the generated file
+  if (!plex::testing::PythonWithH5py().empty()) {
+    const char* check = R"PY(
+import sys, json, h5py, numpy as np
+f = h5py.File(sys.argv[1], "r")
+demos = sorted(f["data"].keys(), key=lambda e: int(e[5:]))
+env = json.loads(f["data"].attrs["env_args"])
+assert env["env_name"] == "reach" and env["env_kwargs"]["image_size"] == 16, env
+assert sum(int(f["data/" + d].attrs["num_samples"]) for d in demos) == int(f["data"].attrs["total"])
+for d in demos:
+    g = f["data/" + d]
+    n = int(g.attrs["num_samples"])
+    img = g["obs/corner_image"][()]
+    assert img.dtype == np.uint8 and img.shape == (n, 16, 16, 3) and img.std() > 5, (img.dtype, img.shape)
+    assert g["next_obs/corner_image"].shape == (n, 16, 16, 3)
+    assert (g["next_obs/proprio"][:-1] == g["obs/proprio"][1:]).all()
+    assert g["actions"].shape == (n, 4) and g["obs/proprio"].shape == (n, 8) and g["obs/state"].shape == (n, 39)
+    assert json.loads(g.attrs["ep_meta"])["task"] == "reach"
+train = [e.decode("utf-8") for e in np.array(f["mask/train"][:])]
+valid = [e.decode("utf-8") for e in np.array(f["mask/valid"][:])]
+assert sorted(train + valid, key=lambda e: int(e[5:])) == demos
+)PY";
+    EXPECT_EQ(plex::testing::RunPython(dir, check, dir / "a/reach.hdf5"), 0) << plex::testing::ReadText(dir / "py.log");
+  }
+  // resume: the finished file is skipped; other settings are refused; temp files are cleaned
+  std::ofstream(dir / "a/reach.hdf5.tmp-99999") << "partial";
+  const auto again = GenerateData(Tiny(dir / "a", 1));
+  EXPECT_EQ(again.skipped.size(), 1u);
+  EXPECT_TRUE(again.written.empty());
+  EXPECT_FALSE(std::filesystem::exists(dir / "a/reach.hdf5.tmp-99999"));
+  GenDataOptions more = Tiny(dir / "a", 1);
+  more.episodes = 4;
+  EXPECT_THROW(GenerateData(more), plex::UserError);
+  GenDataOptions unknown = Tiny(dir / "c", 1);
+  unknown.tasks = "reach,no-such-task";
+  EXPECT_THROW(GenerateData(unknown), plex::UserError);
+}
+
+}  // namespace
+}  // namespace plex::datasets

@@ -1,0 +1,358 @@
+// Robomimic HDF5: write -> read round trips, files written by h5py the way other tools write
+// them, Robomimic's own loading steps on our files, and malformed files (each a UserError
+// naming the file, the demo and the key; never a crash).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "datasets/hdf5.h"
+#include "datasets/robomimic.h"
+#include "plex/core/error.h"
+#include "tests/datasets/test_util.h"
+
+namespace plex::datasets {
+namespace {
+
+using plex::testing::TempDir;
+using plex::testing::TinyEpisode;
+
+const char* kEnvArgs = R"({"env_name": "reach", "env_version": "test", "type": 100, "env_kwargs": {"suite": "sawyer"}})";
+
+std::string WriteTiny(const TempDir& dir, const std::string& name = "tiny.hdf5") {
+  WriterOptions o;
+  o.env_args = kEnvArgs;
+  o.chunk_rows = 2;
+  RobomimicWriter w(dir / name, o);
+  // gaps and an order HDF5 iterates differently (demo_10 sorts before demo_2 lexicographically)
+  w.Add(TinyEpisode("demo_10", 5, 6, 8, 2, 10));
+  w.Add(TinyEpisode("demo_0", 4, 6, 8, -1, 0));
+  w.Add(TinyEpisode("demo_2", 7, 6, 8, 3, 2));
+  w.Finish({{"train", {"demo_0", "demo_10"}}, {"valid", {"demo_2"}}});
+  return dir / name;
+}
+
+// Expects `fn` to throw a UserError whose message contains every string of `parts`.
+template <class Fn>
+void ExpectUserError(Fn fn, std::initializer_list<std::string> parts) {
+  try {
+    fn();
+    FAIL() << "no error thrown";
+  } catch (const plex::UserError& e) {
+    const std::string m = e.what();
+    for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << "message '" << m << "' lacks '" << p << "'";
+  }
+}
+
+ReadOptions TinyOptions() {
+  ReadOptions o;
+  o.image_keys = {"corner_image"};
+  o.lowdim_keys = {"proprio"};
+  o.read_states = true;
+  return o;
+}
+
+TEST(Robomimic, RoundTripKeepsEveryArrayAndNumericOrder) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  RobomimicReader r(path);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r.info().demos[0].name, "demo_0");
+  EXPECT_EQ(r.info().demos[1].name, "demo_2");
+  EXPECT_EQ(r.info().demos[2].name, "demo_10");
+  EXPECT_TRUE(r.info().has_total);
+  EXPECT_EQ(r.info().total, 16);
+  EXPECT_EQ(r.info().env_args, kEnvArgs);
+  EXPECT_EQ(r.MaskIndices("train"), (std::vector<size_t>{0, 2}));
+  EXPECT_EQ(r.MaskIndices("valid"), (std::vector<size_t>{1}));
+  EXPECT_THROW(r.MaskIndices("20_percent"), plex::UserError);
+  const std::pair<const char*, int> expected[] = {{"demo_0", 0}, {"demo_2", 2}, {"demo_10", 10}};
+  const int64_t lengths[] = {4, 7, 5};
+  const int firsts[] = {-1, 3, 2};
+  for (size_t i = 0; i < 3; ++i) {
+    const Episode want = TinyEpisode(expected[i].first, lengths[i], 6, 8, firsts[i], expected[i].second);
+    const Episode got = r.Read(i, TinyOptions());
+    EXPECT_EQ(got.name, want.name);
+    EXPECT_EQ(got.length, want.length);
+    EXPECT_EQ(got.images.at("corner_image").data, want.images.at("corner_image").data);
+    EXPECT_EQ(got.images.at("corner_image").height, 6);
+    EXPECT_EQ(got.images.at("corner_image").width, 8);
+    EXPECT_EQ(got.lowdim.at("proprio").dim, 3);
+    EXPECT_EQ(got.lowdim.at("proprio").data, want.lowdim.at("proprio").data);
+    EXPECT_EQ(got.actions.data, want.actions.data);
+    EXPECT_EQ(got.states.data, want.states.data);  // float64: bit-exact
+    EXPECT_EQ(got.rewards, want.rewards);
+    EXPECT_EQ(got.dones, want.dones);
+    EXPECT_EQ(got.successes, want.successes);
+    EXPECT_EQ(got.success, want.success);
+    EXPECT_EQ(got.model_file, "<mujoco/>");
+  }
+  // hyperslab reads of a frame range
+  std::vector<uint8_t> frames(2 * 6 * 8 * 3);
+  r.ReadFrames(1, "corner_image", 3, 2, frames.data());
+  const Episode want = TinyEpisode("demo_2", 7, 6, 8, 3, 2);
+  EXPECT_TRUE(std::equal(frames.begin(), frames.end(), want.images.at("corner_image").data.begin() + 3 * 6 * 8 * 3));
+  const std::string text = FormatInspect(r.info());
+  for (const char* s : {"demos: 3", "obs/corner_image  (4, 6, 8, 3)  uint8", "mask train: 2 demos", "env_name", "demo_10=5"})
+    EXPECT_NE(text.find(s), std::string::npos) << s << "\n" << text;
+}
+
+TEST(Robomimic, UnfinishedWriterLeavesNoFile) {
+  TempDir dir;
+  std::string tmp;
+  {
+    RobomimicWriter w(dir / "x.hdf5", WriterOptions{});
+    w.Add(TinyEpisode("demo_0", 3));
+    tmp = w.temp_path();
+    EXPECT_TRUE(std::filesystem::exists(tmp));
+  }
+  EXPECT_FALSE(std::filesystem::exists(tmp));
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.hdf5"));
+}
+
+TEST(Robomimic, WriterRejectsInconsistentEpisodes) {
+  TempDir dir;
+  RobomimicWriter w(dir / "x.hdf5", WriterOptions{});
+  Episode e = TinyEpisode("demo_0", 3);
+  e.actions.data.pop_back();
+  e.actions.data.pop_back();
+  ExpectUserError([&] { w.Add(e); }, {"demo_0", "actions", "2 rows"});
+  ExpectUserError([&] { w.Add(TinyEpisode("episode_1", 3)); }, {"demo_N"});
+}
+
+TEST(Robomimic, SplitMasksAreSeededAndDisjoint) {
+  std::vector<std::string> names;
+  for (int i = 0; i < 20; ++i) names.push_back("demo_" + std::to_string(i));
+  const auto a = SplitMasks(names, 0.2, 7), b = SplitMasks(names, 0.2, 7), c = SplitMasks(names, 0.2, 8);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a.at("valid"), c.at("valid"));
+  EXPECT_EQ(a.at("valid").size(), 4u);
+  EXPECT_EQ(a.at("train").size(), 16u);
+  for (const auto& v : a.at("valid")) EXPECT_EQ(std::count(a.at("train").begin(), a.at("train").end(), v), 0);
+  EXPECT_EQ(SplitMasks({"demo_0", "demo_1"}, 0.1, 0).at("valid").size(), 1u);
+  EXPECT_EQ(SplitMasks({"demo_0"}, 0.5, 0).at("valid").size(), 0u);
+}
+
+// ---- malformed files -----------------------------------------------------------------------
+
+// Opens `path` read-write and runs `edit(file)`.
+template <class Fn>
+void Edit(const std::string& path, Fn edit) {
+  h5::Handle f = h5::OpenFile(path, true);
+  edit(f.id());
+}
+
+TEST(RobomimicMalformed, TruncatedFile) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  const auto size = std::filesystem::file_size(path);
+  std::filesystem::resize_file(path, size / 2);
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "truncated"});
+  std::filesystem::resize_file(path, 100);
+  ExpectUserError([&] { RobomimicReader r(path); }, {path});
+  std::filesystem::resize_file(path, 0);
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "empty"});
+}
+
+TEST(RobomimicMalformed, NotHdf5OrMissing) {
+  TempDir dir;
+  std::ofstream(dir / "x.hdf5") << "<html>404 not found</html>";
+  ExpectUserError([&] { RobomimicReader r(dir / "x.hdf5"); }, {dir / "x.hdf5", "file signature not found"});
+  ExpectUserError([&] { RobomimicReader r(dir / "none.hdf5"); }, {dir / "none.hdf5", "no such file"});
+}
+
+TEST(RobomimicMalformed, MissingKeyNamesFileDemoAndKey) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  {
+    RobomimicReader r(path);  // closed before the edits below (HDF5 refuses mixed access modes)
+    ReadOptions o = TinyOptions();
+    o.image_keys = {"agentview_image"};
+    ExpectUserError([&] { r.Read(1, o); }, {path, "demo_2", "obs/agentview_image", "corner_image"});
+  }
+  Edit(path, [](hid_t f) { H5Ldelete(f, "data/demo_10/actions", H5P_DEFAULT); });
+  {
+    RobomimicReader r2(path);
+    ExpectUserError([&] { r2.Read(2, TinyOptions()); }, {path, "demo_10", "'actions'"});
+    ReadOptions video = TinyOptions();
+    video.require_actions = false;
+    EXPECT_EQ(r2.Read(2, video).actions.dim, 0);
+  }
+  Edit(path, [](hid_t f) { H5Ldelete(f, "data", H5P_DEFAULT); });
+  ExpectUserError([&] { RobomimicReader r3(path); }, {path, "'data'"});
+}
+
+TEST(RobomimicMalformed, WrongDtypeOrShape) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  Edit(path, [](hid_t f) {
+    H5Ldelete(f, "data/demo_0/obs/corner_image", H5P_DEFAULT);
+    std::vector<float> v(4 * 6 * 8 * 3, 0.5f);
+    h5::WriteDataset(f, "data/demo_0/obs/corner_image", h5::Type::kFloat32, {4, 6, 8, 3}, v.data(), 0, 1);
+    H5Ldelete(f, "data/demo_2/obs/corner_image", H5P_DEFAULT);
+    std::vector<uint8_t> u(7 * 6 * 8);
+    h5::WriteDataset(f, "data/demo_2/obs/corner_image", h5::Type::kUInt8, {7, 6, 8}, u.data(), 0, 1);
+    H5Ldelete(f, "data/demo_10/obs/proprio", H5P_DEFAULT);
+    std::vector<double> p(5 * 2 * 2);
+    h5::WriteDataset(f, "data/demo_10/obs/proprio", h5::Type::kFloat64, {5, 2, 2}, p.data(), 0, 1);
+  });
+  RobomimicReader r(path);
+  ExpectUserError([&] { r.Read(0, TinyOptions()); }, {path, "demo_0", "obs/corner_image", "dtype float32", "uint8"});
+  ExpectUserError([&] { r.Read(1, TinyOptions()); }, {path, "demo_2", "obs/corner_image", "(7, 6, 8)"});
+  ExpectUserError([&] { r.Read(2, TinyOptions()); }, {path, "demo_10", "obs/proprio", "(5, 2, 2)"});
+}
+
+TEST(RobomimicMalformed, NumSamplesAndTotalMismatch) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  Edit(path, [](hid_t f) {
+    h5::Handle g = h5::OpenGroup(f, "data/demo_2", "");
+    h5::WriteIntAttr(g.id(), "num_samples", 9);
+  });
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "demo_2", "has 7 rows but num_samples = 9"});
+  Edit(path, [](hid_t f) {
+    h5::Handle g = h5::OpenGroup(f, "data/demo_2", "");
+    h5::WriteIntAttr(g.id(), "num_samples", 7);
+    h5::Handle d = h5::OpenGroup(f, "data", "");
+    h5::WriteIntAttr(d.id(), "total", 15);
+  });
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "total = 15", "sum to 16"});
+  Edit(path, [](hid_t f) {
+    h5::Handle d = h5::OpenGroup(f, "data", "");
+    h5::WriteIntAttr(d.id(), "total", 16);
+    h5::Handle g = h5::OpenGroup(f, "data/demo_0", "");
+    H5Adelete(g.id(), "num_samples");
+  });
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "demo_0", "num_samples"});
+}
+
+TEST(RobomimicMalformed, MaskNamingAMissingDemo) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  Edit(path, [](hid_t f) {
+    H5Ldelete(f, "mask/valid", H5P_DEFAULT);
+    h5::Handle m = h5::OpenGroup(f, "mask", "");
+    h5::WriteFixedStrings(m.id(), "valid", {"demo_3"});
+  });
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "mask/valid", "demo_3"});
+}
+
+// ---- interop with h5py ----------------------------------------------------------------------
+
+// Robomimic's loading steps (robomimic/utils/dataset.py, file_utils.py) on our file.
+const char* kRobomimicLoad = R"PY(
+import sys, json, h5py, numpy as np
+f = h5py.File(sys.argv[1], "r")
+demos = list(f["data"].keys())
+inds = np.argsort([int(elem[5:]) for elem in demos])
+demos = [demos[i] for i in inds]
+assert demos == ["demo_0", "demo_2", "demo_10"], demos
+env_meta = json.loads(f["data"].attrs["env_args"])
+assert env_meta["env_name"] == "reach" and env_meta["type"] == 100, env_meta
+assert isinstance(env_meta["env_kwargs"], dict)
+total = 0
+salts = {"demo_0": 0, "demo_2": 2, "demo_10": 10}
+for ep in demos:
+    g = f["data/{}".format(ep)]
+    n = int(g.attrs["num_samples"])
+    total += n
+    assert g["actions"].shape == (n, 2) and g["actions"].dtype == np.float64
+    assert g["rewards"].shape == (n,) and g["dones"].shape == (n,)
+    assert g["dones"][()][-1] == 1
+    assert g["states"].shape == (n, 4)
+    img = g["obs/corner_image"]
+    assert img.dtype == np.uint8 and img.shape == (n, 6, 8, 3), (img.dtype, img.shape)
+    assert img.compression == "gzip" and img.chunks is not None
+    t, y, x, c = np.meshgrid(np.arange(n), np.arange(6), np.arange(8), np.arange(3), indexing="ij")
+    assert (img[()] == (t * 7 + y * 3 + x + c * 50 + salts[ep]) % 251).all()
+    assert g["obs/proprio"].shape == (n, 3)
+    assert isinstance(g.attrs["model_file"], str)
+    assert bool(g.attrs["success"]) == (ep != "demo_0")
+    assert g["successes"].shape == (n,)
+assert int(f["data"].attrs["total"]) == total == 16
+train = [elem.decode("utf-8") for elem in np.array(f["mask/train"][:])]
+valid = [elem.decode("utf-8") for elem in np.array(f["mask/valid"][:])]
+assert train == ["demo_0", "demo_10"] and valid == ["demo_2"], (train, valid)
+print("ok")
+)PY";
+
+TEST(RobomimicInterop, RobomimicsLoaderReadsOurFile) {
+  if (plex::testing::PythonWithH5py().empty()) GTEST_SKIP() << "/usr/bin/python3 with h5py not found";
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  EXPECT_EQ(plex::testing::RunPython(dir, kRobomimicLoad, path), 0) << plex::testing::ReadText(dir / "py.log");
+}
+
+// A file as robosuite/robomimic conversion scripts write it: fixed-length env_args, int32
+// attrs, bool (enum) attrs and datasets, nested groups, gzip chunks, gaps in the numbering,
+// fixed- and variable-length mask strings.
+const char* kForeignWrite = R"PY(
+import sys, json, h5py, numpy as np
+f = h5py.File(sys.argv[1], "w")
+data = f.create_group("data")
+data.attrs["env_args"] = np.string_(json.dumps({"env_name": "Lift", "type": 1, "env_kwargs": {}}))
+data.attrs["repository_version"] = "1.4.1"
+lengths = {1: 5, 3: 7, 12: 4}
+for num, n in lengths.items():
+    g = data.create_group("demo_%d" % num)
+    g.attrs["num_samples"] = np.int32(n)
+    g.attrs["success"] = np.bool_(num != 3)
+    g.attrs["model_file"] = "<mujoco model='m%d'/>" % num
+    g.create_dataset("actions", data=np.full((n, 7), num, dtype=np.float32))
+    img = (np.arange(n * 4 * 5 * 3).reshape(n, 4, 5, 3) + num) % 256
+    g.create_dataset("obs/agentview_image", data=img.astype(np.uint8), compression="gzip", chunks=(1, 4, 5, 3))
+    g.create_dataset("obs/robot0_eef_pos", data=np.arange(n * 3, dtype=np.float64).reshape(n, 3))
+    g.create_dataset("obs/robot0_gripper_qpos", data=np.ones((n, 2)))
+    g.create_dataset("next_obs/robot0_eef_pos", data=np.zeros((n, 3)))
+    g.create_dataset("dones", data=np.arange(n) == n - 1)
+    g.create_dataset("rewards", data=np.zeros(n, dtype=np.float32))
+    g.create_dataset("states/articulated/qpos", data=np.zeros((n, 9)))
+data.attrs["total"] = np.int32(sum(lengths.values()))
+data.create_dataset("not_a_demo", data=np.zeros(3))
+f.create_dataset("mask/train", data=np.array([b"demo_1", b"demo_12"], dtype="S7"))
+f.create_dataset("mask/valid", data=["demo_3"], dtype=h5py.string_dtype())
+f.close()
+)PY";
+
+TEST(RobomimicInterop, ReadsFilesOtherToolsWrite) {
+  if (plex::testing::PythonWithH5py().empty()) GTEST_SKIP() << "/usr/bin/python3 with h5py not found";
+  TempDir dir;
+  const std::string path = dir / "lift.hdf5";
+  ASSERT_EQ(plex::testing::RunPython(dir, kForeignWrite, path), 0) << plex::testing::ReadText(dir / "py.log");
+  RobomimicReader r(path);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r.info().demos[0].name, "demo_1");
+  EXPECT_EQ(r.info().demos[1].name, "demo_3");
+  EXPECT_EQ(r.info().demos[2].name, "demo_12");
+  EXPECT_EQ(r.info().total, 16);
+  EXPECT_NE(r.info().env_args.find("\"Lift\""), std::string::npos);
+  EXPECT_EQ(r.info().other_children, std::vector<std::string>{"not_a_demo"});
+  EXPECT_EQ(r.info().demos[0].other_groups, std::vector<std::string>{"states"});
+  EXPECT_EQ(r.MaskIndices("train"), (std::vector<size_t>{0, 2}));
+  EXPECT_EQ(r.MaskIndices("valid"), (std::vector<size_t>{1}));
+  ReadOptions o;
+  o.image_keys = {"agentview_image"};
+  o.lowdim_keys = {"robot0_eef_pos", "robot0_gripper_qpos"};
+  o.read_states = true;  // "states" is a group here: skipped
+  const Episode e = r.Read(1, o);
+  EXPECT_EQ(e.length, 7);
+  EXPECT_EQ(e.success, std::optional<bool>(false));
+  EXPECT_EQ(r.Read(0, o).success, std::optional<bool>(true));
+  EXPECT_EQ(e.actions.dim, 7);
+  EXPECT_EQ(e.actions.data[0], 3.0);
+  EXPECT_EQ(e.states.dim, 0);
+  EXPECT_EQ(e.dones, (std::vector<uint8_t>{0, 0, 0, 0, 0, 0, 1}));
+  const auto& im = e.images.at("agentview_image");
+  ASSERT_EQ(im.data.size(), 7u * 4 * 5 * 3);
+  for (size_t i = 0; i < im.data.size(); ++i) ASSERT_EQ(im.data[i], (i + 3) % 256) << i;
+  EXPECT_EQ(e.lowdim.at("robot0_eef_pos").data[5], 5.0);
+  EXPECT_EQ(e.lowdim.at("robot0_gripper_qpos").dim, 2);
+  EXPECT_EQ(e.model_file, "<mujoco model='m3'/>");
+  const std::string text = FormatInspect(r.info());
+  for (const char* s : {"demo_1=5 demo_3=7 demo_12=4", "chunked  gzip", "states/  (group, not read)", "success: True",
+                        "mask valid: 1 demos", "repository_version"})
+    EXPECT_NE(text.find(s), std::string::npos) << s << "\n" << text;
+}
+
+}  // namespace
+}  // namespace plex::datasets

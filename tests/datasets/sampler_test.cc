@@ -1,0 +1,301 @@
+// Window sampling: padding, timesteps, length-proportional draws, goal styles, modalities,
+// mixtures, caps, splits, determinism across loader threads, lazy HDF5 reads, the authors'
+// Meta-World layout, and strict configs.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "datasets/mw_layout.h"
+#include "datasets/robomimic.h"
+#include "datasets/sampler.h"
+#include "plex/core/error.h"
+#include "tests/datasets/test_util.h"
+
+namespace plex::datasets {
+namespace {
+
+using plex::testing::TempDir;
+using plex::testing::TinyEpisode;
+
+std::shared_ptr<const TrajectoryStore> Store(const std::vector<Episode>& eps, const std::string& modality = "full",
+                                             const std::string& task = "reach") {
+  DatasetConfig c;
+  c.path = "(memory)";
+  c.modality = modality;
+  return TrajectoryStore::FromEpisodes(eps, c, task);
+}
+
+SamplerConfig Config(int K, int L, int B) {
+  SamplerConfig c;
+  c.context = K;
+  c.lookahead = L;
+  c.batch_size = B;
+  c.valid_fraction = 0;
+  c.seed = 3;
+  return c;
+}
+
+// Pixel (t, y, x, c) of TinyEpisode.
+uint8_t Pixel(int64_t t, int y, int x, int c, int salt) { return static_cast<uint8_t>((t * 7 + y * 3 + x + c * 50 + salt) % 251); }
+
+TEST(Sampler, WindowsAreLeftPaddedWithAbsoluteTimesteps) {
+  auto store = Store({TinyEpisode("demo_0", 3, 6, 8, 1, 0), TinyEpisode("demo_1", 20, 6, 8, 5, 1)});
+  WindowSampler s(Config(4, 1, 64), {store});
+  const SampledBatch sb = s.Sample(Split::kTrain, 0);
+  const auto& b = sb.batch;
+  ASSERT_EQ(b.obs.at("corner").sizes(), (std::vector<int64_t>{64, 5, 3, 6, 8}));
+  EXPECT_EQ(b.obs.at("corner").dtype(), torch::kUInt8);
+  ASSERT_EQ(b.goal.at("corner").sizes(), (std::vector<int64_t>{64, 3, 6, 8}));
+  ASSERT_EQ(b.proprio.sizes(), (std::vector<int64_t>{64, 5, 3}));
+  ASSERT_EQ(b.actions.sizes(), (std::vector<int64_t>{64, 5, 2}));
+  ASSERT_EQ(b.mask.sizes(), (std::vector<int64_t>{64, 5}));
+  auto img = b.obs.at("corner").accessor<uint8_t, 5>();
+  bool saw_padding = false;
+  for (int i = 0; i < 64; ++i) {
+    const WindowRef& r = sb.windows[i];
+    const int salt = r.traj;
+    for (int k = 0; k < 5; ++k) {
+      const int64_t step = r.end - 4 + k;
+      const bool real = step >= 0;
+      saw_padding |= !real;
+      ASSERT_EQ(b.mask[i][k].item<float>(), real ? 1.f : 0.f);
+      ASSERT_EQ(b.timesteps[i][k].item<int64_t>(), real ? step : 0);
+      ASSERT_EQ(b.proprio[i][k][1].item<float>(), real ? step + 0.25f + salt : 0.f);
+      ASSERT_FLOAT_EQ(b.actions[i][k][0].item<float>(), real ? -0.5f + 0.01f * step : 0.f);
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(img[i][k][c][2][5], real ? Pixel(step, 2, 5, c, salt) : 0) << i << " " << k;
+    }
+  }
+  EXPECT_TRUE(saw_padding);
+}
+
+TEST(Sampler, TrajectoriesAreDrawnInProportionToLength) {
+  auto store = Store({TinyEpisode("demo_0", 10), TinyEpisode("demo_1", 90)});
+  WindowSampler s(Config(2, 1, 500), {store});
+  int long_one = 0, n = 0;
+  for (uint64_t i = 0; i < 8; ++i)
+    for (const auto& r : s.Draw(Split::kTrain, i)) {
+      long_one += r.traj == 1;
+      ++n;
+      ASSERT_LT(r.end, r.traj == 1 ? 90 : 10);
+    }
+  EXPECT_NEAR(static_cast<double>(long_one) / n, 0.9, 0.02);
+}
+
+TEST(Sampler, GoalStyles) {
+  std::vector<Episode> eps = {TinyEpisode("demo_0", 30, 6, 8, 12, 0), TinyEpisode("demo_1", 25, 6, 8, 7, 1),
+                              TinyEpisode("demo_2", 20, 6, 8, -1, 2)};
+  auto store = Store(eps);
+  auto draw = [&](const std::string& style, const std::string& source) {
+    SamplerConfig c = Config(3, 1, 200);
+    c.goal_style = style;
+    c.goal_source = source;
+    c.goal_n = 4;
+    return WindowSampler(c, {store}).Draw(Split::kTrain, 1);
+  };
+  const int64_t lengths[] = {30, 25, 20}, firsts[] = {12, 7, -1};
+  for (const auto& r : draw("first-success", "other")) {
+    ASSERT_NE(r.goal_traj, r.traj);
+    ASSERT_EQ(r.goal_step, firsts[r.goal_traj] >= 0 ? firsts[r.goal_traj] : lengths[r.goal_traj] - 1);
+  }
+  for (const auto& r : draw("first-success", "same")) ASSERT_EQ(r.goal_traj, r.traj);
+  for (const auto& r : draw("random-success", "other")) {
+    if (firsts[r.goal_traj] >= 0) ASSERT_GE(r.goal_step, firsts[r.goal_traj]);
+    else ASSERT_EQ(r.goal_step, lengths[r.goal_traj] - 1);
+  }
+  for (const auto& r : draw("random-last", "other")) {
+    ASSERT_GE(r.goal_step, lengths[r.goal_traj] - 4);
+    ASSERT_LT(r.goal_step, lengths[r.goal_traj]);
+  }
+  for (const auto& r : draw("random-next", "same")) {
+    ASSERT_EQ(r.goal_traj, r.traj);
+    ASSERT_TRUE(r.goal_step == lengths[r.traj] - 1 || (r.goal_step > r.end && r.goal_step <= r.end + 4));
+  }
+  // the goal image is that frame; blank goals are zeros
+  SamplerConfig c = Config(3, 1, 16);
+  WindowSampler s(c, {store});
+  const SampledBatch sb = s.Sample(Split::kTrain, 2);
+  for (int i = 0; i < 16; ++i) {
+    const auto& r = sb.windows[i];
+    EXPECT_EQ(sb.batch.goal.at("corner")[i][1][3][4].item<uint8_t>(), Pixel(r.goal_step, 3, 4, 1, r.goal_traj));
+    EXPECT_EQ(sb.has_goal[i].item<float>(), 1.f);
+  }
+  c.goal_style = "blank";
+  const SampledBatch blank = WindowSampler(c, {store}).Sample(Split::kTrain, 2);
+  EXPECT_EQ(blank.batch.goal.at("corner").sum().item<int64_t>(), 0);
+  EXPECT_EQ(blank.has_goal.sum().item<float>(), 0.f);
+}
+
+TEST(Sampler, ModalitiesAndMixtureWeights) {
+  auto video = Store({TinyEpisode("demo_0", 10, 6, 8, 3, 0), TinyEpisode("demo_1", 10, 6, 8, 3, 1)}, "video");
+  auto play = Store({TinyEpisode("demo_0", 10, 6, 8, 3, 5)}, "visuomotor", "door-lock");
+  SamplerConfig c = Config(3, 1, 400);
+  DatasetConfig a, b;
+  a.path = "v";
+  a.weight = 3;
+  b.path = "p";
+  b.weight = 1;
+  c.datasets = {a, b};
+  // weights come from each store's own config; rebuild the stores with them
+  DatasetConfig va = a, pb = b;
+  va.modality = "video";
+  pb.modality = "visuomotor";
+  auto v2 = TrajectoryStore::FromEpisodes({TinyEpisode("demo_0", 10, 6, 8, 3, 0), TinyEpisode("demo_1", 10, 6, 8, 3, 1)}, va, "reach");
+  auto p2 = TrajectoryStore::FromEpisodes({TinyEpisode("demo_0", 10, 6, 8, 3, 5)}, pb, "door-lock");
+  WindowSampler s(c, {v2, p2});
+  double video_share = 0;
+  for (uint64_t i = 1; i <= 5; ++i) video_share += (1.0 - s.Sample(Split::kTrain, i).dataset.to(torch::kFloat32).mean().item<double>()) / 5;
+  EXPECT_NEAR(video_share, 0.75, 0.03);  // 2000 draws: std 0.01
+  const SampledBatch sb = s.Sample(Split::kTrain, 0);
+  for (int i = 0; i < 400; ++i) {
+    const bool is_video = sb.dataset[i].item<int64_t>() == 0;
+    ASSERT_EQ(sb.has_actions[i].item<float>(), is_video ? 0.f : 1.f);
+    ASSERT_EQ(sb.has_proprio[i].item<float>(), is_video ? 0.f : 1.f);
+    ASSERT_EQ(sb.has_goal[i].item<float>(), is_video ? 1.f : 0.f);  // play data has no task: blank goal
+    if (is_video) ASSERT_EQ(sb.batch.actions[i].abs().sum().item<float>(), 0.f);
+  }
+  // a video-only sampler has no action or proprio tensors at all
+  WindowSampler vs(Config(3, 1, 8), {video});
+  const SampledBatch vb = vs.Sample(Split::kTrain, 0);
+  EXPECT_FALSE(vb.batch.actions.defined());
+  EXPECT_FALSE(vb.batch.proprio.defined());
+  (void)play;
+}
+
+TEST(Sampler, SeededSplitCapsAndDeterminism) {
+  std::vector<Episode> eps;
+  for (int i = 0; i < 10; ++i) eps.push_back(TinyEpisode("demo_" + std::to_string(i), 5 + i, 6, 8, 2, i));
+  DatasetConfig dc;
+  dc.path = "x";
+  dc.max_per_task = 4;
+  auto store = TrajectoryStore::FromEpisodes(eps, dc, "reach");
+  SamplerConfig c = Config(2, 1, 32);
+  c.valid_fraction = 0.2;
+  WindowSampler s(c, {store});
+  const auto& train = s.Indices(Split::kTrain, 0);
+  const auto& valid = s.Indices(Split::kValid, 0);
+  EXPECT_EQ(valid.size(), 2u);
+  EXPECT_EQ(train.size(), 4u);  // 8 after the split, capped to 4
+  for (int v : valid) EXPECT_EQ(std::count(train.begin(), train.end(), v), 0);
+  WindowSampler again(c, {store});
+  EXPECT_EQ(again.Indices(Split::kValid, 0), valid);
+  c.seed = 4;
+  EXPECT_NE(WindowSampler(c, {store}).Indices(Split::kValid, 0), valid);
+  for (const auto& r : s.Draw(Split::kValid, 0)) EXPECT_TRUE(std::count(valid.begin(), valid.end(), r.traj));
+  // the same batch index gives the same batch; loaders agree whatever their thread count
+  auto shared = std::make_shared<WindowSampler>(Config(2, 1, 8), std::vector<std::shared_ptr<const TrajectoryStore>>{store});
+  std::vector<torch::Tensor> ref;
+  for (uint64_t i = 0; i < 5; ++i) ref.push_back(shared->Sample(Split::kTrain, i).batch.obs.at("corner"));
+  EXPECT_FALSE(torch::equal(ref[0], ref[1]));
+  for (int threads : {0, 1, 3}) {
+    BatchLoader loader(shared, Split::kTrain, threads, 2);
+    for (uint64_t i = 0; i < 5; ++i) EXPECT_TRUE(torch::equal(loader.Next().batch.obs.at("corner"), ref[i])) << threads << " " << i;
+  }
+}
+
+TEST(Sampler, LazyHdf5ReadsMatchInMemoryAndUseLessMemory) {
+  TempDir dir;
+  {
+    WriterOptions o;
+    o.env_args = R"({"env_name": "push", "type": 100, "env_kwargs": {}})";
+    RobomimicWriter w(dir / "push.hdf5", o);
+    for (int i = 0; i < 4; ++i) w.Add(TinyEpisode("demo_" + std::to_string(i), 12 + 3 * i, 6, 8, 4, i));
+    w.Finish(SplitMasks({"demo_0", "demo_1", "demo_2", "demo_3"}, 0.25, 0));
+  }
+  DatasetConfig dc;
+  dc.path = dir.path();  // a directory of per-task files
+  auto mem = TrajectoryStore::Load(dc);
+  dc.lazy = true;
+  auto lazy = TrajectoryStore::Load(dc);
+  EXPECT_EQ(mem->traj(0).task, "push");  // from env_args
+  EXPECT_EQ(mem->total_frames(), 12 + 15 + 18 + 21);
+  EXPECT_EQ(mem->ResidentBytes() - lazy->ResidentBytes(), mem->total_frames() * 6 * 8 * 3);
+  SamplerConfig c = Config(5, 1, 16);
+  c.threads = 2;
+  const SampledBatch a = WindowSampler(c, {mem}).Sample(Split::kTrain, 7);
+  const SampledBatch b = WindowSampler(c, {lazy}).Sample(Split::kTrain, 7);
+  EXPECT_TRUE(torch::equal(a.batch.obs.at("corner"), b.batch.obs.at("corner")));
+  EXPECT_TRUE(torch::equal(a.batch.goal.at("corner"), b.batch.goal.at("corner")));
+  EXPECT_TRUE(torch::equal(a.batch.actions, b.batch.actions));
+  // the file's own masks
+  dc.split = "file";
+  auto fs = TrajectoryStore::Load(dc);
+  WindowSampler s(c, {fs});
+  EXPECT_EQ(s.Indices(Split::kTrain, 0).size(), 3u);
+  EXPECT_EQ(s.Indices(Split::kValid, 0).size(), 1u);
+}
+
+const char* kMwWrite = R"PY(
+import sys, json, h5py, numpy as np
+f = h5py.File(sys.argv[1], "w")
+f.attrs["metadata"] = json.dumps({"task": "door-lock", "camera": "corner", "image_format": "bgr"})
+for i, n in enumerate([6, 9]):
+    g = f.create_group("traj_%d" % i)
+    rgb = np.zeros((n, 4, 5, 3), dtype=np.uint8)
+    rgb[..., 0] = 200; rgb[..., 1] = np.arange(n)[:, None, None]; rgb[..., 2] = 10 + i
+    g.create_dataset("observations", data=rgb[..., ::-1], compression="gzip")  # stored BGR
+    g.create_dataset("proprio_states", data=np.arange(n * 8, dtype=np.float32).reshape(n, 8))
+    g.create_dataset("full_states", data=np.zeros((n, 39)))
+    g.create_dataset("actions", data=np.full((n, 4), 0.5, dtype=np.float32))
+    g.create_dataset("rewards", data=np.zeros(n))
+    g.create_dataset("terminals", data=np.arange(n) == n - 1)
+    g.create_dataset("successes", data=np.arange(n) >= 3)
+    g.create_dataset("infos/goal", data=np.ones((n, 3)))
+f.close()
+)PY";
+
+TEST(Sampler, ReadsTheAuthorsMetaWorldLayout) {
+  if (plex::testing::PythonWithH5py().empty()) GTEST_SKIP() << "/usr/bin/python3 with h5py not found";
+  TempDir dir;
+  const std::string path = dir / "door-lock-mw.hdf5";
+  ASSERT_EQ(plex::testing::RunPython(dir, kMwWrite, path), 0) << plex::testing::ReadText(dir / "py.log");
+  ASSERT_TRUE(IsMwLayout(path));
+  MwLayoutReader r(path);
+  EXPECT_EQ(r.size(), 2u);
+  const Episode e = r.Read(1, true);
+  EXPECT_EQ(e.length, 9);
+  EXPECT_EQ(e.images.at("observations").data[0], 200);  // R after BGR -> RGB
+  EXPECT_EQ(e.images.at("observations").data[2], 11);
+  EXPECT_EQ(e.lowdim.at("proprio_states").dim, 8);
+  EXPECT_EQ(e.states.dim, 39);
+  EXPECT_EQ(e.lowdim.at("goal").dim, 3);
+  EXPECT_EQ(e.dones.back(), 1);
+  EXPECT_NE(r.Inspect().find("infos/goal  (6, 3)"), std::string::npos) << r.Inspect();
+  DatasetConfig dc;
+  dc.path = path;
+  for (bool lazy : {false, true}) {
+    dc.lazy = lazy;
+    auto store = TrajectoryStore::Load(dc);
+    EXPECT_EQ(store->traj(0).task, "door-lock");  // from the metadata attribute
+    EXPECT_EQ(store->cameras(), std::vector<std::string>{"corner"});
+    EXPECT_EQ(store->proprio_dim(), 8);
+    EXPECT_EQ(store->traj(1).success_steps.front(), 3);
+    SamplerConfig c = Config(3, 1, 8);
+    const auto b = WindowSampler(c, {store}).Sample(Split::kTrain, 0);
+    const auto& r0 = b.windows[0];
+    EXPECT_EQ(b.batch.obs.at("corner")[0][3][0][1][1].item<uint8_t>(), 200);  // channel 0 = R
+    EXPECT_EQ(b.batch.obs.at("corner")[0][3][1][1][1].item<uint8_t>(), r0.end);
+    EXPECT_EQ(b.batch.obs.at("corner")[0][3][2][1][1].item<uint8_t>(), 10 + r0.traj);
+  }
+}
+
+TEST(Sampler, ConfigIsStrict) {
+  TempDir dir;
+  std::ofstream(dir / "d.yaml") << "data:\n  context: 10\n  goal_style: random-last\n  datasets:\n    - {path: a.hdf5, modality: video, wieght: 2}\n";
+  try {
+    LoadSamplerConfig(dir / "d.yaml");
+    FAIL();
+  } catch (const plex::UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("wieght"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "e.yaml") << "data:\n  context: 10\n  goal_style: random-last\n  goal_n: 5\n  datasets:\n    - {path: a.hdf5, modality: video, weight: 2}\n";
+  const SamplerConfig c = LoadSamplerConfig(dir / "e.yaml");
+  EXPECT_EQ(c.context, 10);
+  EXPECT_EQ(c.goal_n, 5);
+  EXPECT_EQ(c.datasets.at(0).weight, 2);
+  std::ofstream(dir / "f.yaml") << "data:\n  goal_style: last\n";
+  EXPECT_THROW(LoadSamplerConfig(dir / "f.yaml"), plex::UserError);
+}
+
+}  // namespace
+}  // namespace plex::datasets
