@@ -42,8 +42,8 @@ struct EmbeddingTable;
 enum class Split { kTrain, kValid };
 
 // Batch.obs / Batch.goal key of cached per-frame encoder features (see embedding_cache.h):
-// obs["features"] [B,T,F] float32, goal["features"] [B,F].
-inline constexpr const char* kFeaturesKey = "features";
+// obs["features"] [B,T,F] float32, goal["features"] [B,F]; PLEX consumes them in place of images.
+using models::kFeaturesKey;
 
 struct WindowRef {
   int dataset = 0;

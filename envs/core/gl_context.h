@@ -8,6 +8,9 @@ class GlContext {
   GlContext(int width, int height);  // throws MujocoError when no context can be made
   ~GlContext();
   void MakeCurrent();
+  // Lets another thread make the context current next (EGL allows a context to be current on
+  // one thread at a time; OSMesa does not care, so there it is a no-op).
+  void Release() noexcept;
   static const char* Backend();
 
  private:

@@ -33,6 +33,7 @@ GlContext::GlContext(int width, int height) : s_(new State) {
 }
 
 GlContext::~GlContext() {
+  Release();
   eglDestroyContext(s_->display, s_->ctx);
   delete s_;
 }
@@ -41,6 +42,10 @@ void GlContext::MakeCurrent() {
   if (eglGetCurrentContext() == s_->ctx) return;
   if (!eglMakeCurrent(s_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, s_->ctx))
     throw MujocoError("EGL: eglMakeCurrent failed");
+}
+
+void GlContext::Release() noexcept {
+  if (eglGetCurrentContext() == s_->ctx) eglMakeCurrent(s_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
 }
 
 const char* GlContext::Backend() { return "egl"; }

@@ -40,6 +40,8 @@ void GlContext::MakeCurrent() {
     throw MujocoError("OSMesa: OSMesaMakeCurrent failed");
 }
 
+void GlContext::Release() noexcept {}
+
 const char* GlContext::Backend() { return "osmesa"; }
 
 }  // namespace plex::envs

@@ -34,11 +34,18 @@ Renderer::Renderer(mjModel* m, int max_width, int max_height) {
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   if (context_.currentBuffer != mjFB_OFFSCREEN) throw MujocoError("renderer: offscreen buffer unavailable");
   buffer_.resize(static_cast<size_t>(max_width) * max_height * 3);
+  gl_->Release();  // the env may be stepped on another thread than the one that built it
 }
 
 Renderer::~Renderer() {
-  gl_->MakeCurrent();
-  mjr_freeContext(&context_);
+  // never throw from here: if the context cannot be made current (it is current on a thread
+  // that still runs), leak its GPU-side objects rather than terminate
+  try {
+    gl_->MakeCurrent();
+    mjr_freeContext(&context_);
+    gl_->Release();
+  } catch (const std::exception&) {
+  }
   mjv_freeScene(&scene_);
 }
 
@@ -55,6 +62,7 @@ void Renderer::Render(const mjModel* m, mjData* d, int camera_id, int width, int
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   mjr_render(viewport, &scene_, &context_);
   mjr_readPixels(buffer_.data(), nullptr, viewport, &context_);
+  gl_->Release();
   // GL reads rows bottom-first; flip so row 0 is the top (no horizontal mirror either)
   out->height = height;
   out->width = width;

@@ -10,6 +10,11 @@ namespace plex::models {
 
 using TensorMap = std::map<std::string, torch::Tensor>;
 
+// Observation / goal key for precomputed image-encoder features (the embedding cache of
+// datasets/embedding_cache.h): obs["features"] [B,T,F] and goal["features"] [B,F] replace the
+// camera images; PLEX then skips its (frozen) encoder.
+inline constexpr const char* kFeaturesKey = "features";
+
 struct Batch {
   // observations: camera name -> [B,T,3,H,W] uint8 (or float in 0..255), or "state" ->
   // [B,T,F] for low-dim models

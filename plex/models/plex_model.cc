@@ -29,7 +29,17 @@ PlexModelImpl::PlexModelImpl(const ModelConfig& c) : PolicyImpl(c) {
 }
 
 torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B, int64_t T) {
-  return obs_encoder(FoldTime(obs, B, T, "PLEX")).view({B, T, -1});  // [B,T,F]
+  auto features = obs.find(kFeaturesKey);
+  if (features == obs.end()) return obs_encoder(FoldTime(obs, B, T, "PLEX")).view({B, T, -1});  // [B,T,F]
+  // cached encoder output (datasets/embedding_cache.h): only valid while the encoder is frozen,
+  // otherwise training would silently stop shaping it
+  for (const auto& p : obs_encoder->parameters())
+    TORCH_CHECK(!p.requires_grad(), "PLEX batch: obs['", kFeaturesKey,
+                "'] (cached embeddings) needs a frozen image encoder (tune.image_encoder: none)");
+  TORCH_CHECK(obs.size() == 1, "PLEX batch: obs['", kFeaturesKey, "'] cannot be mixed with other observation keys");
+  const auto& f = features->second;
+  CheckShape(f, {B, T, obs_encoder->feature_dim()}, "obs['features']");
+  return f.to(missing_proprio.dtype());  // [B,T,F]
 }
 
 PlexEmbeddings PlexModelImpl::Embed(const Batch& b, bool with_goal) {

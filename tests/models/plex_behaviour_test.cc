@@ -318,6 +318,40 @@ TEST(PlexBehaviour, StagePresetsTrainWhatThePaperTrains) {
   EXPECT_THROW(StageLossWeights("pretrain"), UserError);
 }
 
+// PL pretraining from the embedding cache: with the encoder frozen, features computed once in
+// eval mode give exactly the losses and planner gradients of the image batch; with a trainable
+// encoder they are refused
+TEST(PlexBehaviour, CachedEncoderFeaturesReplaceImagesWhenTheEncoderIsFrozen) {
+  ModelConfig c = TinyImage();
+  c.tune.image_encoder = "none";
+  auto m = Make(c);
+  m->eval();
+  auto images = SyntheticBatch(c, 2, 3);
+  const int64_t B = images.batch_size(), T = images.length();
+  Batch cached = images;
+  {
+    torch::NoGradGuard no_grad;
+    cached.obs = {{kFeaturesKey, m->EncodeObservations(images.obs, B, T)}};
+    TensorMap goal;
+    for (const auto& [k, v] : images.goal) goal[k] = v.unsqueeze(1);
+    cached.goal = {{kFeaturesKey, m->EncodeObservations(goal, B, 1).squeeze(1)}};
+  }
+  auto a = m->Forward(images, StageLossWeights("pl")).losses.at("total");
+  auto b = m->Forward(cached, StageLossWeights("pl")).losses.at("total");
+  EXPECT_TRUE(AllClose(a, b, 1e-6, 0));
+  a.backward();
+  auto grad_images = m->planner->parameters()[0].grad().clone();
+  m->zero_grad();
+  b.backward();
+  EXPECT_TRUE(AllClose(grad_images, m->planner->parameters()[0].grad(), 1e-6, 1e-5));
+
+  auto trainable = Make(TinyImage());  // tune.image_encoder: all
+  EXPECT_THROW(trainable->Forward(cached, StageLossWeights("pl")), c10::Error);
+  Batch wrong = cached;
+  wrong.obs[kFeaturesKey] = wrong.obs[kFeaturesKey].index({Slice(), Slice(), Slice(0, 5)});
+  EXPECT_THROW(m->Forward(wrong, StageLossWeights("pl")), c10::Error);
+}
+
 TEST(Registry, UnknownKindIsAUserError) {
   ModelConfig c = TinyLowdim("relative");
   c.kind = "transformer-xl";
