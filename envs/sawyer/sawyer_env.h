@@ -43,7 +43,6 @@ class SawyerEnv : public Env {
 
   const Task& task() const { return *task_; }
   Scene& scene() { return *scene_; }
-  int steps() const { return steps_; }
 
  private:
   void SetArmForHand(const Vec3& tcp);
