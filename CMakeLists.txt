@@ -12,12 +12,14 @@ endif()
 option(PLEX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PLEX_BUILD_BENCH "Build the benchmarks in bench/" ON)
 
-# ccache: precompiled headers need these sloppiness settings to be cacheable.
+# ccache: precompiled headers need these sloppiness settings to be cacheable; paths are
+# hashed relative to the source tree so another checkout (a git worktree) reuses the cache.
 find_program(PLEX_CCACHE ccache)
 if(PLEX_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER
       ${CMAKE_COMMAND} -E env
       "CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime"
+      "CCACHE_BASEDIR=${PROJECT_SOURCE_DIR}"
       ${PLEX_CCACHE})
 endif()
 

@@ -1,4 +1,4 @@
-plex_add_library(core SOURCES core/config.cc DEPS yaml-cpp)
+plex_add_library(core SOURCES core/config.cc core/files.cc DEPS yaml-cpp)
 
 plex_add_library(models TORCH
   SOURCES
@@ -20,6 +20,12 @@ plex_add_library(models TORCH
     models/summary.cc
     models/synthetic.cc
   DEPS plex::core)
+
+find_package(nlohmann_json REQUIRED)
+plex_add_library(training TORCH
+  SOURCES
+    training/checkpoint.cc
+  DEPS plex::models nlohmann_json::nlohmann_json)
 
 find_package(CLI11 QUIET)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)

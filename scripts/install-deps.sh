@@ -10,6 +10,7 @@ PACKAGES=(
   libmujoco-dev libqhull-dev        # MuJoCo 2.2; its CMake config needs libqhull_r headers
   libopencv-dev libyaml-cpp-dev libhdf5-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
+  nlohmann-json3-dev                # metrics, run records and checkpoint metadata (JSON)
   libosmesa6-dev libegl-dev         # headless rendering (OSMesa default, EGL optional)
   python3-torch python3-h5py        # interop tests: read our exports the way Python users do
 )

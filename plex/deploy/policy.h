@@ -1,0 +1,70 @@
+// The deployment API: a trained policy acting in closed loop, one observation at a time.
+//
+//   plex::deploy::Policy policy = plex::deploy::Policy::FromCheckpoint("runs/ft/best");
+//   policy.Reset(goal_observation);          // the task: a goal image (first-success frame)
+//   while (...) action = policy.Act(obs);     // keeps the last K steps itself
+//
+// Batched form for evaluators: `num_envs` independent histories, one model call per step for
+// all of them (Reset(i, goal), ActBatch(envs, observations)).
+//
+// For PLEX in eval mode (centre crop, no dropout) the image encoder is deterministic, so each
+// new frame is encoded once and its per-step embeddings are kept with the history; the
+// planner and executor then run on the stored window. The authors' evaluator re-encodes all
+// K frames at every step. Other models (DT, MLP-BC) or `incremental: false` call
+// models::PolicyImpl::Act on the padded raw window (the reference's behaviour).
+//
+// Modes:
+//   plex     planner then executor (the paper's deployment)
+//   ex_only  the executor alone with the goal image's embedding as the target of every step
+//            (the paper's "EX-only zero-shot" baseline)
+//
+// This header has no torch: experiment files and tools can include it cheaply.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/core/env.h"
+
+namespace plex::models {
+class PolicyImpl;
+}
+
+namespace plex::deploy {
+
+struct PolicyOptions {
+  int num_envs = 1;          // independent histories
+  std::string mode = "plex"; // plex | ex_only
+  bool incremental = true;   // reuse the history's embeddings (PLEX only)
+  std::string device = "cpu";
+};
+
+class Policy {
+ public:
+  // `model` is put in eval mode. Its cameras must match the observations' image order.
+  Policy(std::shared_ptr<models::PolicyImpl> model, PolicyOptions options = {});
+  static Policy FromCheckpoint(const std::string& checkpoint_dir, PolicyOptions options = {});
+  ~Policy();
+  Policy(Policy&&) noexcept;
+  Policy& operator=(Policy&&) noexcept;
+
+  // Clears history `env` and sets its goal (images in camera order; proprio ignored).
+  void Reset(int env, const envs::Observation& goal);
+  void Reset(const envs::Observation& goal) { Reset(0, goal); }
+
+  // Appends each observation to its history and returns one action per entry of `envs`
+  // (distinct indices), computed in one batched model call. Timesteps count from Reset.
+  std::vector<std::vector<double>> ActBatch(const std::vector<int>& envs,
+                                            const std::vector<const envs::Observation*>& observations);
+  std::vector<double> Act(const envs::Observation& obs) { return ActBatch({0}, {&obs})[0]; }
+
+  const PolicyOptions& options() const;
+  int context() const;  // K
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace plex::deploy

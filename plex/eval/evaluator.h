@@ -1,0 +1,88 @@
+// Closed-loop evaluation by the paper's protocol (../shared/notes/plex-reference.md,
+// "Evaluation protocol"): per episode a goal image (the first-success frame of a demo of the
+// task), the last K steps as context (left padded), planner then executor at every step,
+// success = the env's success flag held for `success_hold` consecutive steps, N episodes over
+// seeds. `num_envs` environments run side by side: their observations go through the model
+// in one batched call per step and they are stepped on `threads` threads.
+//
+// Episode i uses env seed `seed + i` and the goal of demo i mod n (n = the goal demos), so a
+// result depends only on (model, config), not on num_envs or threads.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "plex/core/config.h"
+
+namespace plex::models {
+class PolicyImpl;
+}
+
+namespace plex::eval {
+
+struct EvalConfig {
+  std::string task;                // suite task name (envs/registry.h)
+  int episodes = 50;
+  uint64_t seed = 1000;            // env seed of episode 0
+  int max_steps = 0;               // 0: the suite's horizon (500 Meta-World-style, 700 Robosuite-style)
+  int success_hold = 5;
+  int num_envs = 8;                // environments stepped side by side (batched inference)
+  int threads = 2;                 // env stepping threads
+  std::string mode = "plex";       // plex | ex_only (see plex/deploy/policy.h)
+  std::string goal_source = "expert";  // expert: first-success frames of noise-free expert
+                                       //   demos run with seeds goal_seed + j; demos: goal_demos
+  uint64_t goal_seed = 900000;
+  int goal_demos_count = 10;       // number of distinct goal demos
+  std::string goal_demos;          // goal_source = demos: a Robomimic file of the task
+  std::vector<int> video_episodes; // episodes to record as MP4 (labelled success / failure)
+  std::string video_dir;           // where videos go (required when video_episodes is set)
+  int video_size = 168;            // rendered size of video frames
+
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("task", &task);
+    a->Visit("episodes", &episodes);
+    a->Visit("seed", &seed);
+    a->Visit("max_steps", &max_steps);
+    a->Visit("success_hold", &success_hold);
+    a->Visit("num_envs", &num_envs);
+    a->Visit("threads", &threads);
+    a->Visit("mode", &mode, {"plex", "ex_only"});
+    a->Visit("goal_source", &goal_source, {"expert", "demos"});
+    a->Visit("goal_seed", &goal_seed);
+    a->Visit("goal_demos_count", &goal_demos_count);
+    a->Visit("goal_demos", &goal_demos);
+    a->Visit("video_episodes", &video_episodes);
+    a->Visit("video_dir", &video_dir);
+    a->Visit("video_size", &video_size);
+  }
+  void Validate(const std::string& where) const;
+};
+
+struct EpisodeResult {
+  int episode = 0;
+  uint64_t seed = 0;
+  bool success = false;
+  int length = 0;          // steps taken (an episode ends once success has held)
+  int first_success = -1;  // first step (1-based) with the flag set, -1 if never
+  std::string video;       // path if recorded
+};
+
+struct EvalResult {
+  std::string task;
+  std::vector<EpisodeResult> episodes;
+  double success_rate = 0;   // fraction in [0, 1]
+  int64_t env_steps = 0;
+  double seconds = 0;
+  double env_steps_per_s() const { return seconds > 0 ? env_steps / seconds : 0; }
+};
+
+// Runs config.episodes episodes of `model` (eval mode) on config.task.
+EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& config);
+
+// One CSV row per episode (episode, seed, success, length, first_success, video), atomically.
+void WriteEpisodesCsv(const EvalResult& result, const std::string& path);
+
+}  // namespace plex::eval

@@ -1,0 +1,110 @@
+#include "plex/training/checkpoint.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+
+#include "plex/core/config.h"
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/models/registry.h"
+
+namespace plex::training {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string Require(const std::string& dir, const std::string& name) {
+  const std::string p = (fs::path(dir) / name).string();
+  if (!fs::exists(p)) throw UserError(dir + ": not a checkpoint directory (" + name + " is missing)");
+  return p;
+}
+
+std::string Indent(const std::string& yaml) {
+  std::string out = "  ";
+  for (char c : yaml) {
+    out += c;
+    if (c == '\n') out += "  ";
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  if (out.empty() || out.back() != '\n') out += '\n';
+  return out;
+}
+
+}  // namespace
+
+void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta& meta, const std::string& dir,
+                          const std::function<void(const std::string&)>& extra) {
+  WriteAtomically(dir, [&](const std::string& tmp) {
+    fs::create_directories(tmp);
+    WriteFileAtomic((fs::path(tmp) / "config.yaml").string(), "model:\n" + Indent(ToYaml(policy.config())));
+    // flat archive under dotted names (named_parameters style), so a reader needs no module
+    torch::serialize::OutputArchive ar;
+    for (const auto& kv : policy.named_parameters()) ar.write(kv.key(), kv.value());
+    for (const auto& kv : policy.named_buffers()) ar.write(kv.key(), kv.value(), /*is_buffer=*/true);
+    ar.save_to((fs::path(tmp) / "model.pt").string());
+    json j = {{"stage", meta.stage},
+              {"iteration", meta.iteration},
+              {"step", meta.step},
+              {"valid_loss", std::isfinite(meta.valid_loss) ? json(meta.valid_loss) : json(nullptr)},
+              {"run_dir", meta.run_dir},
+              {"library", kLibraryVersion}};
+    WriteFileAtomic((fs::path(tmp) / "meta.json").string(), j.dump(2) + "\n");
+    if (extra) extra(tmp);
+  });
+}
+
+models::ModelConfig LoadCheckpointConfig(const std::string& dir) {
+  return models::LoadModelConfig(Require(dir, "config.yaml"));
+}
+
+CheckpointMeta LoadCheckpointMeta(const std::string& dir) {
+  const std::string p = Require(dir, "meta.json");
+  CheckpointMeta m;
+  try {
+    json j = json::parse(ReadFile(p));
+    m.stage = j.value("stage", "");
+    m.iteration = j.value("iteration", 0);
+    m.step = j.value("step", int64_t{0});
+    m.valid_loss = j["valid_loss"].is_number() ? j["valid_loss"].get<double>() : NAN;
+    m.run_dir = j.value("run_dir", "");
+  } catch (const json::exception& e) {
+    throw UserError(p + ": " + e.what());
+  }
+  return m;
+}
+
+void LoadWeightsInto(models::PolicyImpl& policy, const std::string& dir) {
+  const std::string p = Require(dir, "model.pt");
+  torch::serialize::InputArchive ar;
+  try {
+    ar.load_from(p);
+  } catch (const c10::Error& e) {
+    throw UserError(p + ": not a model archive: " + e.what_without_backtrace());
+  }
+  torch::NoGradGuard no_grad;
+  auto load = [&](const std::string& name, torch::Tensor& t, bool is_buffer) {
+    torch::Tensor v;
+    if (!ar.try_read(name, v, is_buffer))
+      throw UserError(p + ": parameter '" + name + "' is missing (was the checkpoint written by another model config?)");
+    if (v.sizes() != t.sizes())
+      throw UserError(p + ": parameter '" + name + "' has shape " + c10::str(v.sizes()) + ", the model expects " +
+                      c10::str(t.sizes()));
+    t.copy_(v);
+  };
+  for (auto& kv : policy.named_parameters()) load(kv.key(), kv.value(), false);
+  for (auto& kv : policy.named_buffers()) load(kv.key(), kv.value(), true);
+}
+
+models::Policy LoadPolicy(const std::string& dir, const torch::Device& device) {
+  models::Policy policy = models::MakePolicy(LoadCheckpointConfig(dir));
+  LoadWeightsInto(*policy, dir);
+  policy->to(device);
+  policy->eval();
+  return policy;
+}
+
+}  // namespace plex::training

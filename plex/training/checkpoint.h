@@ -1,0 +1,50 @@
+// Checkpoints: one directory per checkpoint, written under a temporary name and renamed into
+// place (plex/core/files.h), so an interrupted run keeps the previous one intact.
+//
+//   <dir>/config.yaml   the resolved ModelConfig (`model:` key): the checkpoint alone rebuilds
+//                       the policy, whatever YAML the run started from
+//   <dir>/model.pt      every parameter and buffer (torch::serialize archive, our names)
+//   <dir>/meta.json     stage, iteration, step, validation loss, library version
+//   <dir>/trainer.pt    (training checkpoints only) AdamW state, scheduler step, generator
+//                       states: what `plex train --resume` needs to continue exactly
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <string>
+
+#include "plex/models/policy.h"
+
+namespace plex::training {
+
+inline constexpr const char* kLibraryVersion = "plex-cpp 0.5.0";
+
+struct CheckpointMeta {
+  std::string stage;       // ex | pl | ft | bc (or "" for a bare policy)
+  int iteration = 0;       // iterations completed
+  int64_t step = 0;        // optimiser steps completed
+  double valid_loss = 0;   // validation loss at this checkpoint (NaN if none)
+  std::string run_dir;     // the run that wrote it
+};
+
+// Writes config.yaml, model.pt and meta.json into `dir` (atomically; replaces an existing one).
+// `extra` is called with the temporary directory to add more files (trainer.pt) before the rename.
+void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta& meta, const std::string& dir,
+                          const std::function<void(const std::string& tmp_dir)>& extra = nullptr);
+
+// The resolved model config of a checkpoint directory (UserError naming the file if absent).
+models::ModelConfig LoadCheckpointConfig(const std::string& dir);
+CheckpointMeta LoadCheckpointMeta(const std::string& dir);
+
+// Rebuilds the policy from <dir>/config.yaml, loads <dir>/model.pt, moves it to `device` and
+// puts it in eval mode. Missing files, or weights that do not match the config, are a
+// UserError naming the file and the parameter.
+models::Policy LoadPolicy(const std::string& dir, const torch::Device& device = torch::kCPU);
+
+// Copies the weights saved in <dir>/model.pt into `policy` (same architecture required);
+// used to start finetuning from a pretrained checkpoint. Parameters missing from the file
+// or of another shape are a UserError naming the parameter.
+void LoadWeightsInto(models::PolicyImpl& policy, const std::string& dir);
+
+}  // namespace plex::training
