@@ -12,3 +12,9 @@ add_executable(bench_datasets bench_datasets.cc)
 plex_use_torch_pch(bench_datasets)
 target_link_libraries(bench_datasets PRIVATE plex::datasets)
 target_compile_definitions(bench_datasets PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Training: optimiser steps/s per stage (EX, PL with and without the embedding cache, FT, BC).
+add_executable(bench_training bench_training.cc)
+plex_use_torch_pch(bench_training)
+target_link_libraries(bench_training PRIVATE plex::training)
+target_compile_definitions(bench_training PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,10 @@
 plex_add_library(core SOURCES core/config.cc core/files.cc DEPS yaml-cpp)
 
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+# plots and results tables: torch-free, OpenCV stays out of the headers
+plex_add_library(report SOURCES core/plot.cc core/stats.cc DEPS plex::core ${OpenCV_LIBS})
+target_include_directories(plex_report PRIVATE ${OpenCV_INCLUDE_DIRS})
+
 plex_add_library(models TORCH
   SOURCES
     models/action_head.cc
@@ -25,10 +30,11 @@ find_package(nlohmann_json REQUIRED)
 plex_add_library(training TORCH
   SOURCES
     training/checkpoint.cc
-  DEPS plex::models nlohmann_json::nlohmann_json)
+    training/config.cc
+    training/trainer.cc
+  DEPS plex::models plex::datasets plex::report nlohmann_json::nlohmann_json)
 
 find_package(CLI11 QUIET)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 # subcommands that need no LibTorch live in their own library, shared by `plex` and `plex-envs`
 add_library(plex_cli_envs STATIC cli/envs_cmd.cc cli/dispatch.cc)
 target_link_libraries(plex_cli_envs PUBLIC plex::envs ${OpenCV_LIBS})
@@ -37,9 +43,9 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(plex_cli_envs PUBLIC CLI11::CLI11)
 endif()
 
-add_executable(plex cli/main.cc cli/data_cmd.cc)
+add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc)
 plex_use_torch_pch(plex)
-target_link_libraries(plex PRIVATE plex::models plex::datasets plex_cli_envs)
+target_link_libraries(plex PRIVATE plex::models plex::datasets plex::training plex_cli_envs)
 add_executable(plex-envs cli/envs_main.cc)
 target_link_libraries(plex-envs PRIVATE plex_cli_envs)
 install(TARGETS plex plex-envs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

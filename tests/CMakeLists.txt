@@ -22,12 +22,20 @@ target_compile_definitions(plex_tests PRIVATE
   PLEX_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/../shared/golden"
   PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(datasets)
+add_subdirectory(training)
 gtest_discover_tests(plex_tests DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # The task suites have their own torch-free test binary: quick to build, no LibTorch link.
 add_executable(plex_envs_tests envs/sawyer_env_test.cc)
 target_link_libraries(plex_envs_tests PRIVATE plex::envs GTest::gtest_main)
 gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1")
+
+# Plots, statistics and results tables: torch-free, so their own quick binary too.
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+add_executable(plex_core_tests core/plot_test.cc core/stats_test.cc)
+target_link_libraries(plex_core_tests PRIVATE plex::report ${OpenCV_LIBS} GTest::gtest_main)
+target_include_directories(plex_core_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
+gtest_discover_tests(plex_core_tests DISCOVERY_TIMEOUT 60)
 
 # `plex envs`: the task table, an expert check with a required rate, pictures and videos,
 # bad input named with exit status 2

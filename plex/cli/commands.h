@@ -22,6 +22,9 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested = tru
 // data_cmd.cc: `plex data inspect|...` and `plex gen-data` (datasets/).
 void AddDataCommands(CLI::App& app, std::vector<Command>* out);
 
+// train_cmd.cc: `plex train` (plex/training).
+void AddTrainCommands(CLI::App& app, std::vector<Command>* out);
+
 // Runs the parsed command of `commands`; returns the exit status (2 for user errors).
 int Dispatch(const std::vector<Command>& commands, const char* program);
 

@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
   std::vector<plex::cli::Command> commands;
   plex::cli::AddEnvsCommands(app, &commands);
   plex::cli::AddDataCommands(app, &commands);
+  plex::cli::AddTrainCommands(app, &commands);
 
   try {
     app.parse(argc, argv);

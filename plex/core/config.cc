@@ -47,4 +47,34 @@ YAML::Node LoadYamlNode(const std::string& file) {
   }
 }
 
+void ApplyYamlOverride(YAML::Node root, const std::string& spec) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw UserError("--set " + spec + ": expected key.path=value");
+  const std::string path = spec.substr(0, eq), text = spec.substr(eq + 1);
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw UserError("--set " + spec + ": cannot parse the value: " + e.msg);
+  }
+  std::vector<std::string> keys;
+  for (size_t start = 0;;) {
+    const auto dot = path.find('.', start);
+    keys.push_back(path.substr(start, dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  // walk with fresh handles: yaml-cpp nodes alias, so reassigning one would rewrite the tree
+  std::vector<YAML::Node> chain{root};
+  for (size_t i = 0; i + 1 < keys.size(); ++i) {
+    if (keys[i].empty()) throw UserError("--set " + spec + ": empty key in '" + path + "'");
+    YAML::Node next = chain.back()[keys[i]];
+    if (next && !next.IsMap()) throw UserError("--set " + spec + ": '" + keys[i] + "' is not a map");
+    if (!next) chain.back()[keys[i]] = YAML::Node(YAML::NodeType::Map);
+    chain.push_back(chain.back()[keys[i]]);
+  }
+  chain.back()[keys.back()] = value;
+}
+
 }  // namespace plex

@@ -152,6 +152,11 @@ void LoadYamlString(const std::string& text, const std::string& origin, T* confi
   reader.CheckNoUnknownKeys();
 }
 
+// `--set key.path=value`: sets root[key][path] = value (parsed as YAML: numbers, lists and
+// maps work), creating maps on the way. Applied before reading, so overrides go through the
+// same strict validation as the file.
+void ApplyYamlOverride(YAML::Node root, const std::string& spec);
+
 // Parses a whole file into a node, with the path in every error.
 YAML::Node LoadYamlNode(const std::string& file);
 

@@ -12,7 +12,15 @@ Batch Batch::to(const torch::Device& device) const {
   b.returns = mv(returns);
   b.mask = mv(mask);
   b.timesteps = mv(timesteps);
+  b.action_valid = mv(action_valid);
   return b;
+}
+
+torch::Tensor Batch::ActionLossMask() const {
+  if (!action_valid.defined()) return mask;
+  TORCH_CHECK(action_valid.dim() == 1 && action_valid.size(0) == mask.size(0), "batch: action_valid must be [",
+              mask.size(0), "], got ", action_valid.sizes());
+  return mask * action_valid.to(mask.dtype()).unsqueeze(1);  // [B,T]
 }
 
 }  // namespace plex::models

@@ -26,10 +26,16 @@ struct Batch {
   torch::Tensor returns;    // [B,T,1] returns-to-go, only with condition_on_returns
   torch::Tensor mask;       // [B,T] float, 1 = real step, 0 = left padding
   torch::Tensor timesteps;  // [B,T] int64 episode timesteps (global position encoding)
+  // [B] float, 1 where the sample's action targets are real; undefined = all of them. Mixed
+  // batches (video-only data beside visuomotor data) leave the other samples out of the
+  // action losses.
+  torch::Tensor action_valid;
 
   int64_t batch_size() const { return mask.size(0); }
   int64_t length() const { return mask.size(1); }
   Batch to(const torch::Device& device) const;
+  // mask [B,T] restricted to samples with real action targets (action_valid).
+  torch::Tensor ActionLossMask() const;
 };
 
 }  // namespace plex::models

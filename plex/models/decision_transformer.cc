@@ -96,7 +96,7 @@ PolicyOutput DecisionTransformerImpl::Forward(const Batch& b, const LossWeights&
   torch::Tensor total = torch::zeros({}, raw.options());
   if (w.action != 0) {
     CheckShape(b.actions, {b.batch_size(), b.length(), config_.action_dim}, "actions (targets)");
-    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.mask);
+    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.ActionLossMask());
     out.losses["action"] = l;
     total = total + w.action * l;
   }

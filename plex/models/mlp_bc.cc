@@ -49,7 +49,7 @@ PolicyOutput MlpBcImpl::Forward(const Batch& b, const LossWeights& w) {
   torch::Tensor total = torch::zeros({}, raw.options());
   if (w.action != 0) {
     CheckShape(b.actions, {B, T, config_.action_dim}, "actions (targets)");
-    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.mask);
+    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.ActionLossMask());
     out.losses["action"] = l;
     total = total + w.action * l;
   }

@@ -91,6 +91,7 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
   PlexEmbeddings e = Embed(b, /*with_goal=*/w.predicted != 0 || w.future != 0);
   auto now = Slice(0, K), ahead = Slice(L, L + K);
   auto mask = b.mask.index({Slice(), now}), steps = ts.index({Slice(), now});  // [B,K]
+  auto action_mask = b.ActionLossMask().index({Slice(), now});                 // [B,K]
   auto img = e.image.index({Slice(), now}), ret = e.ret.index({Slice(), now});
   auto target = e.image.index({Slice(), ahead});  // [B,K,h] embedding L steps ahead
 
@@ -105,7 +106,7 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
     auto raw = executor(e.integrated.index({Slice(), now}), f, e.action.index({Slice(), now}), mask,
                         steps, pos_on_f);  // [B,K,P]
     out.outputs["actions_" + path + "_path"] = executor->action_head->Mode(raw);
-    return MaskedMean(executor->action_head->Loss(raw, act_targets()), mask);
+    return MaskedMean(executor->action_head->Loss(raw, act_targets()), action_mask);
   };
 
   if (w.predicted != 0) {

@@ -1,0 +1,60 @@
+// `plex train --config RUN.yaml --out DIR [--set key=value ...] [--resume]`: one training stage
+// (EX / PL / FT / BC, or a baseline) through plex::training::Trainer.
+#include <cstdio>
+#include <memory>
+
+#include "plex/cli/commands.h"
+#include "plex/training/trainer.h"
+
+namespace plex::cli {
+
+namespace {
+
+struct TrainArgs {
+  std::string config, out;
+  std::vector<std::string> sets;
+  bool resume = false, quiet = false;
+  int64_t stop_after = -1;
+  std::string command;
+};
+
+int RunTrain(const TrainArgs& a) {
+  training::RunConfig cfg = training::LoadRunConfig(a.config, a.sets);
+  training::TrainerOptions opt;
+  opt.resume = a.resume;
+  opt.progress = !a.quiet;
+  opt.stop_after_steps = a.stop_after;
+  opt.command = a.command;
+  training::Trainer trainer(cfg, a.out, opt);
+  const auto r = trainer.Run();
+  if (r.iterations.empty()) {
+    std::printf("no iteration completed (%.2f steps/s)\n", r.steps_per_s);
+    return 0;
+  }
+  const auto& best = r.iterations.at(r.best_iteration - 1);
+  std::printf("trained %s: %zu iterations, %.2f steps/s; best iteration %d (valid loss %.4f): %s\n",
+              cfg.train.stage.c_str(), r.iterations.size(), r.steps_per_s, r.best_iteration, best.valid_loss,
+              r.best_checkpoint.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void AddTrainCommands(CLI::App& app, std::vector<Command>* out) {
+  auto a = std::make_shared<TrainArgs>();
+  auto* train = app.add_subcommand("train", "train one stage (ex | pl | ft | bc) from a run YAML (model, data, train)");
+  train->add_option("--config", a->config, "run YAML with model: / data: / train: sections")->required();
+  train->add_option("--out", a->out, "run directory (config, metrics, checkpoints)")->required();
+  train->add_option("--set", a->sets, "override a key, e.g. --set train.lr=1e-4 (repeatable)");
+  train->add_flag("--resume", a->resume, "continue from <out>/checkpoints/latest (exactly, on CPU)");
+  train->add_flag("--quiet", a->quiet, "no progress lines");
+  train->add_option("--stop-after", a->stop_after, "stop after this many steps in total (to test --resume)");
+  out->push_back({train, [a, train] {
+                    a->command = "plex train --config " + a->config + " --out " + a->out;
+                    for (const auto& s : a->sets) a->command += " --set " + s;
+                    if (a->resume) a->command += " --resume";
+                    return RunTrain(*a);
+                  }});
+}
+
+}  // namespace plex::cli

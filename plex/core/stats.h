@@ -1,0 +1,106 @@
+// Result statistics and tables, torch-free: means with Student-t confidence intervals over
+// seeds, Wilson intervals for one run's success rate, results tables as CSV / Markdown, and
+// the append-only CSV metrics log that training writes while it runs.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace plex::stats {
+
+struct Summary {
+  int n = 0;
+  double mean = 0, stddev = 0;  // stddev: sample (n - 1) standard deviation; 0 for n = 1
+  double ci_low = 0, ci_high = 0;
+};
+
+// Mean of `xs` with a two-sided Student-t interval at `confidence` (in (0, 1)) over its n - 1
+// degrees of freedom; n = 1 gives a zero-width interval. UserError on no values; a NaN value
+// makes the whole summary NaN (filter failed runs out first, and report how many).
+Summary Summarize(const std::vector<double>& xs, double confidence = 0.95);
+
+// The success rate successes / trials with a Wilson score interval (sound at 0/n and n/n,
+// unlike the normal approximation); stddev is the per-trial sqrt(p (1 - p)).
+Summary SummarizeProportion(int successes, int trials, double confidence = 0.95);
+
+// Every value of `s` times `k` (fractions to percent: Scaled(s, 100)).
+Summary Scaled(const Summary& s, double k);
+
+// The p-quantile of Student's t with `df` > 0 degrees of freedom (not necessarily whole).
+double StudentTQuantile(double p, double df);
+// The p-quantile of the standard normal.
+double NormalQuantile(double p);
+// The regularised incomplete beta function I_x(a, b).
+double RegularizedIncompleteBeta(double a, double b, double x);
+
+// "87.5 [80.1, 93.2]" with `decimals` digits after the point.
+std::string FormatSummary(const Summary& s, int decimals = 1);
+std::string FormatNumber(double v, int decimals);
+
+// A results table: named columns, rows of cells, written as CSV (RFC 4180 quoting) or as a
+// Markdown table with aligned pipes.
+class ResultsTable {
+ public:
+  explicit ResultsTable(std::vector<std::string> columns);
+
+  // UserError naming the row when its cell count is not the column count.
+  void AddRow(std::vector<std::string> cells);
+
+  const std::vector<std::string>& columns() const { return columns_; }
+  const std::vector<std::vector<std::string>>& rows() const { return rows_; }
+
+  std::string ToCsv() const;
+  std::string ToMarkdown() const;
+  void WriteCsv(const std::string& path) const;       // atomically
+  void WriteMarkdown(const std::string& path) const;  // atomically
+
+ private:
+  std::vector<std::string> columns_;
+  std::vector<std::vector<std::string>> rows_;
+};
+
+// One CSV field, quoted when it holds a comma, a quote or a line break.
+std::string CsvField(const std::string& s);
+
+// An append-only CSV metrics log: a header line, then one row per call, each flushed so a
+// crashed run keeps everything it logged. Opening an existing log keeps its rows (the header
+// must match, else UserError naming the file) and drops a torn last line a crash left behind.
+//
+// Resuming a run from the checkpoint at step S: rows logged after that checkpoint was taken
+// would be logged again by the resumed run, so call TruncateAfter("step", S) first; the file
+// then holds exactly what an uninterrupted run would have written by step S.
+class CsvLog {
+ public:
+  CsvLog(std::string path, std::vector<std::string> header);
+  ~CsvLog();
+  CsvLog(const CsvLog&) = delete;
+  CsvLog& operator=(const CsvLog&) = delete;
+
+  // One row, one value per header column (UserError otherwise). Whole numbers are written
+  // without a point ("1200"), others in the shortest form that reads back exactly; NaN as "nan".
+  void Row(const std::vector<double>& values);
+  void Row(const std::vector<std::string>& cells);
+
+  // Keeps the rows whose `step_column` value is <= step (the rows an uninterrupted run had
+  // written when it reached `step`) and drops the rest; rewrites the file atomically and
+  // returns the number of rows kept. UserError on an unknown column or an unreadable step.
+  int TruncateAfter(const std::string& step_column, double step);
+
+  // Drops every row (a fresh run writing to an old run's log); the header stays.
+  void Clear();
+
+  // Rows currently in the file (the header not counted).
+  int rows() const { return rows_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  void Open();  // append handle
+
+  std::string path_;
+  std::vector<std::string> header_;
+  std::FILE* file_ = nullptr;
+  int rows_ = 0;
+};
+
+}  // namespace plex::stats

@@ -1,0 +1,507 @@
+#include "plex/training/trainer.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "datasets/embedding_cache.h"
+#include "plex/core/config.h"
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/core/plot.h"
+#include "plex/models/freezing.h"
+#include "plex/models/image_encoder.h"
+#include "plex/models/plex_model.h"
+#include "plex/models/registry.h"
+
+namespace plex::training {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::string FileHash(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw UserError(path + ": cannot open for hashing");
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  std::vector<char> buf(1 << 20);
+  while (f) {
+    f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    for (std::streamsize i = 0; i < f.gcount(); ++i) {
+      h ^= static_cast<unsigned char>(buf[i]);
+      h *= 1099511628211ull;
+    }
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
+
+namespace {
+
+std::string Duration(double s) {
+  char b[32];
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s >= 3600) std::snprintf(b, sizeof b, "%dh%02dm", int(s / 3600), int(std::fmod(s, 3600) / 60));
+  else if (s >= 60) std::snprintf(b, sizeof b, "%dm%02ds", int(s / 60), int(std::fmod(s, 60)));
+  else std::snprintf(b, sizeof b, "%.0fs", s);
+  return b;
+}
+
+std::vector<std::string> DatasetFiles(const std::string& path) {
+  std::vector<std::string> files;
+  if (fs::is_directory(path)) {
+    for (const auto& e : fs::directory_iterator(path))
+      if (e.is_regular_file() && e.path().extension() == ".hdf5") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+  } else {
+    files.push_back(path);
+  }
+  return files;
+}
+
+// The crop randomizers own generators; with the default generator (dropout) they are all the
+// randomness of a training step.
+std::vector<torch::Generator*> CropGenerators(models::PolicyImpl& p) {
+  std::vector<torch::Generator*> g;
+  for (const auto& m : p.modules(/*include_self=*/false))
+    if (auto* crop = dynamic_cast<models::CropRandomizerImpl*>(m.get())) g.push_back(&crop->generator());
+  return g;
+}
+
+// Training mode, except BatchNorm layers whose parameters are frozen: they keep their running
+// statistics (a frozen ResNet-18 would otherwise drift with every batch's statistics while
+// requires_grad = false suggests it is fixed). Random crops stay on.
+void TrainMode(models::PolicyImpl& p) {
+  p.train();
+  for (const auto& m : p.modules(/*include_self=*/false)) {
+    auto* bn = dynamic_cast<torch::nn::BatchNorm2dImpl*>(m.get());
+    if (bn && bn->weight.defined() && !bn->weight.requires_grad()) bn->eval();
+  }
+}
+
+bool EncoderFrozen(models::PlexModelImpl& m) {
+  for (const auto& p : m.obs_encoder->parameters())
+    if (p.requires_grad()) return false;
+  return true;
+}
+
+}  // namespace
+
+struct Trainer::State {
+  RunConfig cfg;
+  std::string dir;
+  TrainerOptions opt;
+  torch::Device device{torch::kCPU};
+  models::Policy policy;
+  std::shared_ptr<datasets::WindowSampler> sampler;
+  std::vector<torch::Tensor> params;
+  std::unique_ptr<torch::optim::AdamW> optim;
+  models::LossWeights weights;
+
+  // progress, restored on resume
+  int64_t step = 0;
+  int iteration = 0;
+  int best_iteration = 0;
+  double best_value = NAN;
+  json rows = json::array();
+  std::vector<IterationReport> reports;
+
+  std::string Ckpt(const std::string& name) const { return (fs::path(dir) / "checkpoints" / name).string(); }
+  int64_t total_steps() const { return int64_t(cfg.train.iterations) * cfg.train.steps_per_iteration; }
+
+  void Setup();
+  void WriteRunRecord() const;
+  void Resume();
+  double Lr(int64_t s) const {
+    const int w = cfg.train.warmup_steps;
+    return w > 0 ? cfg.train.lr * std::min(1.0, double(s + 1) / w) : cfg.train.lr;
+  }
+  models::Batch Prepare(const datasets::SampledBatch& sb, models::LossWeights* w) const;
+  std::map<std::string, double> Validate();
+  void SaveLatest() const;
+  void WriteMetrics() const;
+};
+
+Trainer::Trainer(RunConfig config, std::string run_dir, TrainerOptions options) : s_(std::make_unique<State>()) {
+  s_->cfg = std::move(config);
+  fs::path d(run_dir);
+  if (!d.has_filename()) d = d.parent_path();  // "runs/ex/" -> "runs/ex"
+  s_->dir = d.string();
+  s_->opt = std::move(options);
+  s_->Setup();
+}
+
+Trainer::~Trainer() = default;
+
+models::PolicyImpl& Trainer::policy() { return *s_->policy; }
+
+void Trainer::State::Setup() {
+  const auto& t = cfg.train;
+  cfg.Validate(dir + "/config.yaml");
+  torch::set_num_threads(t.threads);
+  device = torch::Device(t.device);
+  if (device.is_cuda() && !torch::cuda::is_available())
+    throw UserError("train.device: '" + t.device + "' asked for, but this LibTorch has no usable CUDA device");
+  weights = models::StageLossWeights(t.stage);
+
+  // the policy: init from the config, optionally the weights of an earlier stage, the stage's tune
+  policy = models::MakePolicy(cfg.model);
+  if (!t.init.empty()) {
+    const auto init_cfg = LoadCheckpointConfig(t.init);
+    if (ToYaml(init_cfg.obs) != ToYaml(cfg.model.obs) || init_cfg.hidden != cfg.model.hidden)
+      throw UserError("train.init: " + t.init + ": its model config differs from model: (obs encoder or hidden size)");
+    LoadWeightsInto(*policy, t.init);
+  }
+  policy->ApplyTune(t.tune);
+  policy->to(device);
+  params = models::TrainableParameters(*policy);
+  if (params.empty()) throw UserError(dir + ": train.tune leaves no trainable parameters");
+  torch::manual_seed(t.seed);  // the dropout stream
+
+  // data; the embedding cache when the encoder is frozen
+  sampler = datasets::WindowSampler::FromConfig(cfg.data);
+  if (sampler->action_dim() > 0 && sampler->action_dim() != cfg.model.action_dim)
+    throw UserError("data: actions have " + std::to_string(sampler->action_dim()) + " dims, model.action_dim is " +
+                    std::to_string(cfg.model.action_dim));
+  bool has_action_data = false;
+  for (const auto& dc : cfg.data.datasets) has_action_data = has_action_data || dc.modality != "video";
+  if ((t.stage == "ex" || t.stage == "bc") && !has_action_data)
+    throw UserError("train.stage " + t.stage + " trains on actions, but every dataset of data.datasets is video-only");
+  auto* plex = dynamic_cast<models::PlexModelImpl*>(policy.get());
+  bool cache = false;
+  if (t.embedding_cache != "off" && plex && cfg.model.obs.kind == "image") {
+    const bool frozen = EncoderFrozen(*plex);
+    if (t.embedding_cache == "on" && !frozen)
+      throw UserError("train.embedding_cache: on needs a frozen image encoder (train.tune.image_encoder: none)");
+    cache = frozen;
+  } else if (t.embedding_cache == "on") {
+    throw UserError("train.embedding_cache: on needs a PLEX model with image observations");
+  }
+  if (cache) {
+    const std::string cache_dir =
+        t.cache_dir.empty() ? (fs::path(dir).parent_path() / "cache").string() : t.cache_dir;
+    std::vector<std::shared_ptr<const datasets::EmbeddingTable>> tables;
+    for (const auto& st : sampler->stores()) {
+      bool built = false;
+      tables.push_back(datasets::LoadOrBuildEmbeddings(plex->obs_encoder, *st, cache_dir, 64, &built));
+      if (opt.progress)
+        std::printf("[%s] embedding cache %s: %s\n", t.stage.c_str(), built ? "built" : "loaded",
+                    tables.back()->path.c_str());
+    }
+    sampler->UseEmbeddings(std::move(tables));
+  }
+
+  optim = std::make_unique<torch::optim::AdamW>(params, torch::optim::AdamWOptions(t.lr).weight_decay(t.weight_decay));
+  fs::create_directories(fs::path(dir) / "checkpoints");
+  if (opt.resume) Resume();
+  WriteFileAtomic((fs::path(dir) / "config.yaml").string(), ToYaml(cfg));
+  WriteRunRecord();
+}
+
+void Trainer::State::WriteRunRecord() const {
+  json datasets = json::array();
+  for (const auto& dc : cfg.data.datasets)
+    for (const auto& f : DatasetFiles(dc.path))
+      datasets.push_back({{"file", f}, {"bytes", fs::file_size(f)}, {"fnv1a64", FileHash(f)}});
+  const std::time_t now = std::time(nullptr);
+  char when[32];
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  json j = {{"library", kLibraryVersion},
+            {"command", opt.command},
+            {"started", when},
+            {"resumed_at_step", step},
+            {"stage", cfg.train.stage},
+            {"datasets", datasets},
+            {"embedding_cache", sampler->uses_embeddings()},
+            {"trainable_parameters", models::ReportParameters(*policy).trainable},
+            {"parameters", models::ReportParameters(*policy).total},
+            {"torch_threads", torch::get_num_threads()},
+            {"device", device.str()}};
+  WriteFileAtomic((fs::path(dir) / "run.json").string(), j.dump(2) + "\n");
+}
+
+void Trainer::State::Resume() {
+  const std::string latest = Ckpt("latest");
+  if (!fs::exists(fs::path(latest) / "trainer.json")) {
+    if (opt.progress) std::printf("[%s] --resume: no checkpoint in %s, starting fresh\n", cfg.train.stage.c_str(), latest.c_str());
+    return;
+  }
+  const std::string saved = ReadFile((fs::path(dir) / "config.yaml").string());
+  if (saved != ToYaml(cfg))
+    throw UserError(dir + "/config.yaml: --resume with a different config; resume with the same config and --set values");
+  LoadWeightsInto(*policy, latest);
+  torch::load(*optim, (fs::path(latest) / "optimizer.pt").string());
+  torch::serialize::InputArchive rng;
+  rng.load_from((fs::path(latest) / "rng.pt").string());
+  torch::Tensor state;
+  rng.read("default", state);
+  at::Generator dropout_gen = torch::globalContext().defaultGenerator(torch::kCPU);  // a handle: shares the state
+  dropout_gen.set_state(state);
+  auto crops = CropGenerators(*policy);
+  for (size_t i = 0; i < crops.size(); ++i) {
+    rng.read("crop" + std::to_string(i), state);
+    crops[i]->set_state(state);
+  }
+  json j = json::parse(ReadFile((fs::path(latest) / "trainer.json").string()));
+  step = j.at("step").get<int64_t>();
+  iteration = j.at("iteration").get<int>();
+  best_iteration = j.at("best_iteration").get<int>();
+  best_value = j.at("best_value").is_number() ? j.at("best_value").get<double>() : NAN;
+  rows = j.at("rows");
+  for (const auto& r : j.at("reports")) {
+    IterationReport rep;
+    rep.iteration = r.at("iteration");
+    rep.step = r.at("step");
+    rep.train_loss = r.at("train_loss");
+    rep.valid_loss = r.at("valid_loss").is_number() ? r.at("valid_loss").get<double>() : NAN;
+    rep.valid_terms = r.at("valid_terms").get<std::map<std::string, double>>();
+    rep.checkpoint = r.at("checkpoint");
+    if (r.at("score").is_number()) rep.score = r.at("score").get<double>();
+    reports.push_back(rep);
+  }
+  if (opt.progress)
+    std::printf("[%s] resumed from %s at step %lld (iteration %d)\n", cfg.train.stage.c_str(), latest.c_str(),
+                static_cast<long long>(step), iteration);
+}
+
+models::Batch Trainer::State::Prepare(const datasets::SampledBatch& sb, models::LossWeights* w) const {
+  models::Batch b = sb.batch.to(device);
+  *w = weights;
+  if (sb.has_actions.defined()) {
+    const double real = sb.has_actions.sum().item<double>();
+    if (real == 0) {
+      w->grounded = w->predicted = 0;  // video-only batch: no executor pass at all
+      w->action = 0;
+    } else if (real < sb.has_actions.size(0)) {
+      b.action_valid = sb.has_actions.to(device);
+    }
+  }
+  if (!b.actions.defined() && cfg.model.action_dim > 0 && (w->grounded != 0 || w->predicted != 0 || w->action != 0))
+    throw UserError("data: the batch has no actions but stage '" + cfg.train.stage + "' needs them");
+  return b;
+}
+
+std::map<std::string, double> Trainer::State::Validate() {
+  std::map<std::string, double> sums;
+  bool any = false;
+  for (size_t d = 0; d < cfg.data.datasets.size(); ++d) any = any || !sampler->Indices(datasets::Split::kValid, d).empty();
+  if (cfg.train.valid_batches == 0 || !any) return sums;
+  policy->eval();
+  torch::NoGradGuard no_grad;
+  std::map<std::string, int> counts;
+  for (int i = 0; i < cfg.train.valid_batches; ++i) {
+    models::LossWeights w;
+    auto b = Prepare(sampler->Sample(datasets::Split::kValid, i), &w);
+    auto out = policy->Forward(b, w);
+    for (const auto& [k, v] : out.losses) {
+      sums[k] += v.item<double>();
+      counts[k] += 1;
+    }
+  }
+  for (auto& [k, v] : sums) v /= counts[k];
+  TrainMode(*policy);
+  return sums;
+}
+
+void Trainer::State::SaveLatest() const {
+  CheckpointMeta meta{cfg.train.stage, iteration, step, reports.empty() ? NAN : reports.back().valid_loss, dir};
+  SavePolicyCheckpoint(*policy, meta, Ckpt("latest"), [&](const std::string& tmp) {
+    torch::save(*optim, (fs::path(tmp) / "optimizer.pt").string());
+    torch::serialize::OutputArchive rng;
+    rng.write("default", torch::globalContext().defaultGenerator(torch::kCPU).get_state());
+    auto crops = CropGenerators(*policy);
+    for (size_t i = 0; i < crops.size(); ++i) rng.write("crop" + std::to_string(i), crops[i]->get_state());
+    rng.save_to((fs::path(tmp) / "rng.pt").string());
+    json reps = json::array();
+    for (const auto& r : reports)
+      reps.push_back({{"iteration", r.iteration},
+                      {"step", r.step},
+                      {"train_loss", r.train_loss},
+                      {"valid_loss", std::isfinite(r.valid_loss) ? json(r.valid_loss) : json(nullptr)},
+                      {"valid_terms", r.valid_terms},
+                      {"checkpoint", r.checkpoint},
+                      {"score", r.score ? json(*r.score) : json(nullptr)}});
+    json j = {{"step", step},
+              {"iteration", iteration},
+              {"best_iteration", best_iteration},
+              {"best_value", std::isfinite(best_value) ? json(best_value) : json(nullptr)},
+              {"rows", rows},
+              {"reports", reps}};
+    WriteFileAtomic((fs::path(tmp) / "trainer.json").string(), j.dump() + "\n");
+  });
+}
+
+void Trainer::State::WriteMetrics() const {
+  // columns: fixed ones, then every loss term seen
+  std::set<std::string> terms;
+  for (const auto& r : rows)
+    for (const auto& [k, v] : r.items())
+      if (k.rfind("loss_", 0) == 0) terms.insert(k);
+  std::vector<std::string> cols{"step", "iteration", "split", "lr", "loss"};
+  cols.insert(cols.end(), terms.begin(), terms.end());
+  cols.push_back("steps_per_s");
+  std::ostringstream csv;
+  for (size_t i = 0; i < cols.size(); ++i) csv << (i ? "," : "") << cols[i];
+  csv << "\n";
+  for (const auto& r : rows) {
+    for (size_t i = 0; i < cols.size(); ++i) {
+      if (i) csv << ",";
+      if (!r.contains(cols[i]) || r[cols[i]].is_null()) continue;
+      if (r[cols[i]].is_string()) csv << r[cols[i]].get<std::string>();
+      else csv << r[cols[i]].dump();
+    }
+    csv << "\n";
+  }
+  WriteFileAtomic((fs::path(dir) / "metrics.csv").string(), csv.str());
+  WriteFileAtomic((fs::path(dir) / "metrics.json").string(), rows.dump(1) + "\n");
+
+  // loss curves; log scale when every loss is positive (they span decades)
+  plot::Series train{"train loss", {}, {}}, valid{"valid loss", {}, {}};
+  bool positive = true;
+  for (const auto& r : rows) {
+    if (!r.contains("loss") || !r["loss"].is_number()) continue;
+    auto& ser = r["split"] == "train" ? train : valid;
+    ser.x.push_back(r["step"].get<double>());
+    ser.y.push_back(r["loss"].get<double>());
+    positive = positive && ser.y.back() > 0;
+  }
+  plot::ChartOptions o;
+  o.title = "[" + cfg.train.stage + "] " + dir;
+  o.x_label = "step";
+  o.y_label = "loss";
+  o.log_y = positive;
+  std::vector<plot::Series> series{train};
+  if (!valid.x.empty()) series.push_back(valid);
+  plot::LineChart(series, o, (fs::path(dir) / "loss.png").string());
+}
+
+TrainResult Trainer::Run() {
+  State& s = *s_;
+  const auto& t = s.cfg.train;
+  const int64_t total = s.total_steps();
+  const int64_t start_step = s.step;
+  const auto t0 = Clock::now();
+  TrainResult result;
+  auto finish = [&] {
+    const double el = std::chrono::duration<double>(Clock::now() - t0).count();
+    result.iterations = s.reports;
+    result.best_iteration = s.best_iteration;
+    result.best_checkpoint = s.best_iteration > 0 ? s.Ckpt("best") : "";
+    result.latest_checkpoint = s.iteration > 0 ? s.Ckpt("latest") : "";
+    result.steps_per_s = el > 0 ? (s.step - start_step) / el : 0;
+    return result;
+  };
+
+  while (s.iteration < t.iterations) {
+    const int it = s.iteration + 1;  // 1-based for people
+    // batch index = global step: a resumed run draws exactly the batches it would have
+    datasets::BatchLoader loader(s.sampler, datasets::Split::kTrain, s.cfg.data.threads, s.cfg.data.prefetch,
+                                 static_cast<uint64_t>(s.step));
+    TrainMode(*s.policy);
+    double loss_sum = 0;
+    int loss_n = 0;
+    std::map<std::string, double> window;  // losses since the last log row
+    int window_n = 0;
+    auto t_log = Clock::now();
+    int64_t log_from = s.step;
+    const int64_t it_end = int64_t(it) * t.steps_per_iteration;
+    while (s.step < it_end) {
+      if (s.opt.stop_after_steps >= 0 && s.step >= s.opt.stop_after_steps) {
+        if (s.opt.progress) std::printf("[%s] stopped after step %lld (as asked)\n", t.stage.c_str(), static_cast<long long>(s.step));
+        return finish();
+      }
+      models::LossWeights w;
+      models::Batch b = s.Prepare(loader.Next(), &w);
+      const double lr = s.Lr(s.step);
+      for (auto& g : s.optim->param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+      auto out = s.policy->Forward(b, w);
+      s.optim->zero_grad();
+      out.losses.at("total").backward();
+      if (t.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, t.grad_clip);
+      s.optim->step();
+      ++s.step;
+      const double loss = out.losses.at("total").item<double>();
+      if (!std::isfinite(loss))
+        throw std::runtime_error("training diverged: loss " + std::to_string(loss) + " at step " + std::to_string(s.step));
+      loss_sum += loss;
+      ++loss_n;
+      for (const auto& [k, v] : out.losses) window[k] += v.item<double>();
+      ++window_n;
+      if (s.step % t.log_every == 0 || s.step == it_end) {
+        const double el = std::chrono::duration<double>(Clock::now() - t_log).count();
+        const double rate = el > 0 ? (s.step - log_from) / el : 0;
+        json row = {{"step", s.step}, {"iteration", it}, {"split", "train"}, {"lr", lr},
+                    {"loss", window["total"] / window_n}, {"steps_per_s", rate}};
+        for (const auto& [k, v] : window)
+          if (k != "total") row["loss_" + k] = v / window_n;
+        s.rows.push_back(row);
+        if (s.opt.progress) {
+          std::printf("[%s] iter %d/%d step %lld/%lld loss %.4f", t.stage.c_str(), it, t.iterations,
+                      static_cast<long long>(s.step), static_cast<long long>(total), window["total"] / window_n);
+          for (const auto& [k, v] : window)
+            if (k != "total") std::printf(" %s %.4f", k.c_str(), v / window_n);
+          std::printf(" lr %.1e | %.2f steps/s ETA %s\n", lr, rate, Duration(rate > 0 ? (total - s.step) / rate : NAN).c_str());
+          std::fflush(stdout);
+        }
+        window.clear();
+        window_n = 0;
+        t_log = Clock::now();
+        log_from = s.step;
+      }
+    }
+
+    IterationReport rep;
+    rep.iteration = it;
+    rep.step = s.step;
+    rep.train_loss = loss_n ? loss_sum / loss_n : NAN;
+    rep.valid_terms = s.Validate();
+    rep.valid_loss = rep.valid_terms.count("total") ? rep.valid_terms["total"] : NAN;
+    if (!rep.valid_terms.empty()) {
+      json row = {{"step", s.step}, {"iteration", it}, {"split", "valid"}, {"loss", rep.valid_loss}};
+      for (const auto& [k, v] : rep.valid_terms)
+        if (k != "total") row["loss_" + k] = v;
+      s.rows.push_back(row);
+    }
+    CheckpointMeta meta{t.stage, it, s.step, rep.valid_loss, s.dir};
+    char name[32];
+    std::snprintf(name, sizeof name, "iter_%03d", it);
+    rep.checkpoint = t.save_iterations ? s.Ckpt(name) : s.Ckpt("latest");
+    if (t.save_iterations) SavePolicyCheckpoint(*s.policy, meta, rep.checkpoint);
+    if (s.opt.on_iteration) {
+      s.policy->eval();
+      rep.score = s.opt.on_iteration(rep, s.policy);
+      TrainMode(*s.policy);
+    }
+    // best: the highest score when a callback scores iterations (iterations it skips are not
+    // candidates), else the lowest validation loss (the training loss without validation)
+    const bool candidate = rep.score.has_value() || !s.opt.on_iteration;
+    const double value = rep.score ? *rep.score : (std::isfinite(rep.valid_loss) ? -rep.valid_loss : -rep.train_loss);
+    if (candidate && (s.best_iteration == 0 || value > s.best_value)) {
+      s.best_value = value;
+      s.best_iteration = it;
+      SavePolicyCheckpoint(*s.policy, meta, s.Ckpt("best"));
+    }
+    s.reports.push_back(rep);
+    s.iteration = it;
+    s.SaveLatest();
+    s.WriteMetrics();
+    if (s.opt.progress) {
+      std::printf("[%s] iteration %d/%d: train loss %.4f", t.stage.c_str(), it, t.iterations, rep.train_loss);
+      if (std::isfinite(rep.valid_loss)) std::printf(", valid loss %.4f", rep.valid_loss);
+      if (rep.score) std::printf(", score %.3f", *rep.score);
+      std::printf("%s\n", s.best_iteration == it ? " (best)" : "");
+      std::fflush(stdout);
+    }
+  }
+  return finish();
+}
+
+}  // namespace plex::training

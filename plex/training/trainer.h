@@ -1,0 +1,85 @@
+// The trainer every stage and baseline goes through (../shared/notes/plex-reference.md,
+// "Training stages"): AdamW over the trainable parameters, linear warmup then constant LR,
+// gradient-norm clipping, `iterations x steps_per_iteration` optimiser steps with a
+// validation loss after each iteration, checkpoints and metrics.
+//
+// Run directory:
+//   config.yaml            the resolved RunConfig (after --set overrides and stage presets)
+//   run.json               library version, command, datasets with content hashes, start time
+//   metrics.csv / .json    one row per log_every steps (train) and per iteration (valid)
+//   loss.png               training and validation loss curves
+//   checkpoints/latest     after every iteration (with trainer.pt: what --resume needs)
+//   checkpoints/best       lowest validation loss, or highest evaluation score when the
+//                          iteration callback returns one
+//   checkpoints/iter_NNN   every iteration (train.save_iterations)
+//
+// Determinism: batch i is a function of (data.seed, i) whatever the loader's thread count;
+// dropout draws from torch's default generator, the crops from the encoder's own generators;
+// all of them are saved in trainer.pt. A run interrupted anywhere and resumed from `latest`
+// ends, on CPU, with exactly the weights of an uninterrupted run.
+//
+// Mixed batches: samples without actions (video-only data) are left out of the action losses
+// (Batch::action_valid); a batch with no actions at all skips the executor passes.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "datasets/sampler.h"
+#include "plex/training/checkpoint.h"
+#include "plex/training/config.h"
+
+namespace plex::training {
+
+struct IterationReport {
+  int iteration = 0;        // 1-based
+  int64_t step = 0;         // optimiser steps so far
+  double train_loss = 0;    // mean total loss over the iteration's steps
+  double valid_loss = NAN;  // NaN without validation
+  std::map<std::string, double> valid_terms;
+  std::string checkpoint;   // checkpoints/iter_NNN (or latest when iterations are not kept)
+  std::optional<double> score;  // from the callback (e.g. evaluation success rate)
+};
+
+struct TrainResult {
+  std::vector<IterationReport> iterations;
+  int best_iteration = 0;
+  std::string best_checkpoint, latest_checkpoint;
+  double steps_per_s = 0;   // optimiser steps per second over this process's steps
+};
+
+struct TrainerOptions {
+  bool resume = false;      // continue from <run>/checkpoints/latest if it exists
+  bool progress = true;     // progress lines on stdout
+  int64_t stop_after_steps = -1;  // stop (as if interrupted) after this many steps in total; -1: never
+  std::string command;      // recorded in run.json
+  // Called after each iteration's checkpoint with the policy in eval mode; a returned value
+  // is the iteration's score and "best" then means the highest score (the paper picks the
+  // best finetuning iteration by success rate).
+  using IterationCallback = std::function<std::optional<double>(const IterationReport&, const models::Policy&)>;
+  IterationCallback on_iteration;
+};
+
+class Trainer {
+ public:
+  Trainer(RunConfig config, std::string run_dir, TrainerOptions options = {});
+  ~Trainer();
+
+  TrainResult Run();
+
+  models::PolicyImpl& policy();
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// Content hash (FNV-1a 64, hex) of a file: recorded in run.json so results can be tied to
+// the exact data.
+std::string FileHash(const std::string& path);
+
+}  // namespace plex::training

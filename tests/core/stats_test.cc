@@ -1,0 +1,193 @@
+#include "plex/core/stats.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+
+namespace plex::stats {
+namespace {
+
+namespace fs = std::filesystem;
+
+class StatsFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string t = (fs::temp_directory_path() / "plex_stats_XXXXXX").string();
+    dir_ = mkdtemp(t.data());
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  std::string Path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+  std::string dir_;
+};
+
+TEST(Stats, StudentTQuantilesMatchTables) {
+  EXPECT_NEAR(StudentTQuantile(0.975, 1), 12.7062, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.975, 4), 2.7764, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.975, 9), 2.2622, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.975, 30), 2.0423, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.975, 1e7), 1.9600, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.95, 9), 1.8331, 5e-4);  // one-sided 95%
+  EXPECT_NEAR(StudentTQuantile(0.995, 2), 9.9248, 5e-4);
+  EXPECT_DOUBLE_EQ(StudentTQuantile(0.025, 4), -StudentTQuantile(0.975, 4));
+  EXPECT_EQ(StudentTQuantile(0.5, 3), 0.0);
+  EXPECT_NEAR(NormalQuantile(0.975), 1.959964, 1e-6);
+  EXPECT_THROW(StudentTQuantile(1.0, 3), UserError);
+  EXPECT_THROW(StudentTQuantile(0.9, 0), UserError);
+}
+
+TEST(Stats, IncompleteBetaKnownValues) {
+  EXPECT_NEAR(RegularizedIncompleteBeta(2, 3, 0.5), 11.0 / 16.0, 1e-12);  // binomial sum
+  EXPECT_NEAR(RegularizedIncompleteBeta(1, 1, 0.3), 0.3, 1e-12);          // uniform
+  EXPECT_NEAR(RegularizedIncompleteBeta(0.5, 0.5, 0.5), 0.5, 1e-12);      // symmetric
+  EXPECT_EQ(RegularizedIncompleteBeta(2, 2, 0), 0.0);
+  EXPECT_EQ(RegularizedIncompleteBeta(2, 2, 1), 1.0);
+}
+
+TEST(Stats, SummarizeGivesMeanAndTInterval) {
+  const Summary s = Summarize({1, 2, 3, 4, 5});
+  EXPECT_EQ(s.n, 5);
+  EXPECT_DOUBLE_EQ(s.mean, 3.0);
+  EXPECT_NEAR(s.stddev, std::sqrt(2.5), 1e-12);
+  const double half = 2.776445 * std::sqrt(2.5) / std::sqrt(5.0);
+  EXPECT_NEAR(s.ci_low, 3.0 - half, 1e-5);
+  EXPECT_NEAR(s.ci_high, 3.0 + half, 1e-5);
+  // a 90% interval is narrower
+  EXPECT_GT(Summarize({1, 2, 3, 4, 5}, 0.9).ci_low, s.ci_low);
+
+  const Summary one = Summarize({0.7});
+  EXPECT_EQ(one.n, 1);
+  EXPECT_EQ(one.stddev, 0.0);
+  EXPECT_EQ(one.ci_low, 0.7);
+  EXPECT_EQ(one.ci_high, 0.7);
+  EXPECT_THROW(Summarize({}), UserError);
+  EXPECT_THROW(Summarize({1, 2}, 1.5), UserError);
+}
+
+TEST(Stats, WilsonInterval) {
+  const Summary s = SummarizeProportion(5, 10);
+  EXPECT_EQ(s.n, 10);
+  EXPECT_DOUBLE_EQ(s.mean, 0.5);
+  EXPECT_NEAR(s.ci_low, 0.2366, 1e-4);
+  EXPECT_NEAR(s.ci_high, 0.7634, 1e-4);
+  // sound at the edges, where the normal approximation collapses to a zero-width interval
+  const Summary none = SummarizeProportion(0, 10);
+  EXPECT_EQ(none.ci_low, 0.0);
+  EXPECT_NEAR(none.ci_high, 0.2775, 1e-4);
+  const Summary all = SummarizeProportion(10, 10);
+  EXPECT_NEAR(all.ci_low, 1.0 - 0.2775, 1e-4);
+  EXPECT_EQ(all.ci_high, 1.0);
+  EXPECT_THROW(SummarizeProportion(3, 0), UserError);
+  EXPECT_THROW(SummarizeProportion(11, 10), UserError);
+
+  const Summary pct = Scaled(s, 100);
+  EXPECT_DOUBLE_EQ(pct.mean, 50.0);
+  EXPECT_NEAR(pct.ci_high, 76.34, 1e-2);
+  EXPECT_EQ(FormatSummary(pct, 1), "50.0 [23.7, 76.3]");
+}
+
+TEST(Stats, MarkdownTableIsAligned) {
+  ResultsTable t({"method", "success %"});
+  t.AddRow({"PLEX", "87.5"});
+  t.AddRow({"MLP-BC", "12"});
+  EXPECT_EQ(t.ToMarkdown(),
+            "| method | success % |\n"
+            "| ------ | --------- |\n"
+            "| PLEX   | 87.5      |\n"
+            "| MLP-BC | 12        |\n");
+  // pipes are escaped, short columns still get a three-dash rule, UTF-8 counts by character
+  ResultsTable u({"a", "b"});
+  u.AddRow({"x|y", "±1"});
+  EXPECT_EQ(u.ToMarkdown(),
+            "| a    | b   |\n"
+            "| ---- | --- |\n"
+            "| x\\|y | ±1  |\n");
+  try {
+    t.AddRow({"DT"});
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("'DT'"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(StatsFiles, TableCsvQuotesAndIsWrittenAtomically) {
+  ResultsTable t({"task", "note"});
+  t.AddRow({"door-lock", "a, \"b\""});
+  EXPECT_EQ(t.ToCsv(), "task,note\ndoor-lock,\"a, \"\"b\"\"\"\n");
+  t.WriteCsv(Path("sub/results.csv"));
+  t.WriteMarkdown(Path("sub/results.md"));
+  EXPECT_EQ(ReadFile(Path("sub/results.csv")), t.ToCsv());
+  EXPECT_EQ(ReadFile(Path("sub/results.md")), t.ToMarkdown());
+  // no temporaries left behind
+  EXPECT_EQ(std::distance(fs::directory_iterator(Path("sub")), fs::directory_iterator{}), 2);
+}
+
+TEST_F(StatsFiles, CsvLogFormatsAndFlushesEachRow) {
+  CsvLog log(Path("m.csv"), {"step", "loss", "phase"});
+  log.Row(std::vector<std::string>{"0", "nan", "warm, up"});
+  log.Row({1200.0, 0.1, std::nan("")});
+  // readable while the log is still open: every row is flushed
+  EXPECT_EQ(ReadFile(Path("m.csv")), "step,loss,phase\n0,nan,\"warm, up\"\n1200,0.1,nan\n");
+  EXPECT_EQ(log.rows(), 2);
+  EXPECT_THROW(log.Row({1.0, 2.0}), UserError);
+}
+
+TEST_F(StatsFiles, CsvLogResumeLeavesNoDuplicateRows) {
+  auto row = [](int step) { return std::vector<double>{double(step), 1.0 / (step + 1)}; };
+  {  // an uninterrupted run to step 10
+    CsvLog log(Path("full.csv"), {"step", "loss"});
+    for (int s = 1; s <= 10; ++s) log.Row(row(s));
+  }
+  {  // a run that took its last checkpoint at step 5, logged to 7 and died mid-row
+    CsvLog log(Path("resumed.csv"), {"step", "loss"});
+    for (int s = 1; s <= 7; ++s) log.Row(row(s));
+  }
+  std::ofstream(Path("resumed.csv"), std::ios::app) << "8,0.11";  // torn: no line break
+  {                                                               // resumed from the step-5 checkpoint
+    CsvLog log(Path("resumed.csv"), {"step", "loss"});
+    EXPECT_EQ(log.rows(), 7);  // the torn line is gone
+    EXPECT_EQ(log.TruncateAfter("step", 5), 5);
+    EXPECT_EQ(log.rows(), 5);
+    for (int s = 6; s <= 10; ++s) log.Row(row(s));
+  }
+  EXPECT_EQ(ReadFile(Path("resumed.csv")), ReadFile(Path("full.csv")));
+
+  // truncating past the end keeps everything; an unknown column or other header is named
+  CsvLog again(Path("full.csv"), {"step", "loss"});
+  EXPECT_EQ(again.TruncateAfter("step", 1e9), 10);
+  EXPECT_THROW(again.TruncateAfter("epoch", 3), UserError);
+  again.Clear();
+  again.Row(row(1));
+  EXPECT_EQ(ReadFile(Path("full.csv")), "step,loss\n1,0.5\n");
+  try {
+    CsvLog other(Path("full.csv"), {"step", "accuracy"});
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("full.csv"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("step,accuracy"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(StatsFiles, CsvLogNamesAnUnreadableStep) {
+  { CsvLog log(Path("bad.csv"), {"step", "loss"}); }
+  std::ofstream(Path("bad.csv"), std::ios::app) << "abc,1\n";
+  CsvLog log(Path("bad.csv"), {"step", "loss"});
+  try {
+    log.TruncateAfter("step", 3);
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("'abc'"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace plex::stats

@@ -1,0 +1,233 @@
+// The trainer: stage presets and strict configs, exact resume, checkpoints, metrics, the
+// embedding cache in PL and masked action losses in mixed batches.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "datasets/robomimic.h"
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/models/freezing.h"
+#include "plex/models/registry.h"
+#include "plex/training/trainer.h"
+#include "tests/datasets/test_util.h"
+
+namespace plex::training {
+namespace {
+
+namespace fs = std::filesystem;
+using plex::testing::TempDir;
+using plex::testing::TinyEpisode;
+
+// A tiny task file: 6 demos of 16x16 frames, 3-D proprio, 2-D actions.
+std::string WriteDemos(const TempDir& dir, const std::string& name, int salt = 0) {
+  datasets::RobomimicWriter w(dir / name, datasets::WriterOptions{});
+  for (int i = 0; i < 6; ++i) w.Add(TinyEpisode("demo_" + std::to_string(i), 8 + i, 16, 16, 5, salt + i));
+  w.Finish({});
+  return dir / name;
+}
+
+std::string RunYaml(const std::string& data, const std::string& stage, const std::string& modality = "full") {
+  return R"(
+model:
+  hidden: 16
+  obs: {kind: image, image: {cameras: [corner], image_size: 16, crop_size: 12, trunk: light,
+                             light_channels: 4, keypoints: 4, feature_dim: 8}}
+  proprio_dim: 3
+  action_dim: 2
+  masked: [action]
+  planner: {layers: 1, heads: 2, context: 4}
+  executor: {layers: 1, heads: 2, context: 4}
+data:
+  context: 4
+  batch_size: 3
+  valid_fraction: 0.34
+  threads: 1
+  datasets: [{path: )" + data + ", modality: " + modality + R"(, proprio_keys: [proprio]}]
+train:
+  stage: )" + stage + R"(
+  iterations: 3
+  steps_per_iteration: 4
+  warmup_steps: 3
+  valid_batches: 2
+  log_every: 2
+)";
+}
+
+torch::Tensor Flat(models::PolicyImpl& p) {
+  std::vector<torch::Tensor> v;
+  for (const auto& t : p.parameters()) v.push_back(t.detach().flatten());
+  return torch::cat(v);
+}
+
+// metrics.csv minus its last column (steps_per_s, a timing)
+std::string WithoutTiming(const std::string& csv) {
+  std::string out, line;
+  std::istringstream in(csv);
+  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+TEST(TrainConfig, StagePresetsAndOverrides) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  auto c = ParseRunConfig(RunYaml(data, "ft"), "run.yaml");
+  EXPECT_EQ(c.train.tune.planner, "last_block");
+  EXPECT_EQ(c.train.tune.image_encoder, "none");
+  EXPECT_EQ(c.train.tune.executor, "none");
+  // a tune key in the file (or --set) overrides one style of the preset
+  c = ParseRunConfig(RunYaml(data, "ft"), "run.yaml", {"train.tune.executor=last_block", "train.lr=1e-3"});
+  EXPECT_EQ(c.train.tune.executor, "last_block");
+  EXPECT_EQ(c.train.tune.planner, "last_block");
+  EXPECT_DOUBLE_EQ(c.train.lr, 1e-3);
+  EXPECT_EQ(ParseRunConfig(RunYaml(data, "pl"), "r").train.tune.planner, "all");
+  EXPECT_EQ(ParseRunConfig(RunYaml(data, "ex"), "r").train.tune.planner, "none");
+  // strict: unknown keys and bad values name the key
+  try {
+    ParseRunConfig(RunYaml(data, "ex"), "run.yaml", {"train.lrr=1"});
+    FAIL();
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("run.yaml: key 'train.lrr': unknown key"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"train.stage=xx"}), UserError);
+  EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"train.iterations=0"}), UserError);
+  EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"nokey"}), UserError);
+  EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"data.context=9"}), UserError);  // > model context
+}
+
+TEST(Trainer, InterruptedAndResumedRunEndsWithTheSameWeights) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  const auto cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
+  TrainerOptions quiet;
+  quiet.progress = false;
+  torch::Tensor straight;
+  {
+    Trainer t(cfg, d / "a", quiet);
+    const auto r = t.Run();
+    ASSERT_EQ(r.iterations.size(), 3u);
+    straight = Flat(t.policy()).clone();
+  }
+  {
+    TrainerOptions stop = quiet;
+    stop.stop_after_steps = 6;  // mid iteration 2: latest holds iteration 1
+    Trainer t(cfg, d / "b", stop);
+    EXPECT_TRUE(t.Run().iterations.size() == 1);
+  }
+  TrainerOptions resume = quiet;
+  resume.resume = true;
+  Trainer t(cfg, d / "b", resume);
+  const auto r = t.Run();
+  ASSERT_EQ(r.iterations.size(), 3u);
+  EXPECT_TRUE(torch::equal(straight, Flat(t.policy())));
+  // ... and a run that did not stop differs from a freshly initialised model
+  auto fresh = models::MakePolicy(cfg.model);
+  EXPECT_FALSE(torch::equal(straight, Flat(*fresh)));
+  // the same metrics rows (no duplicates after the resume), timing aside
+  EXPECT_EQ(WithoutTiming(ReadFile(d / "a/metrics.csv")), WithoutTiming(ReadFile(d / "b/metrics.csv")));
+}
+
+TEST(Trainer, WritesCheckpointsMetricsAndRunRecord) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  TrainerOptions quiet;
+  quiet.progress = false;
+  Trainer t(ParseRunConfig(RunYaml(data, "ex"), "run.yaml"), d / "run", quiet);
+  const auto r = t.Run();
+  for (const char* f : {"config.yaml", "run.json", "metrics.csv", "metrics.json", "checkpoints/latest/model.pt",
+                        "checkpoints/latest/optimizer.pt", "checkpoints/best/config.yaml", "checkpoints/iter_001/model.pt",
+                        "checkpoints/iter_003/meta.json"})
+    EXPECT_TRUE(fs::exists(d / ("run/" + std::string(f)))) << f;
+  EXPECT_NE(ReadFile(d / "run/run.json").find(FileHash(data)), std::string::npos);
+  const std::string csv = ReadFile(d / "run/metrics.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "step,iteration,split,lr,loss,loss_grounded,steps_per_s");
+  EXPECT_NE(csv.find(",valid,"), std::string::npos);
+  // warmup: the LR of step 2 is 2/3 of the base LR
+  EXPECT_NE(csv.find("2,1,train,0.000333"), std::string::npos) << csv;
+  // EX trains the executor and the encoders, never the planner
+  auto loaded = LoadPolicy(r.best_checkpoint);
+  auto init = models::MakePolicy(ParseRunConfig(RunYaml(data, "ex"), "r").model);
+  auto named_init = init->named_parameters();
+  bool encoder_moved = false;
+  for (const auto& kv : loaded->named_parameters()) {
+    const bool same = torch::equal(kv.value(), named_init[kv.key()]);
+    if (kv.key().rfind("planner.", 0) == 0) EXPECT_TRUE(same) << kv.key();
+    if (kv.key().rfind("obs_encoder.", 0) == 0 && !same) encoder_moved = true;
+  }
+  EXPECT_TRUE(encoder_moved);
+  EXPECT_EQ(LoadCheckpointMeta(r.latest_checkpoint).step, 12);
+}
+
+TEST(Trainer, PlannerStageReadsTheEmbeddingCacheAndMatchesImages) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  TrainerOptions quiet;
+  quiet.progress = false;
+  torch::Tensor with_cache, without;
+  for (const char* mode : {"auto", "off"}) {
+    auto cfg = ParseRunConfig(RunYaml(data, "pl", "video"), "run.yaml",
+                              {std::string("train.embedding_cache=") + mode, "model.obs.image.crop_size=16"});
+    Trainer t(cfg, d / (std::string("pl_") + mode), quiet);
+    t.Run();
+    (std::string(mode) == "auto" ? with_cache : without) = Flat(t.policy()).clone();
+  }
+  EXPECT_TRUE(fs::exists(d / "cache"));
+  // with crop = image size the crop is the identity, so cached features give the same training
+  EXPECT_TRUE(torch::allclose(with_cache, without, 1e-5, 1e-6));
+  // stage on a video-only dataset that needs actions is refused up front
+  EXPECT_THROW(Trainer(ParseRunConfig(RunYaml(data, "ex", "video"), "r"), d / "x", quiet), UserError);
+}
+
+TEST(Trainer, MixedBatchesLeaveVideoSamplesOutOfTheActionLoss) {
+  models::ModelConfig c = ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model;
+  auto p = models::MakePolicy(c);
+  p->eval();
+  std::vector<datasets::Episode> eps{TinyEpisode("demo_0", 9, 16, 16, 5, 0), TinyEpisode("demo_1", 9, 16, 16, 5, 1)};
+  datasets::DatasetConfig dc;
+  dc.path = "(memory)";
+  datasets::SamplerConfig sc;
+  sc.context = 4;
+  sc.batch_size = 4;
+  sc.valid_fraction = 0;
+  datasets::WindowSampler s(sc, {datasets::TrajectoryStore::FromEpisodes(eps, dc, "reach")});
+  models::Batch b = s.Sample(datasets::Split::kTrain, 0).batch;
+  torch::NoGradGuard ng;
+  const auto w = models::StageLossWeights("bc");
+  const double all = p->Forward(b, w).losses.at("predicted").item<double>();
+  // corrupting the targets of a sample marked as having no actions changes nothing
+  models::Batch m = b;
+  m.action_valid = torch::tensor({1.f, 0.f, 1.f, 1.f});
+  m.actions = b.actions.clone();
+  m.actions[1].fill_(5.0);
+  const double masked = p->Forward(m, w).losses.at("predicted").item<double>();
+  models::Batch only = b;
+  only.action_valid = torch::tensor({1.f, 0.f, 1.f, 1.f});
+  EXPECT_NEAR(masked, p->Forward(only, w).losses.at("predicted").item<double>(), 1e-6);
+  models::Batch corrupted = b;
+  corrupted.actions = m.actions;
+  EXPECT_GT(std::abs(p->Forward(corrupted, w).losses.at("predicted").item<double>() - all), 1e-3);
+}
+
+TEST(Checkpoint, LoadingRefusesMismatchedWeights) {
+  TempDir d;
+  models::ModelConfig c = ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model;
+  auto p = models::MakePolicy(c);
+  SavePolicyCheckpoint(*p, {}, d / "ck");
+  auto q = LoadPolicy(d / "ck");
+  EXPECT_TRUE(torch::equal(Flat(*p), Flat(*q)));
+  c.hidden = 32;
+  c.planner.heads = 2;
+  auto other = models::MakePolicy(c);
+  try {
+    LoadWeightsInto(*other, d / "ck");
+    FAIL();
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("has shape"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(LoadPolicy(d / "nothing"), UserError);
+}
+
+}  // namespace
+}  // namespace plex::training
