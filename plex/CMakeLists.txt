@@ -1,4 +1,4 @@
-plex_add_library(core SOURCES core/config.cc core/files.cc DEPS yaml-cpp)
+plex_add_library(core SOURCES core/config.cc core/files.cc core/runtime.cc DEPS yaml-cpp ${CMAKE_DL_LIBS})
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 # plots and results tables: torch-free, OpenCV stays out of the headers
@@ -34,6 +34,8 @@ plex_add_library(training TORCH
     training/trainer.cc
   DEPS plex::models plex::datasets plex::report nlohmann_json::nlohmann_json)
 
+plex_add_library(export TORCH SOURCES export/torchscript.cc DEPS plex::models plex::training)
+
 find_package(CLI11 QUIET)
 # subcommands that need no LibTorch live in their own library, shared by `plex` and `plex-envs`
 add_library(plex_cli_envs STATIC cli/envs_cmd.cc cli/dispatch.cc)
@@ -43,9 +45,9 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(plex_cli_envs PUBLIC CLI11::CLI11)
 endif()
 
-add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc)
+add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc cli/export_cmd.cc)
 plex_use_torch_pch(plex)
-target_link_libraries(plex PRIVATE plex::models plex::datasets plex::training plex_cli_envs)
+target_link_libraries(plex PRIVATE plex::models plex::datasets plex::training plex::export plex_cli_envs)
 add_executable(plex-envs cli/envs_main.cc)
 target_link_libraries(plex-envs PRIVATE plex_cli_envs)
 install(TARGETS plex plex-envs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

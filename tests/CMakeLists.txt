@@ -23,6 +23,7 @@ target_compile_definitions(plex_tests PRIVATE
   PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(datasets)
 add_subdirectory(training)
+add_subdirectory(export)
 gtest_discover_tests(plex_tests DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # The task suites have their own torch-free test binary: quick to build, no LibTorch link.

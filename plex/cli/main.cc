@@ -8,6 +8,7 @@
 
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
+#include "plex/core/runtime.h"
 #include "plex/models/config.h"
 #include "plex/models/freezing.h"
 #include "plex/models/registry.h"
@@ -33,6 +34,7 @@ int ModelSummary(const std::string& config_path, bool list) {
 int Overfit(const std::string& config_path, const std::string& stage, int steps, int batch, double lr,
             int threads) {
   torch::set_num_threads(threads);
+  plex::SetBlasThreads(threads);
   ModelConfig c = plex::models::LoadModelConfig(config_path);
   auto policy = plex::models::MakePolicy(c);
   auto data = plex::models::SyntheticBatch(c, batch, /*seed=*/c.seed);
@@ -70,6 +72,7 @@ int Overfit(const std::string& config_path, const std::string& stage, int steps,
 }  // namespace
 
 int main(int argc, char** argv) {
+  plex::KeepFreedMemory();  // activations are re-allocated every step (plex/core/runtime.h)
   CLI::App app{"plex: PLEX planner-executor policies (pretrain, finetune, evaluate, export)"};
   app.require_subcommand(1);
 
@@ -95,6 +98,7 @@ int main(int argc, char** argv) {
   plex::cli::AddEnvsCommands(app, &commands);
   plex::cli::AddDataCommands(app, &commands);
   plex::cli::AddTrainCommands(app, &commands);
+  plex::cli::AddExportCommands(app, &commands);
 
   try {
     app.parse(argc, argv);

@@ -16,6 +16,7 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/plot.h"
+#include "plex/core/runtime.h"
 #include "plex/models/freezing.h"
 #include "plex/models/image_encoder.h"
 #include "plex/models/plex_model.h"
@@ -147,6 +148,8 @@ void Trainer::State::Setup() {
   const auto& t = cfg.train;
   cfg.Validate(dir + "/config.yaml");
   torch::set_num_threads(t.threads);
+  SetBlasThreads(t.threads);
+  KeepFreedMemory();
   device = torch::Device(t.device);
   if (device.is_cuda() && !torch::cuda::is_available())
     throw UserError("train.device: '" + t.device + "' asked for, but this LibTorch has no usable CUDA device");

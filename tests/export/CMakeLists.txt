@@ -1,0 +1,22 @@
+# TorchScript export tests: compiled into the single plex_tests binary.
+target_sources(plex_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/torchscript_test.cc)
+target_link_libraries(plex_tests PRIVATE plex::export)
+
+# `plex export` end to end: a gtest writes a checkpoint and the actions Act returns for some
+# inputs, the CLI exports the checkpoint, Python (python3-torch) runs the export on the same
+# inputs and compares. A bad checkpoint path is a user error (exit 2) naming the path.
+set(PLEX_EXPORT_TMP ${CMAKE_CURRENT_BINARY_DIR}/export_cli)
+add_test(NAME export.cli_write_checkpoint
+         COMMAND sh -c "rm -rf ${PLEX_EXPORT_TMP} && PLEX_EXPORT_TEST_DIR=${PLEX_EXPORT_TMP} $<TARGET_FILE:plex_tests> --gtest_filter=ExportFiles.*")
+set_tests_properties(export.cli_write_checkpoint PROPERTIES FIXTURES_SETUP export_checkpoint ENVIRONMENT "OMP_NUM_THREADS=1")
+add_test(NAME export.cli_export
+         COMMAND plex export ${PLEX_EXPORT_TMP}/ckpt --out ${PLEX_EXPORT_TMP}/policy.pt)
+set_tests_properties(export.cli_export PROPERTIES FIXTURES_REQUIRED export_checkpoint FIXTURES_SETUP export_file
+  PASS_REGULAR_EXPRESSION "wrote .*policy.pt .*forward\\(images: List\\[Tensor\\].*timesteps +\\[B,T\\] int64")
+add_test(NAME export.python_parity
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_export.py ${PLEX_EXPORT_TMP}/policy.pt ${PLEX_EXPORT_TMP}/inputs.pt)
+set_tests_properties(export.python_parity PROPERTIES FIXTURES_REQUIRED "export_checkpoint;export_file"
+  PASS_REGULAR_EXPRESSION "python parity OK")
+add_test(NAME export.cli_bad_checkpoint
+         COMMAND sh -c "$<TARGET_FILE:plex> export ${CMAKE_CURRENT_BINARY_DIR}/no_such_ckpt --out ${CMAKE_CURRENT_BINARY_DIR}/x.pt 2>&1; test $? -eq 2")
+set_tests_properties(export.cli_bad_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "no_such_ckpt: not a checkpoint directory")
