@@ -34,6 +34,7 @@ include(cmake/PlexTargets.cmake)
 add_subdirectory(envs)
 add_subdirectory(datasets)
 add_subdirectory(plex)
+add_subdirectory(experiments/metaworld_generalization)
 
 if(PLEX_BUILD_TESTS)
   enable_testing()

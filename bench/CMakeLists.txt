@@ -18,3 +18,15 @@ add_executable(bench_training bench_training.cc)
 plex_use_torch_pch(bench_training)
 target_link_libraries(bench_training PRIVATE plex::training)
 target_compile_definitions(bench_training PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Deployment: ms per action, incremental embeddings vs re-encoding the window.
+add_executable(bench_deploy bench_deploy.cc)
+plex_use_torch_pch(bench_deploy)
+target_link_libraries(bench_deploy PRIVATE plex::deploy)
+target_compile_definitions(bench_deploy PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Evaluation: env steps/s with batched inference over num_envs and threads.
+add_executable(bench_eval bench_eval.cc)
+plex_use_torch_pch(bench_eval)
+target_link_libraries(bench_eval PRIVATE plex::eval)
+target_compile_definitions(bench_eval PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -35,5 +35,10 @@ plex_add_library(envs
   DEPS plex::core mujoco::mujoco ${PLEX_GL_LIBRARY})
 target_compile_definitions(plex_envs PUBLIC PLEX_RENDER_BACKEND_NAME="${PLEX_RENDER_BACKEND}")
 
+# Labelled pictures and videos of episodes (OpenCV), apart so the suites need no OpenCV.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+plex_add_library(envs_video SOURCES video.cc DEPS plex::envs ${OpenCV_LIBS})
+target_include_directories(plex_envs_video PRIVATE ${OpenCV_INCLUDE_DIRS})
+
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envs
         FILES_MATCHING PATTERN "*.h")

@@ -36,18 +36,28 @@ plex_add_library(training TORCH
 
 plex_add_library(export TORCH SOURCES export/torchscript.cc DEPS plex::models plex::training)
 
+plex_add_library(deploy TORCH SOURCES deploy/policy.cc DEPS plex::models plex::training plex::envs)
+plex_add_library(eval TORCH SOURCES eval/evaluator.cc DEPS plex::deploy plex::datasets_io plex::envs_video)
+
+# experiment protocols (the paper's experiments as library calls; experiments/ holds thin mains)
+plex_add_library(experiment TORCH
+  SOURCES
+    experiment/generalization.cc
+    experiment/results.cc
+  DEPS plex::training plex::eval plex::report)
+
 find_package(CLI11 QUIET)
 # subcommands that need no LibTorch live in their own library, shared by `plex` and `plex-envs`
 add_library(plex_cli_envs STATIC cli/envs_cmd.cc cli/dispatch.cc)
-target_link_libraries(plex_cli_envs PUBLIC plex::envs ${OpenCV_LIBS})
-target_include_directories(plex_cli_envs PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(plex_cli_envs PUBLIC plex::envs plex::envs_video)
+target_include_directories(plex_cli_envs PUBLIC ${PROJECT_SOURCE_DIR})
 if(TARGET CLI11::CLI11)
   target_link_libraries(plex_cli_envs PUBLIC CLI11::CLI11)
 endif()
 
-add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc cli/export_cmd.cc)
+add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc cli/export_cmd.cc cli/eval_cmd.cc)
 plex_use_torch_pch(plex)
-target_link_libraries(plex PRIVATE plex::models plex::datasets plex::training plex::export plex_cli_envs)
+target_link_libraries(plex PRIVATE plex::models plex::datasets plex::training plex::export plex::eval plex_cli_envs)
 add_executable(plex-envs cli/envs_main.cc)
 target_link_libraries(plex-envs PRIVATE plex_cli_envs)
 install(TARGETS plex plex-envs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

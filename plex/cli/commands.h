@@ -27,6 +27,8 @@ void AddExportCommands(CLI::App& app, std::vector<Command>* out);
 
 // train_cmd.cc: `plex train` (plex/training).
 void AddTrainCommands(CLI::App& app, std::vector<Command>* out);
+// eval_cmd.cc: `plex eval CHECKPOINT_DIR --task T ...` (plex/eval/evaluator.h).
+void AddEvalCommands(CLI::App& app, std::vector<Command>* out);
 
 // Runs the parsed command of `commands`; returns the exit status (2 for user errors).
 int Dispatch(const std::vector<Command>& commands, const char* program);

@@ -1,8 +1,4 @@
 // plex envs list | check | render: the task suites from the command line.
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -14,6 +10,7 @@
 
 #include "envs/registry.h"
 #include "envs/rollout.h"
+#include "envs/video.h"
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
 
@@ -22,6 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using plex::envs::EnvConfig;
+using plex::envs::LabelColor;
 
 int List() {
   const auto tasks = plex::envs::ListTasks();
@@ -145,19 +143,6 @@ struct RenderArgs {
   double noise_std = 0.0;
 };
 
-cv::Mat ToBgr(const plex::envs::Image& img) {
-  cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  return bgr;
-}
-
-void Label(cv::Mat& frame, const std::string& text, const cv::Scalar& color) {
-  const double scale = frame.cols / 512.0;
-  cv::putText(frame, text, {6, static_cast<int>(22 * scale) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale, color,
-              std::max(1, static_cast<int>(2 * scale)));
-}
-
 int Render(const RenderArgs& a) {
   if (a.out_png.empty() && a.out_video.empty()) throw plex::UserError("envs render: give --out FILE.png and/or --video FILE.mp4");
   EnvConfig c;
@@ -165,9 +150,9 @@ int Render(const RenderArgs& a) {
   c.render = false;  // frames for people come from Render() at --size
   auto env = plex::envs::MakeEnv(c);
   auto expert = plex::envs::MakeExpert(a.task);
-  std::vector<cv::Mat> frames;
+  std::vector<plex::envs::Image> frames;
   // the observation each action was chosen from, then the final state
-  auto grab = [&] { frames.push_back(ToBgr(env->Render(a.camera, a.size, a.size))); };
+  auto grab = [&] { frames.push_back(env->Render(a.camera, a.size, a.size)); };
   plex::envs::RolloutOptions opt;
   opt.noise_std = a.noise_std;
   std::vector<int> success_flags;
@@ -179,37 +164,27 @@ int Render(const RenderArgs& a) {
   const std::string verdict = stats.success ? "success" : "failure";
   std::printf("%s seed %llu: %s after %d steps (first success flag at step %d)\n", a.task.c_str(),
               static_cast<unsigned long long>(a.seed), verdict.c_str(), stats.length, stats.first_success);
-  const cv::Scalar color = stats.success ? cv::Scalar(40, 200, 40) : cv::Scalar(40, 40, 220);
+  const auto color = stats.success ? LabelColor::kSuccess : LabelColor::kFailure;
   if (!a.out_png.empty()) {
     // a strip of four moments of the episode: start, one third, two thirds, end
-    std::vector<cv::Mat> picks;
+    std::vector<plex::envs::LabelledFrame> picks;
     for (int k = 0; k < 4; ++k) {
       const size_t i = std::min(frames.size() - 1, k * (frames.size() - 1) / 3);
-      cv::Mat f = frames[i].clone();
-      Label(f, "t=" + std::to_string(i), cv::Scalar(255, 255, 255));
-      picks.push_back(f);
+      picks.push_back({frames[i], "t=" + std::to_string(i), LabelColor::kPlain});
     }
-    cv::Mat strip;
-    cv::hconcat(picks, strip);
-    Label(strip, "                                " + a.task + ": " + verdict, color);
-    const std::string tmp = fs::path(a.out_png).replace_extension(".tmp.png").string();
-    if (!cv::imwrite(tmp, strip)) throw plex::UserError("envs render: cannot write '" + a.out_png + "'");
-    fs::rename(tmp, a.out_png);
+    plex::envs::WriteLabelledStrip(a.out_png, picks, "                                " + a.task + ": " + verdict,
+                                   color);
     std::printf("wrote %s\n", a.out_png.c_str());
   }
   if (!a.out_video.empty()) {
-    const std::string tmp = fs::path(a.out_video).replace_extension(".tmp.mp4").string();
-    cv::VideoWriter writer(tmp, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 40.0, {a.size, a.size});
-    if (!writer.isOpened()) throw plex::UserError("envs render: cannot open a video writer for '" + a.out_video + "'");
+    std::vector<plex::envs::LabelledFrame> video;
     for (size_t i = 0; i < frames.size(); ++i) {
-      cv::Mat f = frames[i];
       const bool ok = i > 0 && success_flags[i - 1];
-      Label(f, a.task + "  t=" + std::to_string(i) + (ok ? "  success" : ""), ok ? color : cv::Scalar(255, 255, 255));
-      writer.write(f);
+      video.push_back({std::move(frames[i]), a.task + "  t=" + std::to_string(i) + (ok ? "  success" : ""),
+                       ok ? color : LabelColor::kPlain});
     }
-    writer.release();
-    fs::rename(tmp, a.out_video);
-    std::printf("wrote %s (%zu frames)\n", a.out_video.c_str(), frames.size());
+    plex::envs::WriteLabelledVideo(a.out_video, video);
+    std::printf("wrote %s (%zu frames)\n", a.out_video.c_str(), video.size());
   }
   return 0;
 }

@@ -18,6 +18,15 @@
 //   ex_only  the executor alone with the goal image's embedding as the target of every step
 //            (the paper's "EX-only zero-shot" baseline)
 //
+// History contents: timesteps count from Reset (0 at the first Act); a step's action slot
+// holds the action Act returned for it, and 0 for the current step (as the reference
+// evaluator pads it), which matters only for models whose action tokens are not masked.
+//
+// Observations: images in the model's camera order (config.obs.image.cameras), each
+// image_size x image_size RGB; proprio of proprio_dim doubles when the model has proprio;
+// low-dim models (obs.kind lowdim) read Observation::state. Wrong sizes are a UserError
+// naming the camera and both shapes.
+//
 // This header has no torch: experiment files and tools can include it cheaply.
 #pragma once
 
@@ -37,7 +46,10 @@ struct PolicyOptions {
   int num_envs = 1;          // independent histories
   std::string mode = "plex"; // plex | ex_only
   bool incremental = true;   // reuse the history's embeddings (PLEX only)
-  std::string device = "cpu";
+  std::string device = "cpu";   // torch::Device string: cpu, cuda, cuda:1, ...
+  // Return-to-go fed at every step to models with condition_on_returns (the same constant
+  // for the whole episode: ActBatch sees no rewards to decrement it with).
+  double target_return = 0.0;
 };
 
 class Policy {

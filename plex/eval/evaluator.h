@@ -75,11 +75,20 @@ struct EvalResult {
   std::vector<EpisodeResult> episodes;
   double success_rate = 0;   // fraction in [0, 1]
   int64_t env_steps = 0;
-  double seconds = 0;
+  double seconds = 0;        // the episodes' wall time (goal frames and env building excluded)
+  int goal_fallbacks = 0;    // goal demos without a success flag: their last frame is the goal
   double env_steps_per_s() const { return seconds > 0 ? env_steps / seconds : 0; }
 };
 
-// Runs config.episodes episodes of `model` (eval mode) on config.task.
+// Runs config.episodes episodes of `model` (in eval mode; its train/eval mode is restored
+// afterwards) on config.task. The envs render the
+// model's cameras at its image_size; the policy runs on the device the model is on. Goal
+// frames: goal_source expert = the observation returned by the first step whose success flag
+// is set in a noise-free expert episode (seed goal_seed + j), built once per call; demos =
+// frame k of demo j of `goal_demos`, k the first step with its `successes` flag set (the
+// training sampler's first-success frame). Videos go to
+// <video_dir>/<task>-epNNN-<success|failure>.mp4. Batched inference makes results equal across
+// num_envs and threads up to floating-point differences of batch composition.
 EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& config);
 
 // One CSV row per episode (episode, seed, success, length, first_success, video), atomically.

@@ -42,40 +42,53 @@ torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B,
   return f.to(missing_proprio.dtype());  // [B,T,F]
 }
 
-PlexEmbeddings PlexModelImpl::Embed(const Batch& b, bool with_goal) {
+PlexEmbeddings PlexModelImpl::EmbedSteps(const TensorMap& obs, const torch::Tensor& proprio, int64_t B,
+                                         int64_t T) {
   const auto& c = config_;
-  TORCH_CHECK(b.mask.defined() && b.mask.dim() == 2, "PLEX batch: mask [B,T] is missing");
-  const int64_t B = b.batch_size(), T = b.length(), h = c.hidden;
   PlexEmbeddings e;
-  e.image = image_combiner(EncodeObservations(b.obs, B, T));  // [B,T,h]
+  e.image = image_combiner(EncodeObservations(obs, B, T));  // [B,T,h]
   torch::Tensor prop;
-  if (c.IsMasked("proprio") || !proprio_encoder || !b.proprio.defined()) {
+  if (c.IsMasked("proprio") || !proprio_encoder || !proprio.defined()) {
     prop = TileOverTime(missing_proprio, B, T);
   } else {
-    CheckShape(b.proprio, {B, T, c.proprio_dim}, "proprio");
-    prop = proprio_encoder(b.proprio);
+    CheckShape(proprio, {B, T, c.proprio_dim}, "proprio");
+    prop = proprio_encoder(proprio);
   }
   e.integrated = obs_token(torch::cat({e.image, prop}, -1));  // [B,T,h]
-  if (c.IsMasked("action") || !b.actions.defined()) {
-    e.action = TileOverTime(missing_action, B, T);
-  } else {
-    CheckShape(b.actions, {B, T, c.action_dim}, "actions");
-    e.action = action_encoder(b.actions);
-  }
-  if (return_encoder && b.returns.defined()) {
-    CheckShape(b.returns, {B, T, 1}, "returns");
-    e.ret = return_encoder(b.returns);
-  } else {
-    e.ret = TileOverTime(missing_return, B, T);
-  }
-  if (!with_goal) return e;
-  // goal token: the goal goes through the same encoder; it always pairs with the proprio
-  // placeholder (a goal image has no proprio) through its own combiner
-  TensorMap goal;
-  for (const auto& [k, v] : b.goal) goal[k] = v.unsqueeze(1);
-  TORCH_CHECK(!b.goal.empty(), "PLEX batch: goal is missing (the planner needs a task specification)");
-  auto g = EncodeObservations(goal, B, 1).squeeze(1);  // [B,F]
-  e.goal = goal_combiner(torch::cat({g, missing_proprio.view({1, h}).expand({B, h})}, -1));  // [B,h]
+  return e;
+}
+
+torch::Tensor PlexModelImpl::EmbedActions(const torch::Tensor& actions, int64_t B, int64_t T) {
+  if (config_.IsMasked("action") || !actions.defined()) return TileOverTime(missing_action, B, T);
+  CheckShape(actions, {B, T, config_.action_dim}, "actions");
+  return action_encoder(actions);  // [B,T,h]
+}
+
+torch::Tensor PlexModelImpl::EmbedReturns(const torch::Tensor& returns, int64_t B, int64_t T) {
+  if (!return_encoder || !returns.defined()) return TileOverTime(missing_return, B, T);
+  CheckShape(returns, {B, T, 1}, "returns");
+  return return_encoder(returns);  // [B,T,h]
+}
+
+torch::Tensor PlexModelImpl::EmbedGoal(const TensorMap& goal, int64_t B, torch::Tensor* goal_image) {
+  // the goal goes through the same encoder; it always pairs with the proprio placeholder (a
+  // goal image has no proprio) through its own combiner
+  TORCH_CHECK(!goal.empty(), "PLEX batch: goal is missing (the planner needs a task specification)");
+  const int64_t h = config_.hidden;
+  TensorMap g1;
+  for (const auto& [k, v] : goal) g1[k] = v.unsqueeze(1);
+  auto g = EncodeObservations(g1, B, 1).squeeze(1);  // [B,F]
+  if (goal_image) *goal_image = image_combiner(g);  // [B,h]
+  return goal_combiner(torch::cat({g, missing_proprio.view({1, h}).expand({B, h})}, -1));  // [B,h]
+}
+
+PlexEmbeddings PlexModelImpl::Embed(const Batch& b, bool with_goal) {
+  TORCH_CHECK(b.mask.defined() && b.mask.dim() == 2, "PLEX batch: mask [B,T] is missing");
+  const int64_t B = b.batch_size(), T = b.length();
+  PlexEmbeddings e = EmbedSteps(b.obs, b.proprio, B, T);
+  e.action = EmbedActions(b.actions, B, T);
+  e.ret = EmbedReturns(b.returns, B, T);
+  if (with_goal) e.goal = EmbedGoal(b.goal, B);
   return e;
 }
 
@@ -134,15 +147,27 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
 }
 
 torch::Tensor PlexModelImpl::Act(const Batch& window) {
-  const auto& c = config_;
   TORCH_CHECK(window.mask.defined() && window.mask.dim() == 2, "PLEX Act: window mask [B,T] is missing");
-  Batch b = PadWindow(window, c.planner.context);
-  const int64_t B = b.batch_size();
+  Batch b = PadWindow(window, config_.planner.context);
   torch::Tensor ts = b.timesteps.defined() ? b.timesteps : torch::zeros_like(b.mask, torch::kLong);
-  PlexEmbeddings e = Embed(b);
-  auto pred = planner(e.goal, e.ret, e.image, b.mask, ts);
-  auto raw = executor(e.integrated, pred, e.action, b.mask, ts, c.pos_on_predicted);  // [B,K,P]
-  return executor->action_head->Mode(raw.select(1, raw.size(1) - 1)).view({B, c.action_dim});
+  return ActFromEmbeddings(Embed(b), b.mask, ts);
+}
+
+torch::Tensor PlexModelImpl::ActFromEmbeddings(const PlexEmbeddings& e, const torch::Tensor& mask,
+                                               const torch::Tensor& ts, const torch::Tensor& ex_only_target) {
+  const auto& c = config_;
+  const int64_t B = e.image.size(0), K = e.image.size(1);
+  torch::Tensor f;
+  bool pos_on_f = c.pos_on_predicted;
+  if (ex_only_target.defined()) {
+    CheckShape(ex_only_target, {B, c.hidden}, "EX-only target");
+    f = ex_only_target.unsqueeze(1).expand({B, K, c.hidden});  // [B,K,h]
+    pos_on_f = true;
+  } else {
+    f = planner(e.goal, e.ret, e.image, mask, ts);  // [B,K,h]
+  }
+  auto raw = executor(e.integrated, f, e.action, mask, ts, pos_on_f);  // [B,K,P]
+  return executor->action_head->Mode(raw.select(1, K - 1)).view({B, c.action_dim});
 }
 
 void PlexModelImpl::ApplyTune(const TuneConfig& t) {

@@ -53,6 +53,31 @@ class PlexModelImpl : public PolicyImpl {
   // Per-step image features before image_combiner: obs [B,T,...] -> [B,T,F].
   torch::Tensor EncodeObservations(const TensorMap& obs, int64_t B, int64_t T);
 
+  // The pieces of Embed, for callers that keep per-step embeddings (plex/deploy/policy.h
+  // encodes each new frame once and reuses the history's embeddings):
+  // obs [B,T,...] and proprio [B,T,P] (or undefined) -> e.image and e.integrated [B,T,h];
+  // the other fields stay undefined.
+  PlexEmbeddings EmbedSteps(const TensorMap& obs, const torch::Tensor& proprio, int64_t B, int64_t T);
+  // Action tokens [B,T,h]: action_encoder(actions [B,T,A]), or the placeholder when actions
+  // are masked or undefined.
+  torch::Tensor EmbedActions(const torch::Tensor& actions, int64_t B, int64_t T);
+  // Return tokens [B,T,h]: return_encoder(returns [B,T,1]) with condition_on_returns and
+  // defined returns, else the placeholder.
+  torch::Tensor EmbedReturns(const torch::Tensor& returns, int64_t B, int64_t T);
+  // Goal token [B,h] from goal [B,...] (camera images or "state"); when `goal_image` is
+  // given it also receives the goal's image embedding image_combiner(encode(goal)) [B,h]
+  // (the EX-only target).
+  torch::Tensor EmbedGoal(const TensorMap& goal, int64_t B, torch::Tensor* goal_image = nullptr);
+  // Act on precomputed embeddings of a K-step window (e.image, e.integrated, e.action, e.ret
+  // [B,K,h], e.goal [B,h]) with mask [B,K] and timesteps [B,K]: planner then executor, the
+  // last step's action [B,a]. With `ex_only_target` [B,h] defined the planner is skipped and
+  // that embedding is the executor's target at every step (EX-only; it gets the absolute /
+  // global table like the grounded path's targets), and e.goal is not read.
+  // Act(window) == ActFromEmbeddings(Embed(PadWindow(window, K)), ...).
+  torch::Tensor ActFromEmbeddings(const PlexEmbeddings& e, const torch::Tensor& mask,
+                                  const torch::Tensor& timesteps,
+                                  const torch::Tensor& ex_only_target = {});
+
   ObsEncoder obs_encoder{nullptr};
   torch::nn::Linear image_combiner{nullptr}, proprio_encoder{nullptr}, action_encoder{nullptr},
       return_encoder{nullptr}, obs_token{nullptr}, goal_combiner{nullptr};

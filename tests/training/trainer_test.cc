@@ -210,6 +210,26 @@ TEST(Trainer, MixedBatchesLeaveVideoSamplesOutOfTheActionLoss) {
   EXPECT_GT(std::abs(p->Forward(corrupted, w).losses.at("predicted").item<double>() - all), 1e-3);
 }
 
+TEST(Trainer, BaselinesTrainThroughTheSameTrainer) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  TrainerOptions quiet;
+  quiet.progress = false;
+  for (const char* kind : {"dt", "mlp_bc"}) {
+    auto cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml",
+                              {std::string("model.kind=") + kind, "data.lookahead=0", "model.mlp_hidden=[16]"});
+    Trainer t(cfg, d / kind, quiet);
+    const auto before = Flat(t.policy()).clone();
+    const auto r = t.Run();
+    ASSERT_EQ(r.iterations.size(), 3u) << kind;
+    EXPECT_TRUE(std::isfinite(r.iterations.back().valid_loss)) << kind;
+    EXPECT_FALSE(torch::equal(before, Flat(t.policy()))) << kind;
+    EXPECT_EQ(LoadPolicy(r.best_checkpoint)->config().kind, kind);
+  }
+  // a planner-less model with a look-ahead window is refused with the key named
+  EXPECT_THROW(ParseRunConfig(RunYaml(data, "bc"), "r", {"model.kind=dt"}), UserError);
+}
+
 TEST(Checkpoint, LoadingRefusesMismatchedWeights) {
   TempDir d;
   models::ModelConfig c = ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model;

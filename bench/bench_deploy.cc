@@ -1,0 +1,102 @@
+// Milliseconds per action of the deployment API (plex/deploy/policy.h) with random weights:
+// incremental (each new frame encoded once, the history's embeddings reused) against
+// re-encoding all K frames every step (incremental: false, the reference evaluator's way),
+// at 1 and 2 torch threads, for the paper's Meta-World instance (ResNet-18, h 256, K 30, one
+// 84x84 camera) and the CPU-sized config. Timed once the window is full.
+// Usage: bench_deploy [--steps N] [--config FILE]...
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "plex/deploy/policy.h"
+#include "plex/models/registry.h"
+
+namespace {
+
+plex::envs::Observation RandomObs(std::mt19937& rng, const plex::models::ModelConfig& c) {
+  plex::envs::Observation o;
+  for (size_t k = 0; k < c.obs.image.cameras.size(); ++k) {
+    plex::envs::Image img;
+    img.height = img.width = c.obs.image.image_size;
+    img.rgb.resize(static_cast<size_t>(img.height) * img.width * 3);
+    for (auto& b : img.rgb) b = static_cast<uint8_t>(rng());
+    o.images.push_back(std::move(img));
+  }
+  o.proprio.assign(c.proprio_dim, 0.1);
+  return o;
+}
+
+struct Timing {
+  double median = 0, min = 0;  // wall ms per Act; on a shared machine the minimum is the least disturbed
+  double cpu = 0;              // median process CPU ms per Act (all threads): what a quiet machine would take at 1 thread
+};
+
+double CpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+// ms per Act over `steps` steps, after filling the window (incremental) or 2 warm-ups
+Timing MsPerAction(const std::shared_ptr<plex::models::PolicyImpl>& model, bool incremental, int steps) {
+  plex::deploy::PolicyOptions o;
+  o.incremental = incremental;
+  plex::deploy::Policy policy(model, o);
+  std::mt19937 rng(0);
+  const auto& c = model->config();
+  policy.Reset(RandomObs(rng, c));
+  std::vector<plex::envs::Observation> frames;
+  for (int i = 0; i < 8; ++i) frames.push_back(RandomObs(rng, c));
+  const int warm = incremental ? policy.context() : 2;  // re-encoding costs the same at any length
+  for (int i = 0; i < warm; ++i) policy.Act(frames[i % frames.size()]);
+  std::vector<double> ms, cpu;
+  for (int i = 0; i < steps; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = CpuMs();
+    policy.Act(frames[i % frames.size()]);
+    cpu.push_back(CpuMs() - c0);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  std::sort(cpu.begin(), cpu.end());
+  return {ms[ms.size() / 2], ms.front(), cpu[cpu.size() / 2]};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int steps = 20;
+  std::vector<std::string> configs;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc) configs.push_back(argv[++i]);
+  }
+  if (configs.empty())
+    configs = {PLEX_SOURCE_DIR "/experiments/configs/metaworld_paper.yaml",
+               PLEX_SOURCE_DIR "/experiments/configs/metaworld_cpu.yaml"};
+  std::printf("ms per action: wall median (wall min) [process CPU median]\n");
+  std::printf("%-22s %3s %7s %34s %34s %8s\n", "config", "K", "threads", "incremental", "re-encode K frames",
+              "speedup");
+  for (const auto& path : configs) {
+    auto config = plex::models::LoadModelConfig(path);
+    torch::manual_seed(0);
+    auto model = plex::models::MakePolicy(config);  // random weights
+    for (int threads : {1, 2}) {
+      torch::set_num_threads(threads);
+      const Timing inc = MsPerAction(model, true, steps);
+      const Timing full = MsPerAction(model, false, std::max(3, steps / 4));
+      std::printf("%-22s %3d %7d %12.2f (%8.2f) [%8.2f] %12.2f (%8.2f) [%8.2f] %7.1fx\n",
+                  path.substr(path.find_last_of('/') + 1).c_str(), config.planner.context, threads, inc.median,
+                  inc.min, inc.cpu, full.median, full.min, full.cpu, full.median / inc.median);
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,44 @@
+# The generalisation experiment sized for a 2-core CPU machine (about an hour): all 45 video
+# tasks and the 5 target tasks as in the paper, fewer episodes and steps, the CPU model
+# (experiments/configs/metaworld_cpu.yaml: light conv trunk, hidden 64, 2 x 2 heads, K 10).
+seeds: [0, 1]
+conditions: [ex_zero_shot, plex_zero_shot, plex_ft_video, plex_ft_full, plex_bc]
+data:
+  video_tasks: ml45-train
+  target_tasks: ml45-test
+  video_episodes: 10
+  play_episodes: 40
+  play_noise_std: 1.0
+  target_episodes: 10
+  image_size: 84
+  cameras: [corner]
+  seed: 0
+model:
+  kind: plex
+  hidden: 64
+  obs:
+    kind: image
+    image: {cameras: [corner], image_size: 84, crop_size: 76, trunk: light, light_channels: 32,
+            keypoints: 32, feature_dim: 64}
+  proprio_dim: 8
+  action_dim: 4
+  masked: [proprio, action]
+  lookahead: 1
+  planner: {layers: 2, heads: 2, context: 10, position: relative}
+  executor: {layers: 2, heads: 2, context: 10, position: relative}
+  action_head: {kind: deterministic, hidden_layers: 1}
+sampler:
+  context: 10
+  lookahead: 1
+  batch_size: 32
+  goal_style: first-success
+  goal_source: other
+  valid_fraction: 0.1
+  threads: 1
+  prefetch: 4
+ex: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 2}
+pl: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 2}
+ft: {iterations: 4, steps_per_iteration: 50, warmup_steps: 20, valid_batches: 0, threads: 2}
+bc: {iterations: 4, steps_per_iteration: 100, warmup_steps: 50, valid_batches: 0, threads: 2}
+eval: {episodes: 10, num_envs: 10, threads: 2, goal_source: demos}
+eval_every: 1

@@ -1,0 +1,262 @@
+#include "plex/experiment/generalization.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "datasets/gen_data.h"
+#include "envs/registry.h"
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/training/checkpoint.h"
+#include "plex/training/trainer.h"
+
+namespace plex::experiment {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const std::vector<std::string> kConditions{"ex_zero_shot", "plex_zero_shot", "plex_ft_video", "plex_ft_full", "plex_bc"};
+const std::vector<std::string> kLabels{"EX-only zero-shot", "PLEX zero-shot", "PLEX FT 10 video demos",
+                                       "PLEX FT 10 full demos", "PLEX BC 10 full demos"};
+
+std::string P(const std::string& a, const std::string& b) { return (fs::path(a) / b).string(); }
+
+bool Has(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+
+void Say(const std::string& s) {
+  std::printf("[experiment] %s\n", s.c_str());
+  std::fflush(stdout);
+}
+
+struct Ctx {
+  const GeneralizationConfig& cfg;
+  std::string out, data_dir;
+};
+
+// One training stage in `dir`; skipped when done, resumed when interrupted. Returns the
+// checkpoint the next stage starts from (best).
+std::string RunStage(const Ctx& c, training::TrainConfig train, std::vector<datasets::DatasetConfig> sets,
+                     uint64_t seed, const std::string& dir, const std::string& cache_dir,
+                     const training::TrainerOptions::IterationCallback& on_iteration = nullptr) {
+  const std::string done = P(dir, "done.json");
+  if (fs::exists(done)) return json::parse(ReadFile(done)).at("checkpoint").get<std::string>();
+  training::RunConfig run;
+  run.model = c.cfg.model;
+  run.model.seed = seed;
+  run.data = c.cfg.sampler;
+  run.data.seed = seed;
+  run.data.datasets = std::move(sets);
+  train.seed = seed;
+  train.cache_dir = cache_dir;
+  run.train = std::move(train);
+  run.Validate(dir);
+  training::TrainerOptions opt;
+  opt.resume = true;
+  opt.on_iteration = on_iteration;
+  opt.command = "plex-experiment (" + dir + ")";
+  Say("training " + run.train.stage + " -> " + dir);
+  training::Trainer trainer(run, dir, opt);
+  const auto r = trainer.Run();
+  json j = {{"checkpoint", r.best_checkpoint}, {"best_iteration", r.best_iteration}, {"steps_per_s", r.steps_per_s}};
+  json scores = json::array();
+  for (const auto& it : r.iterations) scores.push_back(it.score ? json(*it.score) : json(nullptr));
+  j["scores"] = scores;
+  WriteFileAtomic(done, j.dump(2) + "\n");
+  return r.best_checkpoint;
+}
+
+eval::EvalConfig EvalFor(const Ctx& c, const std::string& task, const std::string& mode, uint64_t seed) {
+  eval::EvalConfig e = c.cfg.eval;
+  e.task = task;
+  e.mode = mode;
+  e.seed = c.cfg.eval.seed + 10000 * seed;  // each training seed is evaluated on its own episodes
+  if (e.goal_source == "demos" && e.goal_demos.empty()) e.goal_demos = P(P(c.data_dir, "target"), task + ".hdf5");
+  return e;
+}
+
+// Evaluates a checkpoint once (recorded in `record`, skipped when it exists).
+ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& condition, const std::string& ckpt,
+                   const std::string& mode, uint64_t seed, const std::string& record) {
+  ResultRow row{task, condition, seed, 0, 0, 0, ""};
+  if (!fs::exists(record)) {
+    Say(condition + " on " + task + " (seed " + std::to_string(seed) + ")");
+    const auto res = eval::Evaluate(training::LoadPolicy(ckpt), EvalFor(c, task, mode, seed));
+    eval::WriteEpisodesCsv(res, record.substr(0, record.size() - 5) + "_episodes.csv");
+    WriteFileAtomic(record, json({{"success", res.success_rate}, {"episodes", res.episodes.size()},
+                                  {"env_steps_per_s", res.env_steps_per_s()}}).dump(2) + "\n");
+  }
+  json j = json::parse(ReadFile(record));
+  row.success = j.at("success");
+  row.episodes = j.at("episodes");
+  return row;
+}
+
+// A finetuning (or BC) run evaluated after every eval_every iterations; the best iteration counts.
+ResultRow Finetuned(const Ctx& c, const std::string& task, const std::string& condition, const training::TrainConfig& train,
+                    const std::string& init, const std::string& modality, uint64_t seed, const std::string& dir,
+                    const std::string& cache_dir) {
+  training::TrainConfig t = train;
+  t.init = init;
+  datasets::DatasetConfig d;
+  d.path = P(P(c.data_dir, "target"), task + ".hdf5");
+  d.modality = modality;
+  d.max_per_task = c.cfg.data.target_episodes;
+  const eval::EvalConfig ec = EvalFor(c, task, "plex", seed);
+  auto on_iteration = [&](const training::IterationReport& r, const models::Policy& p) -> std::optional<double> {
+    if (r.iteration % c.cfg.eval_every != 0 && r.iteration != t.iterations) return std::nullopt;
+    const auto res = eval::Evaluate(p, ec);
+    char name[48];
+    std::snprintf(name, sizeof name, "eval_iter_%03d.csv", r.iteration);
+    eval::WriteEpisodesCsv(res, P(dir, name));
+    std::printf("[experiment] %s %s iteration %d: success %.1f%% (%.0f env steps/s)\n", condition.c_str(), task.c_str(),
+                r.iteration, 100 * res.success_rate, res.env_steps_per_s());
+    return res.success_rate;
+  };
+  RunStage(c, t, {d}, seed, dir, cache_dir, on_iteration);
+  json j = json::parse(ReadFile(P(dir, "done.json")));
+  ResultRow row{task, condition, seed, 0, ec.episodes, j.at("best_iteration"), ""};
+  double best = 0;
+  for (const auto& s : j.at("scores")) {
+    if (!s.is_number()) continue;
+    best = std::max(best, s.get<double>());
+    char b[16];
+    std::snprintf(b, sizeof b, "%s%.2f", row.detail.empty() ? "" : " ", s.get<double>());
+    row.detail += b;
+  }
+  row.success = best;
+  return row;
+}
+
+}  // namespace
+
+GeneralizationConfig::GeneralizationConfig() {
+  for (auto [t, stage] : {std::pair{&ex, "ex"}, {&pl, "pl"}, {&ft, "ft"}, {&bc, "bc"}}) {
+    t->stage = stage;
+    t->tune = training::StageTune(stage);
+  }
+  // the paper's Meta-World schedules: pretraining 10 x 250, finetuning 10 x 100
+  ft.iterations = bc.iterations = 10;
+  ft.steps_per_iteration = bc.steps_per_iteration = 100;
+  eval.goal_source = "demos";
+}
+
+void GeneralizationConfig::Validate(const std::string& where) const {
+  if (seeds.empty()) throw UserError(where + ": key 'seeds': at least one seed");
+  for (const auto& c : conditions)
+    if (!Has(kConditions, c))
+      throw UserError(where + ": key 'conditions': unknown condition '" + c +
+                      "' (valid: ex_zero_shot, plex_zero_shot, plex_ft_video, plex_ft_full, plex_bc)");
+  for (auto [t, stage] : {std::pair{&ex, "ex"}, {&pl, "pl"}, {&ft, "ft"}, {&bc, "bc"}}) {
+    if (t->stage != stage)
+      throw UserError(where + ": key '" + std::string(stage) + ".stage': must be '" + stage + "', got '" + t->stage + "'");
+    t->Validate(where);
+  }
+  if (model.kind != "plex") throw UserError(where + ": key 'model.kind': the generalisation experiment needs plex");
+  if (eval_every < 1) throw UserError(where + ": key 'eval_every': must be >= 1");
+  if (data.target_episodes < 1 || data.play_episodes < 1 || data.video_episodes < 1)
+    throw UserError(where + ": key 'data': episode counts must be >= 1");
+  model.Validate(where);
+}
+
+GeneralizationConfig LoadGeneralizationConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  YAML::Node root = LoadYamlNode(file);
+  for (const auto& o : overrides) ApplyYamlOverride(root, o);
+  GeneralizationConfig c;
+  YamlReader reader(root, file, "");
+  c.Serialize(&reader);
+  reader.CheckNoUnknownKeys();
+  c.Validate(file);
+  return c;
+}
+
+std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const std::string& out) {
+  Ctx c{cfg, out, P(out, "data")};
+  fs::create_directories(out);
+  WriteFileAtomic(P(out, "experiment.yaml"), ToYaml(cfg));
+
+  // data: MTVD, VMT, TTD (skipped when complete)
+  const auto& d = cfg.data;
+  struct Gen {
+    const char* kind;
+    std::string tasks;
+    int episodes;
+    double noise;
+  };
+  for (const Gen& g : {Gen{"video", d.video_tasks, d.video_episodes, 0.0}, Gen{"play", d.target_tasks, d.play_episodes, d.play_noise_std},
+                       Gen{"target", d.target_tasks, d.target_episodes, 0.0}}) {
+    datasets::GenDataOptions o;
+    o.tasks = g.tasks;
+    o.kind = g.kind;
+    o.episodes = g.episodes;
+    o.noise_std = g.noise;
+    o.seed = d.seed;
+    o.out_dir = P(c.data_dir, g.kind);
+    o.threads = d.threads;
+    o.image_size = d.image_size;
+    o.cameras = d.cameras;
+    Say(std::string("data: ") + g.kind + " (" + g.tasks + ", " + std::to_string(g.episodes) + " episodes per task)");
+    const auto rep = datasets::GenerateData(o);
+    Say("  " + std::to_string(rep.written.size()) + " files written, " + std::to_string(rep.skipped.size()) +
+        " already complete");
+  }
+  const auto targets = envs::ResolveTasks(d.target_tasks);
+  auto dataset = [&](const std::string& kind, const std::string& modality) {
+    datasets::DatasetConfig dc;
+    dc.path = P(c.data_dir, kind);
+    dc.modality = modality;
+    return dc;
+  };
+
+  std::vector<ResultRow> rows;
+  ResultsOptions ro;
+  ro.title = "Meta-World-style generalisation: success on the target tasks";
+  ro.task_order = targets;
+  for (size_t i = 0; i < kConditions.size(); ++i)
+    if (Has(cfg.conditions, kConditions[i])) {
+      ro.condition_order.push_back(kConditions[i]);
+      ro.condition_labels.push_back(kLabels[i]);
+    }
+  auto publish = [&] { WriteResults(rows, ro, P(out, "results")); };
+
+  for (uint64_t seed : cfg.seeds) {
+    const std::string sd = P(out, "seed_" + std::to_string(seed));
+    const std::string cache = P(sd, "cache");
+    const std::string ex = RunStage(c, cfg.ex, {dataset("play", "visuomotor")}, seed, P(sd, "ex"), cache);
+    std::string pl;
+    auto need_pl = [&] {
+      if (pl.empty()) {
+        training::TrainConfig t = cfg.pl;
+        t.init = ex;
+        pl = RunStage(c, t, {dataset("video", "video")}, seed, P(sd, "pl"), cache);
+      }
+      return pl;
+    };
+    for (const auto& task : targets) {
+      const std::string td = P(sd, task);
+      fs::create_directories(td);
+      for (const auto& cond : ro.condition_order) {
+        if (cond == "ex_zero_shot")
+          rows.push_back(ZeroShot(c, task, cond, ex, "ex_only", seed, P(td, cond + ".json")));
+        else if (cond == "plex_zero_shot")
+          rows.push_back(ZeroShot(c, task, cond, need_pl(), "plex", seed, P(td, cond + ".json")));
+        else if (cond == "plex_ft_video")
+          rows.push_back(Finetuned(c, task, cond, cfg.ft, need_pl(), "video", seed, P(td, cond), cache));
+        else if (cond == "plex_ft_full")
+          rows.push_back(Finetuned(c, task, cond, cfg.ft, need_pl(), "full", seed, P(td, cond), cache));
+        else if (cond == "plex_bc")
+          rows.push_back(Finetuned(c, task, cond, cfg.bc, "", "full", seed, P(td, cond), cache));
+        Say(cond + " " + task + " seed " + std::to_string(seed) + ": success " +
+            std::to_string(int(100 * rows.back().success + 0.5)) + "%");
+        publish();
+      }
+    }
+  }
+  publish();
+  return rows;
+}
+
+}  // namespace plex::experiment

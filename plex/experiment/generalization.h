@@ -1,0 +1,93 @@
+// The paper's Meta-World generalisation experiment (section 4.1, Figure 2) on our
+// Meta-World-style suite:
+//
+//   data    video demos of the 45 ML45 train tasks (MTVD), noisy play on the 5 target tasks
+//           (VMT, noise std 1.0), 10 full demos per target task (TTD)
+//   EX      executor + encoders pretrained on the play data (grounded loss)
+//   PL      planner pretrained from EX on the video demos (future loss; cached embeddings)
+//   per target task and seed:
+//     ex_zero_shot    EX alone, the goal image's embedding as the target of every step
+//     plex_zero_shot  EX + PL, no target-task data
+//     plex_ft_video   PL's planner last block finetuned on the 10 demos as video only
+//     plex_ft_full    the same on the 10 full demos (0/1/1: predicted + future losses)
+//     plex_bc         PLEX trained from scratch on the 10 full demos
+//   finetuning evaluates after every iteration and reports the best iteration (the paper's
+//   protocol); results over seeds as mean and 95% interval.
+//
+// Every stage writes into <out>; a rerun skips what is complete (data files, finished runs,
+// recorded evaluations), so an interrupted experiment continues where it stopped.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "datasets/config.h"
+#include "plex/eval/evaluator.h"
+#include "plex/experiment/results.h"
+#include "plex/models/config.h"
+#include "plex/training/config.h"
+
+namespace plex::experiment {
+
+struct GeneralizationData {
+  std::string video_tasks = "ml45-train";   // MTVD tasks
+  std::string target_tasks = "ml45-test";   // held-out target tasks
+  int video_episodes = 100;                 // per video task (paper 100)
+  int play_episodes = 75;                   // per target task (paper 75)
+  double play_noise_std = 1.0;
+  int target_episodes = 10;                 // TTD per target task
+  int image_size = 84;
+  std::vector<std::string> cameras{"corner"};
+  uint64_t seed = 0;
+  int threads = 0;                          // 0: every core
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("video_tasks", &video_tasks);
+    a->Visit("target_tasks", &target_tasks);
+    a->Visit("video_episodes", &video_episodes);
+    a->Visit("play_episodes", &play_episodes);
+    a->Visit("play_noise_std", &play_noise_std);
+    a->Visit("target_episodes", &target_episodes);
+    a->Visit("image_size", &image_size);
+    a->Visit("cameras", &cameras);
+    a->Visit("seed", &seed);
+    a->Visit("threads", &threads);
+  }
+};
+
+struct GeneralizationConfig {
+  std::vector<uint64_t> seeds{0, 1, 2};
+  // subset of ex_zero_shot, plex_zero_shot, plex_ft_video, plex_ft_full, plex_bc
+  std::vector<std::string> conditions{"ex_zero_shot", "plex_zero_shot", "plex_ft_video", "plex_ft_full", "plex_bc"};
+  GeneralizationData data;
+  models::ModelConfig model;
+  datasets::SamplerConfig sampler;  // windows, goals, batch, loader; `datasets` is filled per stage
+  training::TrainConfig ex, pl, ft, bc;
+  eval::EvalConfig eval;            // `task` and `goal_demos` are filled per task
+  int eval_every = 1;               // finetuning / BC: evaluate after every N iterations
+
+  GeneralizationConfig();  // stage presets (train.stage and tune) for ex, pl, ft, bc
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("seeds", &seeds);
+    a->Visit("conditions", &conditions);
+    a->Visit("data", &data);
+    a->Visit("model", &model);
+    a->Visit("sampler", &sampler);
+    a->Visit("ex", &ex);
+    a->Visit("pl", &pl);
+    a->Visit("ft", &ft);
+    a->Visit("bc", &bc);
+    a->Visit("eval", &eval);
+    a->Visit("eval_every", &eval_every);
+  }
+  void Validate(const std::string& where) const;
+};
+
+GeneralizationConfig LoadGeneralizationConfig(const std::string& file, const std::vector<std::string>& overrides = {});
+
+// Runs (or resumes) the whole experiment in `out`; returns the per-run rows. Writes
+// <out>/results_runs.csv, results.csv, results.md and results.png.
+std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& config, const std::string& out);
+
+}  // namespace plex::experiment

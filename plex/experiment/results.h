@@ -1,0 +1,37 @@
+// Results of an experiment: one row per (task, condition, seed) success rate, aggregated over
+// seeds into mean and 95% interval, written as CSV and Markdown, drawn as a grouped bar
+// chart (one group per task, one bar per condition, like the paper's Figure 2). No torch.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace plex::experiment {
+
+struct ResultRow {
+  std::string task;
+  std::string condition;
+  uint64_t seed = 0;
+  double success = 0;     // success rate in [0, 1] (the best iteration's for finetuning)
+  int episodes = 0;
+  int best_iteration = 0; // 0: no iterations (zero-shot)
+  std::string detail;     // e.g. success per iteration "0.10 0.30 0.25"
+};
+
+struct ResultsOptions {
+  std::string title;
+  std::vector<std::string> task_order;       // groups in this order (default: first seen)
+  std::vector<std::string> condition_order;  // bars in this order
+  std::vector<std::string> condition_labels; // legend names, same order ("" = the id)
+};
+
+// Writes <prefix>_runs.csv (every row), <prefix>.csv and <prefix>.md (per task and condition:
+// mean success % over seeds with a 95% t interval, plus the average over tasks) and
+// <prefix>.png (the bar chart). Returns the Markdown table.
+std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& options,
+                         const std::string& prefix);
+
+// Reads a <prefix>_runs.csv back (to resume an experiment or redraw its figure).
+std::vector<ResultRow> ReadResultRows(const std::string& csv);
+
+}  // namespace plex::experiment

@@ -1,0 +1,272 @@
+// The deployment API: incremental embeddings give the same actions as re-encoding the raw
+// window, batched histories are independent, EX-only bypasses the planner, bad input is named.
+#include "plex/deploy/policy.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+
+#include "plex/core/error.h"
+#include "plex/models/plex_model.h"
+#include "plex/models/registry.h"
+#include "plex/training/checkpoint.h"
+#include "tests/golden.h"
+#include "tests/tiny_configs.h"
+
+namespace plex::deploy {
+namespace {
+
+using models::ModelConfig;
+using plex::testing::AllClose;
+
+constexpr int kImage = 16;
+
+ModelConfig TinyPlex(const std::string& position, bool mask_actions) {
+  ModelConfig c;
+  c.kind = "plex";
+  c.hidden = 16;
+  plex::testing::UseTinyImages(&c.obs, {"corner"});
+  c.proprio_dim = 3;
+  c.action_dim = 2;
+  c.masked = mask_actions ? std::vector<std::string>{"proprio", "action"} : std::vector<std::string>{};
+  for (auto* t : {&c.planner, &c.executor}) {
+    t->layers = 2;
+    t->heads = 2;
+    t->context = 4;
+    t->position = position;
+    t->max_timestep = 100;
+  }
+  c.seed = 3;
+  return c;
+}
+
+std::shared_ptr<models::PolicyImpl> Make(const ModelConfig& c) {
+  torch::manual_seed(7);
+  auto m = models::MakePolicy(c);
+  m->eval();
+  return m;
+}
+
+envs::Observation RandomObs(std::mt19937* rng, int size = kImage, int proprio = 3) {
+  envs::Observation o;
+  envs::Image img;
+  img.height = img.width = size;
+  img.rgb.resize(size * size * 3);
+  for (auto& b : img.rgb) b = static_cast<uint8_t>((*rng)() % 256);
+  o.images.push_back(std::move(img));
+  std::normal_distribution<double> n;
+  for (int i = 0; i < proprio; ++i) o.proprio.push_back(n(*rng));
+  return o;
+}
+
+torch::Tensor ImageTensor(const envs::Image& img) {  // [3,H,W] uint8
+  return torch::from_blob(const_cast<uint8_t*>(img.rgb.data()), {img.height, img.width, 3}, torch::kUInt8)
+      .permute({2, 0, 1})
+      .clone();
+}
+
+torch::Tensor ToTensor(const std::vector<double>& v) { return torch::tensor(v, torch::kDouble).to(torch::kFloat); }
+
+// The reference behaviour: the raw window of everything since Reset, left padded to K by
+// PadWindow inside Act, actions = what was returned (0 for the current step).
+class RawWindow {
+ public:
+  explicit RawWindow(const envs::Observation& goal) : goal_(ImageTensor(goal.images[0])) {}
+  torch::Tensor Act(models::PolicyImpl& m, const envs::Observation& obs, int64_t A) {
+    images_.push_back(ImageTensor(obs.images[0]));
+    proprio_.push_back(ToTensor(obs.proprio));
+    actions_.push_back(torch::zeros({A}));
+    const int64_t T = images_.size();
+    models::Batch w;
+    w.obs["corner"] = torch::stack(images_).unsqueeze(0);  // [1,T,3,H,W]
+    w.goal["corner"] = goal_.unsqueeze(0);                 // [1,3,H,W]
+    w.proprio = torch::stack(proprio_).unsqueeze(0);       // [1,T,P]
+    w.actions = torch::stack(actions_).unsqueeze(0);       // [1,T,A]
+    w.mask = torch::ones({1, T});
+    w.timesteps = torch::arange(T, torch::kLong).unsqueeze(0);
+    torch::NoGradGuard no_grad;
+    auto a = m.Act(w)[0];  // [A]
+    actions_.back() = a.clone();
+    return a;
+  }
+
+ private:
+  torch::Tensor goal_;
+  std::vector<torch::Tensor> images_, proprio_, actions_;
+};
+
+
+class IncrementalTest : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
+
+// incremental == incremental:false == PlexModelImpl::Act on the raw window, over more than K
+// steps (the window slides and the padding disappears)
+TEST_P(IncrementalTest, MatchesReencodingTheRawWindow) {
+  const auto& [position, mask_actions] = GetParam();
+  auto model = Make(TinyPlex(position, mask_actions));
+  std::mt19937 rng(11);
+  const auto goal = RandomObs(&rng);
+  Policy inc(model, {});
+  PolicyOptions full_opt;
+  full_opt.incremental = false;
+  Policy full(model, full_opt);
+  inc.Reset(goal);
+  full.Reset(goal);
+  RawWindow raw(goal);
+  ASSERT_EQ(inc.context(), 4);
+  torch::Tensor first;
+  for (int t = 0; t < 10; ++t) {
+    const auto obs = RandomObs(&rng);
+    auto a_inc = ToTensor(inc.Act(obs));
+    auto a_full = ToTensor(full.Act(obs));
+    auto a_raw = raw.Act(*model, obs, 2);
+    EXPECT_TRUE(AllClose(a_inc, a_raw, 1e-5)) << position << " step " << t;
+    EXPECT_TRUE(AllClose(a_full, a_raw, 1e-5)) << position << " step " << t;
+    if (t == 0) first = a_inc;
+  }
+  // Reset starts a fresh history: the first action comes back
+  inc.Reset(goal);
+  std::mt19937 again(11);
+  RandomObs(&again);
+  EXPECT_TRUE(AllClose(ToTensor(inc.Act(RandomObs(&again))), first, 1e-6));
+}
+
+INSTANTIATE_TEST_SUITE_P(Positions, IncrementalTest,
+                         ::testing::Combine(::testing::Values("relative", "absolute", "global"),
+                                            ::testing::Bool()));
+
+// one batched model call per step == one policy per env, also when envs skip steps
+TEST(DeployPolicy, BatchedHistoriesAreIndependent) {
+  auto model = Make(TinyPlex("global", /*mask_actions=*/false));
+  std::mt19937 rng(5);
+  PolicyOptions o;
+  o.num_envs = 3;
+  Policy batched(model, o);
+  std::vector<Policy> singles;
+  for (int i = 0; i < 3; ++i) singles.emplace_back(model, PolicyOptions{});
+  for (int i = 0; i < 3; ++i) {
+    const auto goal = RandomObs(&rng);
+    batched.Reset(i, goal);
+    singles[i].Reset(goal);
+  }
+  for (int t = 0; t < 7; ++t) {
+    // env 1 sits out steps 2 and 3 (a finished episode waiting); order is not sorted
+    std::vector<int> active = (t == 2 || t == 3) ? std::vector<int>{2, 0} : std::vector<int>{1, 2, 0};
+    std::vector<envs::Observation> obs;
+    for (size_t k = 0; k < active.size(); ++k) obs.push_back(RandomObs(&rng));
+    std::vector<const envs::Observation*> ptrs;
+    for (const auto& x : obs) ptrs.push_back(&x);
+    auto acts = batched.ActBatch(active, ptrs);
+    ASSERT_EQ(acts.size(), active.size());
+    for (size_t k = 0; k < active.size(); ++k)
+      EXPECT_TRUE(AllClose(ToTensor(acts[k]), ToTensor(singles[active[k]].Act(obs[k])), 1e-5))
+          << "step " << t << " env " << active[k];
+  }
+  EXPECT_THROW(batched.ActBatch({0, 0}, {nullptr, nullptr}), UserError);
+  EXPECT_THROW(batched.ActBatch({3}, {nullptr}), UserError);
+}
+
+// EX-only: the executor with the goal's image embedding as every step's target; the planner
+// is never run, so zeroing its weights changes PLEX's actions and leaves EX-only's alone
+TEST(DeployPolicy, ExOnlySkipsThePlanner) {
+  auto model = Make(TinyPlex("relative", /*mask_actions=*/true));
+  std::mt19937 rng(9);
+  const auto goal = RandomObs(&rng);
+  std::vector<envs::Observation> steps;
+  for (int t = 0; t < 6; ++t) steps.push_back(RandomObs(&rng));
+  auto run = [&](const std::string& mode, bool incremental) {
+    PolicyOptions o;
+    o.mode = mode;
+    o.incremental = incremental;
+    Policy p(model, o);
+    p.Reset(goal);
+    std::vector<torch::Tensor> out;
+    for (const auto& s : steps) out.push_back(ToTensor(p.Act(s)));
+    return torch::stack(out);  // [T,A]
+  };
+  const auto plex = run("plex", true), ex = run("ex_only", true), ex_raw = run("ex_only", false);
+  EXPECT_FALSE(AllClose(plex, ex, 1e-4));
+  EXPECT_TRUE(AllClose(ex, ex_raw, 1e-5));
+  {
+    torch::NoGradGuard g;
+    for (auto& p : std::dynamic_pointer_cast<models::PlexModelImpl>(model)->planner->parameters()) p.zero_();
+  }
+  EXPECT_TRUE(AllClose(run("ex_only", true), ex, 1e-6));
+  EXPECT_FALSE(AllClose(run("plex", true), plex, 1e-4));
+
+  // baselines have no executor to run alone
+  ModelConfig mlp = TinyPlex("relative", true);
+  mlp.kind = "mlp_bc";
+  mlp.mlp_hidden = {8};
+  PolicyOptions o;
+  o.mode = "ex_only";
+  EXPECT_THROW(Policy p(Make(mlp), o), UserError);
+}
+
+// DT takes the raw path: Policy == DecisionTransformerImpl::Act on the padded window
+TEST(DeployPolicy, DecisionTransformerUsesTheRawWindow) {
+  ModelConfig c = TinyPlex("global", /*mask_actions=*/false);
+  c.kind = "dt";
+  c.action_head.hidden_layers = 0;
+  auto model = Make(c);
+  std::mt19937 rng(2);
+  const auto goal = RandomObs(&rng);
+  Policy p(model, {});
+  p.Reset(goal);
+  RawWindow raw(goal);
+  for (int t = 0; t < 6; ++t) {
+    const auto obs = RandomObs(&rng);
+    EXPECT_TRUE(AllClose(ToTensor(p.Act(obs)), raw.Act(*model, obs, 2), 1e-5)) << "step " << t;
+  }
+}
+
+// a checkpoint directory gives the policy back, same actions
+TEST(DeployPolicy, FromCheckpoint) {
+  auto model = Make(TinyPlex("relative", true));
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("plex_deploy_ckpt_" + std::to_string(::getpid()))).string();
+  training::SavePolicyCheckpoint(*model, {}, dir);
+  Policy a(model, {});
+  Policy b = Policy::FromCheckpoint(dir);
+  std::mt19937 rng(4);
+  const auto goal = RandomObs(&rng);
+  a.Reset(goal);
+  b.Reset(goal);
+  for (int t = 0; t < 3; ++t) {
+    const auto obs = RandomObs(&rng);
+    EXPECT_TRUE(AllClose(ToTensor(a.Act(obs)), ToTensor(b.Act(obs)), 1e-6));
+  }
+  std::filesystem::remove_all(dir);
+  EXPECT_THROW(Policy::FromCheckpoint(dir), UserError);
+}
+
+TEST(DeployPolicy, BadObservationsAreNamed) {
+  auto model = Make(TinyPlex("relative", true));
+  Policy p(model, {});
+  std::mt19937 rng(1);
+  auto expect_error = [](const std::function<void()>& f, const std::vector<std::string>& parts) {
+    try {
+      f();
+      ADD_FAILURE() << "no UserError";
+    } catch (const UserError& e) {
+      for (const auto& s : parts) EXPECT_NE(std::string(e.what()).find(s), std::string::npos) << e.what();
+    }
+  };
+  const auto big = RandomObs(&rng, 32);
+  expect_error([&] { p.Reset(big); }, {"goal", "camera 'corner'", "[32,32,3]", "[16,16,3]"});
+  p.Reset(RandomObs(&rng));
+  expect_error([&] { p.Act(big); }, {"camera 'corner'", "[32,32,3]", "[16,16,3]"});
+  envs::Observation none = RandomObs(&rng);
+  none.images.clear();
+  expect_error([&] { p.Act(none); }, {"0 images", "corner"});
+  expect_error([&] { p.Act(RandomObs(&rng, kImage, 5)); }, {"proprio has 5 values", "proprio_dim = 3"});
+  Policy fresh(model, {});
+  expect_error([&] { fresh.Act(RandomObs(&rng)); }, {"before Reset"});
+  PolicyOptions o;
+  o.device = "no-such-device";
+  expect_error([&] { Policy bad(model, o); }, {"no-such-device"});
+}
+
+}  // namespace
+}  // namespace plex::deploy
