@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "plex/core/runtime.h"
 #include "plex/deploy/policy.h"
 #include "plex/models/registry.h"
 
@@ -72,6 +73,7 @@ Timing MsPerAction(const std::shared_ptr<plex::models::PolicyImpl>& model, bool 
 }  // namespace
 
 int main(int argc, char** argv) {
+  plex::KeepFreedMemory();
   int steps = 20;
   std::vector<std::string> configs;
   for (int i = 1; i < argc; ++i) {
@@ -90,6 +92,7 @@ int main(int argc, char** argv) {
     auto model = plex::models::MakePolicy(config);  // random weights
     for (int threads : {1, 2}) {
       torch::set_num_threads(threads);
+      plex::SetBlasThreads(threads);
       const Timing inc = MsPerAction(model, true, steps);
       const Timing full = MsPerAction(model, false, std::max(3, steps / 4));
       std::printf("%-22s %3d %7d %12.2f (%8.2f) [%8.2f] %12.2f (%8.2f) [%8.2f] %7.1fx\n",

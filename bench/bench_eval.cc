@@ -9,10 +9,12 @@
 #include <cstring>
 #include <string>
 
+#include "plex/core/runtime.h"
 #include "plex/eval/evaluator.h"
 #include "plex/models/registry.h"
 
 int main(int argc, char** argv) {
+  plex::KeepFreedMemory();
   std::string config_path = PLEX_SOURCE_DIR "/experiments/configs/metaworld_cpu.yaml";
   std::string task = "door-lock";
   int max_steps = 100;
@@ -30,6 +32,7 @@ int main(int argc, char** argv) {
   for (int threads : {1, 2}) {
     for (int num_envs : {1, 4, 8}) {
       torch::set_num_threads(threads);
+      plex::SetBlasThreads(threads);
       plex::eval::EvalConfig c;
       c.task = task;
       c.episodes = num_envs;

@@ -24,6 +24,7 @@ target_compile_definitions(plex_tests PRIVATE
 add_subdirectory(datasets)
 add_subdirectory(training)
 add_subdirectory(export)
+add_subdirectory(experiment)
 add_subdirectory(deploy)
 add_subdirectory(eval)
 gtest_discover_tests(plex_tests DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")

@@ -36,9 +36,9 @@ sampler:
   valid_fraction: 0.1
   threads: 1
   prefetch: 4
-ex: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 2}
-pl: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 2}
-ft: {iterations: 4, steps_per_iteration: 50, warmup_steps: 20, valid_batches: 0, threads: 2}
-bc: {iterations: 4, steps_per_iteration: 100, warmup_steps: 50, valid_batches: 0, threads: 2}
+ex: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 1}
+pl: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 1}
+ft: {iterations: 4, steps_per_iteration: 50, warmup_steps: 20, valid_batches: 0, threads: 1}
+bc: {iterations: 4, steps_per_iteration: 100, warmup_steps: 50, valid_batches: 0, threads: 1}
 eval: {episodes: 10, num_envs: 10, threads: 2, goal_source: demos}
 eval_every: 1

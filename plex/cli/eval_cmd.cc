@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "plex/core/runtime.h"
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
@@ -43,6 +44,7 @@ std::string ToJson(const eval::EvalResult& r, const EvalArgs& a) {
 
 int Eval(EvalArgs& a) {
   torch::set_num_threads(a.config.threads);
+  plex::SetBlasThreads(a.config.threads);
   torch::Device device(torch::kCPU);
   try {
     device = torch::Device(a.device);

@@ -69,12 +69,19 @@ std::string RunStage(const Ctx& c, training::TrainConfig train, std::vector<data
   return r.best_checkpoint;
 }
 
-eval::EvalConfig EvalFor(const Ctx& c, const std::string& task, const std::string& mode, uint64_t seed) {
+// `video_dir`: where eval.video_episodes go for this evaluation.
+eval::EvalConfig EvalFor(const Ctx& c, const std::string& task, const std::string& mode, uint64_t seed,
+                         const std::string& video_dir) {
   eval::EvalConfig e = c.cfg.eval;
+  if (!e.video_episodes.empty()) e.video_dir = video_dir;
   e.task = task;
   e.mode = mode;
   e.seed = c.cfg.eval.seed + 10000 * seed;  // each training seed is evaluated on its own episodes
-  if (e.goal_source == "demos" && e.goal_demos.empty()) e.goal_demos = P(P(c.data_dir, "target"), task + ".hdf5");
+  if (e.goal_source == "demos" && e.goal_demos.empty()) {
+    // goals from the task's target demos: as many as there are
+    e.goal_demos = P(P(c.data_dir, "target"), task + ".hdf5");
+    e.goal_demos_count = std::min(e.goal_demos_count, c.cfg.data.target_episodes);
+  }
   return e;
 }
 
@@ -84,8 +91,9 @@ ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& con
   ResultRow row{task, condition, seed, 0, 0, 0, ""};
   if (!fs::exists(record)) {
     Say(condition + " on " + task + " (seed " + std::to_string(seed) + ")");
-    const auto res = eval::Evaluate(training::LoadPolicy(ckpt), EvalFor(c, task, mode, seed));
-    eval::WriteEpisodesCsv(res, record.substr(0, record.size() - 5) + "_episodes.csv");
+    const std::string stem = record.substr(0, record.size() - 5);  // without ".json"
+    const auto res = eval::Evaluate(training::LoadPolicy(ckpt), EvalFor(c, task, mode, seed, stem + "_videos"));
+    eval::WriteEpisodesCsv(res, stem + "_episodes.csv");
     WriteFileAtomic(record, json({{"success", res.success_rate}, {"episodes", res.episodes.size()},
                                   {"env_steps_per_s", res.env_steps_per_s()}}).dump(2) + "\n");
   }
@@ -105,13 +113,15 @@ ResultRow Finetuned(const Ctx& c, const std::string& task, const std::string& co
   d.path = P(P(c.data_dir, "target"), task + ".hdf5");
   d.modality = modality;
   d.max_per_task = c.cfg.data.target_episodes;
-  const eval::EvalConfig ec = EvalFor(c, task, "plex", seed);
+  const eval::EvalConfig ec = EvalFor(c, task, "plex", seed, "");
   auto on_iteration = [&](const training::IterationReport& r, const models::Policy& p) -> std::optional<double> {
     if (r.iteration % c.cfg.eval_every != 0 && r.iteration != t.iterations) return std::nullopt;
-    const auto res = eval::Evaluate(p, ec);
     char name[48];
-    std::snprintf(name, sizeof name, "eval_iter_%03d.csv", r.iteration);
-    eval::WriteEpisodesCsv(res, P(dir, name));
+    std::snprintf(name, sizeof name, "eval_iter_%03d", r.iteration);
+    eval::EvalConfig e = ec;
+    if (!e.video_episodes.empty()) e.video_dir = P(dir, std::string(name) + "_videos");
+    const auto res = eval::Evaluate(p, e);
+    eval::WriteEpisodesCsv(res, P(dir, std::string(name) + ".csv"));
     std::printf("[experiment] %s %s iteration %d: success %.1f%% (%.0f env steps/s)\n", condition.c_str(), task.c_str(),
                 r.iteration, 100 * res.success_rate, res.env_steps_per_s());
     return res.success_rate;
@@ -198,6 +208,8 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
     o.threads = d.threads;
     o.image_size = d.image_size;
     o.cameras = d.cameras;
+    o.max_episode_steps = d.max_episode_steps;
+    o.progress = false;
     Say(std::string("data: ") + g.kind + " (" + g.tasks + ", " + std::to_string(g.episodes) + " episodes per task)");
     const auto rep = datasets::GenerateData(o);
     Say("  " + std::to_string(rep.written.size()) + " files written, " + std::to_string(rep.skipped.size()) +

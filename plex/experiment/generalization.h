@@ -40,6 +40,7 @@ struct GeneralizationData {
   std::vector<std::string> cameras{"corner"};
   uint64_t seed = 0;
   int threads = 0;                          // 0: every core
+  int max_episode_steps = 0;                // 0: the suite's horizon (tests use short episodes)
   template <class A>
   void Serialize(A* a) {
     a->Visit("video_tasks", &video_tasks);
@@ -52,6 +53,7 @@ struct GeneralizationData {
     a->Visit("cameras", &cameras);
     a->Visit("seed", &seed);
     a->Visit("threads", &threads);
+    a->Visit("max_episode_steps", &max_episode_steps);
   }
 };
 

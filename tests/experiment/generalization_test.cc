@@ -1,0 +1,116 @@
+// The generalisation protocol end to end on a tiny instance: data, EX, PL, every condition,
+// the results files; a rerun resumes without retraining and gives the same table.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/experiment/generalization.h"
+#include "tests/datasets/test_util.h"
+
+namespace plex::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+
+GeneralizationConfig Tiny() {
+  GeneralizationConfig c;
+  c.seeds = {3};
+  c.data.video_tasks = "reach,push";
+  c.data.target_tasks = "door-lock";
+  c.data.video_episodes = 2;
+  c.data.play_episodes = 2;
+  c.data.target_episodes = 3;
+  c.data.image_size = 16;
+  c.data.max_episode_steps = 12;
+  c.data.threads = 1;
+  c.model.hidden = 16;
+  c.model.obs.image.image_size = 16;
+  c.model.obs.image.crop_size = 12;
+  c.model.obs.image.trunk = "light";
+  c.model.obs.image.light_channels = 4;
+  c.model.obs.image.keypoints = 4;
+  c.model.obs.image.feature_dim = 8;
+  for (auto* t : {&c.model.planner, &c.model.executor}) {
+    t->layers = 1;
+    t->heads = 2;
+    t->context = 4;
+  }
+  c.sampler.context = 4;
+  c.sampler.batch_size = 4;
+  c.sampler.threads = 0;
+  c.sampler.valid_fraction = 0;
+  for (auto* t : {&c.ex, &c.pl, &c.ft, &c.bc}) {
+    t->iterations = 2;
+    t->steps_per_iteration = 2;
+    t->warmup_steps = 1;
+    t->valid_batches = 0;
+  }
+  c.eval.episodes = 2;
+  c.eval.num_envs = 2;
+  c.eval.threads = 1;
+  c.eval.max_steps = 10;
+  c.eval.video_episodes = {1};
+  return c;
+}
+
+TEST(Generalization, RunsEveryConditionWritesResultsAndResumes) {
+  plex::testing::TempDir d;
+  const auto cfg = Tiny();
+  cfg.Validate("tiny");
+  const auto rows = RunGeneralization(cfg, d / "exp");
+  ASSERT_EQ(rows.size(), 5u);  // 1 task x 5 conditions x 1 seed
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.task, "door-lock");
+    EXPECT_EQ(r.seed, 3u);
+    EXPECT_GE(r.success, 0.0);
+    EXPECT_LE(r.success, 1.0);
+    if (r.condition == "plex_ft_video" || r.condition == "plex_ft_full" || r.condition == "plex_bc") {
+      EXPECT_GE(r.best_iteration, 1) << r.condition;
+      EXPECT_EQ(std::count(r.detail.begin(), r.detail.end(), ' '), 1) << r.detail;  // a score per iteration
+    }
+  }
+  for (const char* f : {"results.md", "results.csv", "results_runs.csv", "results.png", "data/play/door-lock.hdf5",
+                        "data/video/push.hdf5", "seed_3/ex/done.json", "seed_3/pl/checkpoints/best/model.pt",
+                        "seed_3/door-lock/ex_zero_shot.json", "seed_3/door-lock/plex_zero_shot_episodes.csv",
+                        "seed_3/door-lock/plex_ft_video/eval_iter_002.csv", "seed_3/door-lock/plex_bc/loss.png"})
+    EXPECT_TRUE(fs::exists(d / ("exp/" + std::string(f)))) << f;
+  EXPECT_FALSE(fs::is_empty(d / "exp/seed_3/door-lock/plex_zero_shot_videos"));
+  const std::string md = ReadFile(d / "exp/results.md");
+  EXPECT_NE(md.find("| door-lock "), std::string::npos) << md;
+  EXPECT_NE(md.find("PLEX FT 10 video demos"), std::string::npos) << md;
+  // the per-run rows read back as written
+  const auto back = ReadResultRows(d / "exp/results_runs.csv");
+  ASSERT_EQ(back.size(), rows.size());
+  EXPECT_EQ(back[2].condition, rows[2].condition);
+  EXPECT_DOUBLE_EQ(back[2].success, rows[2].success);
+
+  // a rerun skips every finished step (no training: the run directories are untouched)
+  const auto stamp = fs::last_write_time(d / "exp/seed_3/pl/checkpoints/best/model.pt");
+  const auto again = RunGeneralization(cfg, d / "exp");
+  ASSERT_EQ(again.size(), rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_DOUBLE_EQ(again[i].success, rows[i].success) << rows[i].condition;
+  EXPECT_EQ(fs::last_write_time(d / "exp/seed_3/pl/checkpoints/best/model.pt"), stamp);
+  EXPECT_EQ(ReadFile(d / "exp/results.md"), md);
+}
+
+TEST(Generalization, ConfigErrorsNameTheKey) {
+  auto c = Tiny();
+  c.conditions = {"plex_zero_shot", "nope"};
+  try {
+    c.Validate("exp.yaml");
+    FAIL();
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("exp.yaml: key 'conditions': unknown condition 'nope'"), std::string::npos);
+  }
+  c = Tiny();
+  c.ft.stage = "bc";
+  EXPECT_THROW(c.Validate("exp.yaml"), UserError);
+  c = Tiny();
+  c.model.kind = "dt";
+  EXPECT_THROW(c.Validate("exp.yaml"), UserError);
+}
+
+}  // namespace
+}  // namespace plex::experiment
