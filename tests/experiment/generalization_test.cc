@@ -95,6 +95,20 @@ TEST(Generalization, RunsEveryConditionWritesResultsAndResumes) {
   EXPECT_EQ(ReadFile(d / "exp/results.md"), md);
 }
 
+TEST(Generalization, ShippedConfigsLoad) {
+  for (const char* name : {"quickstart", "cpu", "paper"}) {
+    const auto c = LoadGeneralizationConfig(std::string(PLEX_SOURCE_DIR) + "/experiments/metaworld_generalization/" +
+                                            name + ".yaml");
+    EXPECT_EQ(c.model.kind, "plex") << name;
+    EXPECT_EQ(c.ft.tune.planner, "last_block") << name;  // the stage presets survive the file's keys
+    EXPECT_EQ(c.pl.tune.image_encoder, "none") << name;
+  }
+  EXPECT_EQ(LoadGeneralizationConfig(std::string(PLEX_SOURCE_DIR) + "/experiments/metaworld_generalization/cpu.yaml",
+                                     {"seeds=[4]"})
+                .seeds,
+            std::vector<uint64_t>{4});
+}
+
 TEST(Generalization, ConfigErrorsNameTheKey) {
   auto c = Tiny();
   c.conditions = {"plex_zero_shot", "nope"};
