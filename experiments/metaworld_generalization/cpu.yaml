@@ -1,6 +1,8 @@
 # The generalisation experiment sized for a 2-core CPU machine (about an hour): all 45 video
-# tasks and the 5 target tasks as in the paper, fewer episodes and steps, the CPU model
-# (experiments/configs/metaworld_cpu.yaml: light conv trunk, hidden 64, 2 x 2 heads, K 10).
+# tasks and the 5 target tasks as in the paper, fewer episodes and steps, a CPU model
+# (light conv trunk with 16 channels and keypoints, hidden 64, 2 x 2 heads, K 10). A first
+# version with a 32-channel trunk and 900 EX steps left the executor undertrained (valid
+# loss 0.59 vs 0.45 here; docs/experiments.md).
 seeds: [0, 1]
 conditions: [ex_zero_shot, plex_zero_shot, plex_ft_video, plex_ft_full, plex_bc]
 data:
@@ -18,8 +20,8 @@ model:
   hidden: 64
   obs:
     kind: image
-    image: {cameras: [corner], image_size: 84, crop_size: 76, trunk: light, light_channels: 32,
-            keypoints: 32, feature_dim: 64}
+    image: {cameras: [corner], image_size: 84, crop_size: 76, trunk: light, light_channels: 16,
+            keypoints: 16, feature_dim: 64}
   proprio_dim: 8
   action_dim: 4
   masked: [proprio, action]
@@ -36,7 +38,7 @@ sampler:
   valid_fraction: 0.1
   threads: 1
   prefetch: 4
-ex: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 1}
+ex: {iterations: 8, steps_per_iteration: 250, warmup_steps: 100, valid_batches: 2, threads: 1}
 pl: {iterations: 6, steps_per_iteration: 150, warmup_steps: 100, valid_batches: 2, threads: 1}
 ft: {iterations: 4, steps_per_iteration: 50, warmup_steps: 20, valid_batches: 0, threads: 1}
 bc: {iterations: 4, steps_per_iteration: 100, warmup_steps: 50, valid_batches: 0, threads: 1}

@@ -43,7 +43,6 @@ std::string RunStage(const Ctx& c, training::TrainConfig train, std::vector<data
                      uint64_t seed, const std::string& dir, const std::string& cache_dir,
                      const training::TrainerOptions::IterationCallback& on_iteration = nullptr) {
   const std::string done = P(dir, "done.json");
-  if (fs::exists(done)) return json::parse(ReadFile(done)).at("checkpoint").get<std::string>();
   training::RunConfig run;
   run.model = c.cfg.model;
   run.model.seed = seed;
@@ -54,6 +53,12 @@ std::string RunStage(const Ctx& c, training::TrainConfig train, std::vector<data
   train.cache_dir = cache_dir;
   run.train = std::move(train);
   run.Validate(dir);
+  if (fs::exists(done)) {
+    // a finished run is reused only if it was made with this very config
+    if (ReadFile(P(dir, "config.yaml")) != ToYaml(run))
+      throw UserError(dir + ": finished with a different config than this experiment's; use another --out");
+    return json::parse(ReadFile(done)).at("checkpoint").get<std::string>();
+  }
   training::TrainerOptions opt;
   opt.resume = true;
   opt.on_iteration = on_iteration;

@@ -93,6 +93,10 @@ TEST(Generalization, RunsEveryConditionWritesResultsAndResumes) {
   for (size_t i = 0; i < rows.size(); ++i) EXPECT_DOUBLE_EQ(again[i].success, rows[i].success) << rows[i].condition;
   EXPECT_EQ(fs::last_write_time(d / "exp/seed_3/pl/checkpoints/best/model.pt"), stamp);
   EXPECT_EQ(ReadFile(d / "exp/results.md"), md);
+  // ... but a finished stage made with another config is not silently reused
+  auto changed = cfg;
+  changed.ex.lr = 1e-3;
+  EXPECT_THROW(RunGeneralization(changed, d / "exp"), UserError);
 }
 
 TEST(Generalization, ShippedConfigsLoad) {
