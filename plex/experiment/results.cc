@@ -39,6 +39,13 @@ std::vector<std::string> SplitCsv(const std::string& line) {
   return out;
 }
 
+// success rates live in [0, 100]: a t interval over two seeds can reach past both ends
+stats::Summary Clamp(stats::Summary s) {
+  s.ci_low = std::max(0.0, s.ci_low);
+  s.ci_high = std::min(100.0, s.ci_high);
+  return s;
+}
+
 const char* kRunColumns[] = {"task", "condition", "seed", "success", "episodes", "best_iteration", "per_iteration"};
 
 }  // namespace
@@ -93,13 +100,13 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
         g.err_high.push_back(NAN);
         continue;
       }
-      const auto s = stats::Summarize(it->second);
+      const auto s = Clamp(stats::Summarize(it->second));
       line.push_back(stats::FormatSummary(s) + " (n=" + std::to_string(s.n) + ")");
       csv.AddRow({t, c, std::to_string(s.n), stats::FormatNumber(s.mean, 2), stats::FormatNumber(s.ci_low, 2),
                   stats::FormatNumber(s.ci_high, 2), stats::FormatNumber(s.stddev, 2)});
       g.values.push_back(s.mean);
-      g.err_low.push_back(std::max(0.0, s.ci_low));
-      g.err_high.push_back(std::min(100.0, s.ci_high));
+      g.err_low.push_back(s.ci_low);
+      g.err_high.push_back(s.ci_high);
       task_means[c].push_back(s.mean);
     }
     table.AddRow(line);
@@ -123,20 +130,22 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
       ga.err_high.push_back(NAN);
       continue;
     }
-    const auto s = stats::Summarize(xs);
+    const auto s = Clamp(stats::Summarize(xs));
     avg.push_back("**" + stats::FormatSummary(s) + "**");
     csv.AddRow({"average", c, std::to_string(s.n), stats::FormatNumber(s.mean, 2), stats::FormatNumber(s.ci_low, 2),
                 stats::FormatNumber(s.ci_high, 2), stats::FormatNumber(s.stddev, 2)});
     ga.values.push_back(s.mean);
-    ga.err_low.push_back(std::max(0.0, s.ci_low));
-    ga.err_high.push_back(std::min(100.0, s.ci_high));
+    ga.err_low.push_back(s.ci_low);
+    ga.err_high.push_back(s.ci_high);
   }
   if (tasks.size() > 1) {
     table.AddRow(avg);
     groups.push_back(ga);
   }
   csv.WriteCsv(prefix + ".csv");
-  const std::string md = "Success rate, % (mean over seeds [95% t interval]); the average row averages over tasks per seed.\n\n" +
+  const std::string md =
+      "Success rate, % (mean over seeds [95% t interval, clipped to 0-100]); the average row averages over tasks "
+      "per seed.\n\n" +
                          table.ToMarkdown();
   WriteFileAtomic(prefix + ".md", md);
   if (!groups.empty()) {
