@@ -155,6 +155,12 @@ std::string JoinCsv(const std::vector<std::string>& cells) {
 
 }  // namespace
 
+std::vector<std::vector<std::string>> ParseCsvRows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  for (auto& r : ParseCsv(text)) rows.push_back(std::move(r.cells));
+  return rows;
+}
+
 double RegularizedIncompleteBeta(double a, double b, double x) {
   if (x <= 0) return 0.0;
   if (x >= 1) return 1.0;

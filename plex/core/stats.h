@@ -60,6 +60,10 @@ class ResultsTable {
   std::vector<std::vector<std::string>> rows_;
 };
 
+// The cells of every record of CSV text (RFC 4180 quoting, quoted line breaks included); a
+// torn last record without its line break is kept.
+std::vector<std::vector<std::string>> ParseCsvRows(const std::string& text);
+
 // One CSV field, quoted when it holds a comma, a quote or a line break.
 std::string CsvField(const std::string& s);
 

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <sstream>
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
@@ -16,27 +15,6 @@ namespace {
 
 void AddOnce(std::vector<std::string>* v, const std::string& x) {
   if (std::find(v->begin(), v->end(), x) == v->end()) v->push_back(x);
-}
-
-// Splits one CSV line (RFC 4180 quoting, as stats::CsvField writes it).
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out{""};
-  bool quoted = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char ch = line[i];
-    if (quoted) {
-      if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
-      else if (ch == '"') quoted = false;
-      else out.back() += ch;
-    } else if (ch == '"') {
-      quoted = true;
-    } else if (ch == ',') {
-      out.emplace_back();
-    } else {
-      out.back() += ch;
-    }
-  }
-  return out;
 }
 
 // success rates live in [0, 100]: a t interval over two seeds can reach past both ends
@@ -163,22 +141,19 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
 }
 
 std::vector<ResultRow> ReadResultRows(const std::string& path) {
-  std::istringstream in(ReadFile(path));
-  std::string line;
+  const auto records = stats::ParseCsvRows(ReadFile(path));
+  if (records.empty()) throw UserError(path + ": empty results file");
   std::vector<ResultRow> rows;
-  if (!std::getline(in, line)) throw UserError(path + ": empty results file");
-  int n = 1;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty()) continue;
-    const auto f = SplitCsv(line);
+  for (size_t n = 2; n <= records.size(); ++n) {  // record 1 is the header
+    const auto& f = records[n - 1];
+    if (f.size() == 1 && f[0].empty()) continue;
     if (f.size() != std::size(kRunColumns))
-      throw UserError(path + ": line " + std::to_string(n) + ": expected " + std::to_string(std::size(kRunColumns)) +
+      throw UserError(path + ": record " + std::to_string(n) + ": expected " + std::to_string(std::size(kRunColumns)) +
                       " fields, got " + std::to_string(f.size()));
     try {
       rows.push_back({f[0], f[1], std::stoull(f[2]), std::stod(f[3]), std::stoi(f[4]), std::stoi(f[5]), f[6]});
     } catch (const std::exception&) {
-      throw UserError(path + ": line " + std::to_string(n) + ": not a number where one is expected");
+      throw UserError(path + ": record " + std::to_string(n) + ": not a number where one is expected");
     }
   }
   return rows;

@@ -214,6 +214,7 @@ void Trainer::State::WriteRunRecord() const {
   for (const auto& dc : cfg.data.datasets)
     for (const auto& f : DatasetFiles(dc.path))
       datasets.push_back({{"file", f}, {"bytes", fs::file_size(f)}, {"fnv1a64", FileHash(f)}});
+  const auto params = models::ReportParameters(*policy);
   const std::time_t now = std::time(nullptr);
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
@@ -224,8 +225,8 @@ void Trainer::State::WriteRunRecord() const {
             {"stage", cfg.train.stage},
             {"datasets", datasets},
             {"embedding_cache", sampler->uses_embeddings()},
-            {"trainable_parameters", models::ReportParameters(*policy).trainable},
-            {"parameters", models::ReportParameters(*policy).total},
+            {"trainable_parameters", params.trainable},
+            {"parameters", params.total},
             {"torch_threads", torch::get_num_threads()},
             {"device", device.str()}};
   WriteFileAtomic((fs::path(dir) / "run.json").string(), j.dump(2) + "\n");

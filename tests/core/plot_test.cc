@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "plex/core/error.h"
+#include "tests/temp_dir.h"
 
 namespace plex::plot {
 namespace {
@@ -18,15 +19,7 @@ namespace fs = std::filesystem;
 
 class PlotTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string t = (fs::temp_directory_path() / "plex_plot_XXXXXX").string();
-    dir_ = mkdtemp(t.data());
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  std::string Path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+  std::string Path(const std::string& name) const { return dir_ / name; }
   static cv::Mat3b Read(const std::string& png) {
     cv::Mat3b img = cv::imread(png, cv::IMREAD_COLOR);
     EXPECT_FALSE(img.empty()) << png;
@@ -47,7 +40,7 @@ class PlotTest : public ::testing::Test {
     }
     return n;
   }
-  std::string dir_;
+  plex::testing::TempDir dir_;
 };
 
 TEST(Plot, NiceTicksUseOneTwoFiveSteps) {
@@ -78,7 +71,7 @@ TEST_F(PlotTest, LineChartHasTheAskedSizeAndLeavesNoTemporaries) {
   o.height = 300;
   LineChart({a}, o, Path("small.png"));
   EXPECT_EQ(Read(Path("small.png")).size(), cv::Size(400, 300));
-  EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator{}), 2);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_.path()), fs::directory_iterator{}), 2);
 }
 
 TEST_F(PlotTest, LineChartLegendAndCurvesCarryTheSeriesColours) {

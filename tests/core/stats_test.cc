@@ -9,6 +9,7 @@
 #include <iterator>
 
 #include "plex/core/error.h"
+#include "tests/temp_dir.h"
 #include "plex/core/files.h"
 
 namespace plex::stats {
@@ -18,16 +19,8 @@ namespace fs = std::filesystem;
 
 class StatsFiles : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string t = (fs::temp_directory_path() / "plex_stats_XXXXXX").string();
-    dir_ = mkdtemp(t.data());
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  std::string Path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
-  std::string dir_;
+  std::string Path(const std::string& name) const { return dir_ / name; }
+  plex::testing::TempDir dir_;
 };
 
 TEST(Stats, StudentTQuantilesMatchTables) {

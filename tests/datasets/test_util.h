@@ -10,25 +10,9 @@
 #include <string>
 
 #include "datasets/episode.h"
+#include "tests/temp_dir.h"
 
 namespace plex::testing {
-
-class TempDir {
- public:
-  TempDir() {
-    std::string t = (std::filesystem::temp_directory_path() / "plex_ds_XXXXXX").string();
-    path_ = mkdtemp(t.data());
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::string operator/(const std::string& name) const { return (std::filesystem::path(path_) / name).string(); }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
 
 // A synthetic episode: `n` steps of h x w RGB frames whose pixels encode (step, row, col), a
 // 3-D proprio, 2-D actions and per-step flags; success from step `first_success` on.
