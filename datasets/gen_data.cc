@@ -15,7 +15,6 @@
 #include "datasets/robomimic.h"
 #include "envs/registry.h"
 #include "envs/rollout.h"
-#include "envs/sawyer/sawyer_env.h"
 #include "plex/core/error.h"
 
 namespace plex::datasets {
@@ -81,7 +80,7 @@ std::string GenSettings(const GenDataOptions& o, const std::string& task, double
          ", \"seed\": " + std::to_string(o.seed) + ", \"image_size\": " + std::to_string(o.image_size) +
          ", \"cameras\": [" + cams + "], \"max_episode_steps\": " + std::to_string(o.max_episode_steps) +
          ", \"valid_fraction\": " + JsonNumber(o.valid_fraction) + ", \"next_obs\": " + (o.next_obs ? "true" : "false") +
-         ", \"stop_after_success\": 10, \"version\": " + JsonString(SuiteVersion()) + "}";
+         ", \"stop_after_success\": 10, \"version\": " + JsonString(SuiteVersion(o.suite)) + "}";
 }
 
 struct Progress {
@@ -119,20 +118,31 @@ struct Progress {
 
 }  // namespace
 
-const char* SuiteVersion() { return "plex-envs-sawyer 0.1"; }
+const char* SuiteVersion(const std::string& suite) {
+  return suite == "panda" ? "plex-envs-panda 0.1" : "plex-envs-sawyer 0.1";
+}
 
 uint64_t EpisodeSeed(uint64_t seed, const std::string& key, int episode) {
   return Mix(Mix(seed) ^ Fnv1a(key) ^ Mix(static_cast<uint64_t>(episode) + 0x1234567ull));
 }
 
-GenDataReport GenerateData(const GenDataOptions& o) {
-  if (o.suite != "sawyer") throw plex::UserError("gen-data: unknown suite '" + o.suite + "' (suites: sawyer)");
+GenDataReport GenerateData(const GenDataOptions& options) {
+  GenDataOptions o = options;
+  if (o.cameras.empty())
+    o.cameras = o.suite == "panda" ? std::vector<std::string>{"agentview", "robot0_eye_in_hand"}
+                                   : std::vector<std::string>{"corner"};
+  if (o.suite != "sawyer" && o.suite != "panda")
+    throw plex::UserError("gen-data: unknown suite '" + o.suite + "' (suites: sawyer, panda)");
   if (o.kind != "video" && o.kind != "play" && o.kind != "target")
     throw plex::UserError("gen-data: --kind must be video, play or target, not '" + o.kind + "'");
   if (o.episodes <= 0) throw plex::UserError("gen-data: --episodes must be positive");
   if (o.out_dir.empty()) throw plex::UserError("gen-data: --out DIR is required");
   const double noise = o.noise_std >= 0 ? o.noise_std : (o.kind == "play" ? 1.0 : 0.0);
   const auto tasks = plex::envs::ResolveTasks(o.tasks);
+  for (const auto& t : tasks)
+    if (plex::envs::SuiteOf(t) != o.suite)
+      throw plex::UserError("gen-data: task '" + t + "' belongs to suite '" + plex::envs::SuiteOf(t) + "', not '" +
+                            o.suite + "' (--suite)");
   // every task must be registered before anything runs (the suite grows as tasks land)
   std::vector<std::string> missing;
   for (const auto& t : tasks) {
@@ -204,7 +214,7 @@ GenDataReport GenerateData(const GenDataOptions& o) {
     {
       auto env = plex::envs::MakeEnv(ec_cfg);
       const auto& s = env->spec();
-      if (auto* sw = dynamic_cast<plex::envs::sawyer::SawyerEnv*>(env.get())) model_xml = plex::envs::sawyer::SceneXml(sw->task());
+      model_xml = plex::envs::SceneXmlOf(*env);
       std::string cams;
       for (const auto& c : s.cameras) cams += (cams.empty() ? "" : ", ") + JsonString(c);
       env_kwargs = "{\"suite\": " + JsonString(s.suite) + ", \"task\": " + JsonString(s.task) + ", \"image_size\": " +
@@ -215,7 +225,7 @@ GenDataReport GenerateData(const GenDataOptions& o) {
     }
     WriterOptions wo;
     // env type 100: not one of Robomimic's (1 robosuite, 2 gym, 3 ig_momart); our suite
-    wo.env_args = "{\"env_name\": " + JsonString(job.task) + ", \"env_version\": " + JsonString(SuiteVersion()) +
+    wo.env_args = "{\"env_name\": " + JsonString(job.task) + ", \"env_version\": " + JsonString(SuiteVersion(o.suite)) +
                   ", \"type\": 100, \"env_kwargs\": " + env_kwargs + "}";
     wo.gzip = o.gzip;
     wo.data_attrs["plex_gen"] = job.settings;
@@ -250,9 +260,19 @@ GenDataReport GenerateData(const GenDataOptions& o) {
               s.width = ob.images[c].width;
               s.data.insert(s.data.end(), ob.images[c].rgb.begin(), ob.images[c].rgb.end());
             }
-            LowDim& p = (*ld)["proprio"];
-            p.dim = static_cast<int64_t>(ob.proprio.size());
-            p.data.insert(p.data.end(), ob.proprio.begin(), ob.proprio.end());
+            // named keys (Robosuite's robot0_eef_pos, ...) where the suite has them; the whole
+            // vectors as proprio and state otherwise
+            for (const auto& k : spec.lowdim_keys) {
+              const auto& src = k.source == "proprio" ? ob.proprio : ob.state;
+              LowDim& l = (*ld)[k.name];
+              l.dim = k.dim;
+              l.data.insert(l.data.end(), src.begin() + k.offset, src.begin() + k.offset + k.dim);
+            }
+            if (spec.lowdim_keys.empty()) {
+              LowDim& p = (*ld)["proprio"];
+              p.dim = static_cast<int64_t>(ob.proprio.size());
+              p.data.insert(p.data.end(), ob.proprio.begin(), ob.proprio.end());
+            }
             LowDim& st = (*ld)["state"];
             st.dim = static_cast<int64_t>(ob.state.size());
             st.data.insert(st.data.end(), ob.state.begin(), ob.state.end());

@@ -22,7 +22,7 @@
 namespace plex::datasets {
 
 struct GenDataOptions {
-  std::string suite = "sawyer";
+  std::string suite = "sawyer";         // sawyer | panda; every task must belong to it
   std::string tasks = "reach";          // names (comma-separated), ml45-train, ml45-test, all
   std::string kind = "video";           // video | play | target
   int episodes = 100;
@@ -31,7 +31,7 @@ struct GenDataOptions {
   std::string out_dir;
   int threads = 0;                      // 0: every core
   int image_size = 84;
-  std::vector<std::string> cameras{"corner"};
+  std::vector<std::string> cameras;      // empty: the suite's default views
   int max_episode_steps = 0;            // 0: the suite's horizon (500)
   double valid_fraction = 0.1;          // mask/train and mask/valid, split seeded by `seed`
   int gzip = 4;
@@ -50,6 +50,6 @@ GenDataReport GenerateData(const GenDataOptions& options);
 // `key` is "<kind>:<task>".
 uint64_t EpisodeSeed(uint64_t seed, const std::string& key, int episode);
 // The version string gen-data records in env_args.env_version.
-const char* SuiteVersion();
+const char* SuiteVersion(const std::string& suite = "sawyer");
 
 }  // namespace plex::datasets

@@ -21,7 +21,7 @@ plex_add_library(envs
     core/renderer.cc
     ${PLEX_GL_SOURCE}
     sawyer/sawyer_env.cc
-    sawyer/scene.cc
+    core/scene.cc
     sawyer/task.cc
     sawyer/tasks.cc
     sawyer/tasks/button_handle.cc
@@ -30,6 +30,12 @@ plex_add_library(envs
     sawyer/tasks/push.cc
     sawyer/tasks/slide.cc
     sawyer/tasks/tools.cc
+    panda/human.cc
+    panda/osc.cc
+    panda/panda_env.cc
+    panda/task.cc
+    panda/tasks.cc
+    panda/tasks/lift.cc
     registry.cc
     rollout.cc
   DEPS plex::core mujoco::mujoco ${PLEX_GL_LIBRARY})

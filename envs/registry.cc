@@ -2,6 +2,8 @@
 
 #include <sstream>
 
+#include "envs/panda/panda_env.h"
+#include "envs/panda/tasks.h"
 #include "envs/sawyer/sawyer_env.h"
 #include "envs/sawyer/tasks.h"
 #include "plex/core/error.h"
@@ -9,16 +11,15 @@
 namespace plex::envs {
 namespace {
 
-const sawyer::TaskEntry& RequireSawyer(const std::string& name) {
-  const sawyer::TaskEntry* e = sawyer::FindTask(name);
-  if (!e) throw plex::UserError("unknown task '" + name + "' (see `plex envs list`)");
-  return *e;
-}
-
 bool IsTest(const std::string& name) {
   for (const auto& t : sawyer::Ml45TestTasks())
     if (t == name) return true;
   return false;
+}
+
+void RequireKnown(const std::string& name) {
+  if (!sawyer::FindTask(name) && !panda::FindTask(name))
+    throw plex::UserError("unknown task '" + name + "' (see `plex envs list`)");
 }
 
 }  // namespace
@@ -26,13 +27,22 @@ bool IsTest(const std::string& name) {
 std::vector<TaskListing> ListTasks() {
   std::vector<TaskListing> out;
   for (const auto& e : sawyer::Tasks()) out.push_back({"sawyer", e.name, IsTest(e.name) ? "test" : "train", e.description});
+  for (const auto& e : panda::Tasks()) out.push_back({"panda", e.name, "-", e.description});
   return out;
+}
+
+std::string SuiteOf(const std::string& task) {
+  if (sawyer::FindTask(task)) return "sawyer";
+  if (panda::FindTask(task)) return "panda";
+  RequireKnown(task);
+  return "";
 }
 
 std::vector<std::string> ResolveTasks(const std::string& selector) {
   std::vector<std::string> out;
-  if (selector == "all") {
-    for (const auto& t : ListTasks()) out.push_back(t.name);
+  if (selector == "all" || selector == "sawyer" || selector == "panda") {
+    for (const auto& t : ListTasks())
+      if (selector == "all" || t.suite == selector) out.push_back(t.name);
     return out;
   }
   if (selector == "ml45-test") return sawyer::Ml45TestTasks();
@@ -41,7 +51,7 @@ std::vector<std::string> ResolveTasks(const std::string& selector) {
   std::string name;
   while (std::getline(ss, name, ',')) {
     if (name.empty()) continue;
-    RequireSawyer(name);
+    RequireKnown(name);
     out.push_back(name);
   }
   if (out.empty()) throw plex::UserError("no tasks selected by '" + selector + "'");
@@ -49,10 +59,21 @@ std::vector<std::string> ResolveTasks(const std::string& selector) {
 }
 
 std::unique_ptr<Env> MakeEnv(const EnvConfig& config) {
-  const auto& e = RequireSawyer(config.task);
-  return std::make_unique<sawyer::SawyerEnv>(e.make_task(), config);
+  if (const auto* e = panda::FindTask(config.task)) return std::make_unique<panda::PandaEnv>(e->make_task(), config);
+  RequireKnown(config.task);
+  return std::make_unique<sawyer::SawyerEnv>(sawyer::FindTask(config.task)->make_task(), config);
 }
 
-std::unique_ptr<Expert> MakeExpert(const std::string& task) { return RequireSawyer(task).make_expert(); }
+std::unique_ptr<Expert> MakeExpert(const std::string& task) {
+  if (const auto* e = panda::FindTask(task)) return e->make_expert();
+  RequireKnown(task);
+  return sawyer::FindTask(task)->make_expert();
+}
+
+std::string SceneXmlOf(const Env& env) {
+  if (const auto* p = dynamic_cast<const panda::PandaEnv*>(&env)) return panda::SceneXml(p->task());
+  if (const auto* s = dynamic_cast<const sawyer::SawyerEnv*>(&env)) return sawyer::SceneXml(s->task());
+  return "";
+}
 
 }  // namespace plex::envs

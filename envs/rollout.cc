@@ -12,6 +12,7 @@ EpisodeStats RunExpertEpisode(Env& env, Expert& expert, uint64_t seed, const Rol
   Rng noise(seed ^ 0xA5A5F00DDEADBEEFull);
   const auto& spec = env.spec();
   Observation obs = env.Reset(seed);
+  expert.Seed(seed ^ 0x5EEDC0FFEE123457ull);
   expert.Reset();
   EpisodeStats stats;
   int run = 0;

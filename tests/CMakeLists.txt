@@ -30,7 +30,7 @@ add_subdirectory(eval)
 gtest_discover_tests(plex_tests DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # The task suites have their own torch-free test binary: quick to build, no LibTorch link.
-add_executable(plex_envs_tests envs/sawyer_env_test.cc)
+add_executable(plex_envs_tests envs/sawyer_env_test.cc envs/panda_env_test.cc)
 target_link_libraries(plex_envs_tests PRIVATE plex::envs GTest::gtest_main)
 gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1")
 
@@ -44,7 +44,7 @@ gtest_discover_tests(plex_core_tests DISCOVERY_TIMEOUT 60)
 # `plex envs`: the task table, an expert check with a required rate, pictures and videos,
 # bad input named with exit status 2
 add_test(NAME cli.envs_list COMMAND plex envs list)
-set_tests_properties(cli.envs_list PROPERTIES PASS_REGULAR_EXPRESSION "50 tasks: 5 ML45 test \\(target\\) tasks, 45 ML45 train tasks")
+set_tests_properties(cli.envs_list PROPERTIES PASS_REGULAR_EXPRESSION "sawyer: 50 tasks: 5 ML45 test \\(target\\) tasks, 45 ML45 train tasks")
 add_test(NAME cli.envs_check_targets
          COMMAND plex envs check --tasks ml45-test --episodes 4 --min-success 0.75 --csv ${CMAKE_CURRENT_BINARY_DIR}/envs_check.csv)
 set_tests_properties(cli.envs_check_targets PROPERTIES PASS_REGULAR_EXPRESSION "door-lock +test")

@@ -32,7 +32,7 @@ struct StepResult {
 };
 
 struct EnvSpec {
-  std::string suite;  // "sawyer"
+  std::string suite;  // "sawyer" | "panda"
   std::string task;
   int action_dim = 0;
   std::vector<double> action_low, action_high;
@@ -43,6 +43,15 @@ struct EnvSpec {
   int image_width = 0;
   int max_episode_steps = 0;
   double control_dt = 0;  // seconds of simulated time per step()
+  // Named low-dim observation keys (datasets write obs/<name>): slices of proprio or state.
+  struct LowDimKey {
+    std::string name;
+    std::string source;  // "proprio" | "state"
+    int offset = 0;
+    int dim = 0;
+  };
+  // empty: datasets write the whole vectors as obs/proprio and obs/state (the Sawyer suite)
+  std::vector<LowDimKey> lowdim_keys;
 };
 
 // How an environment is built. `cameras` lists the views to render (suite-specific names);
@@ -51,7 +60,8 @@ struct EnvConfig {
   std::string task;
   bool render = true;
   int image_size = 84;  // square images; height = width
-  std::vector<std::string> cameras{"corner"};
+  std::vector<std::string> cameras;  // empty: the suite's default views (sawyer corner; panda
+                                     // agentview, robot0_eye_in_hand)
   int max_episode_steps = 0;  // 0: the suite's default (500 for sawyer)
 
   template <typename Archive>
@@ -84,6 +94,9 @@ class Expert {
  public:
   virtual ~Expert() = default;
   virtual void Reset() {}
+  // Called before Reset() with the episode's seed: experts with randomness of their own (the
+  // human-like demonstrators) draw it from a generator seeded here.
+  virtual void Seed(uint64_t seed) { (void)seed; }
   virtual std::vector<double> Act(const Observation& obs) = 0;
 };
 

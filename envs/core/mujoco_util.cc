@@ -1,5 +1,6 @@
 #include "envs/core/mujoco_util.h"
 
+#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -49,6 +50,17 @@ int RequireId(const mjModel* m, mjtObj type, const std::string& name, const std:
   const int id = mj_name2id(m, type, name.c_str());
   if (id < 0) throw MujocoError(label + ": the model has no " + mju_type2Str(type) + " named '" + name + "'");
   return id;
+}
+
+std::string Fmt(const char* fmt, ...) {
+  va_list args, again;
+  va_start(args, fmt);
+  va_copy(again, args);
+  std::string out(std::vsnprintf(nullptr, 0, fmt, args), '\0');
+  std::vsnprintf(out.data(), out.size() + 1, fmt, again);
+  va_end(again);
+  va_end(args);
+  return out;
 }
 
 }  // namespace plex::envs

@@ -33,4 +33,7 @@ ModelPtr LoadModelFromXml(const std::string& xml, const std::string& label);
 // mj_name2id that throws with the model label when the name is missing.
 int RequireId(const mjModel* m, mjtObj type, const std::string& name, const std::string& label);
 
+// printf into a std::string, for MJCF with computed numbers in it.
+std::string Fmt(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+
 }  // namespace plex::envs

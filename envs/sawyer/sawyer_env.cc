@@ -177,8 +177,8 @@ SawyerEnv::SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config)
   if (config.render) {
     if (config.image_size <= 0 || config.image_size > 2048)
       throw plex::UserError(label + ": image_size " + std::to_string(config.image_size) + " is outside 1..2048");
-    if (config.cameras.empty()) throw plex::UserError(label + ": render is on but no cameras are listed");
-    for (const auto& c : config.cameras) {
+    if (config_.cameras.empty()) config_.cameras = {"corner"};
+    for (const auto& c : config_.cameras) {
       const int id = mj_name2id(model_.get(), mjOBJ_CAMERA, c.c_str());
       if (id < 0) {
         std::string known;
@@ -187,7 +187,7 @@ SawyerEnv::SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config)
       }
       camera_ids_.push_back(id);
     }
-    spec_.cameras = config.cameras;
+    spec_.cameras = config_.cameras;
     spec_.image_height = spec_.image_width = config.image_size;
     renderer_ = std::make_unique<Renderer>(model_.get(), config.image_size, config.image_size);
   }

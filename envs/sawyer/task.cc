@@ -1,8 +1,6 @@
 #include "envs/sawyer/task.h"
 
 #include <algorithm>
-#include <cstdarg>
-#include <cstdio>
 #include <stdexcept>
 
 namespace plex::envs::sawyer {
@@ -16,17 +14,6 @@ StateView::StateView(const std::vector<double>& s) {
   pos2 = {s[11], s[12], s[13]};
   quat2 = {s[14], s[15], s[16], s[17]};
   goal = {s[36], s[37], s[38]};
-}
-
-std::string Fmt(const char* fmt, ...) {
-  va_list args, again;
-  va_start(args, fmt);
-  va_copy(again, args);
-  std::string out(std::vsnprintf(nullptr, 0, fmt, args), '\0');
-  std::vsnprintf(out.data(), out.size() + 1, fmt, again);
-  va_end(again);
-  va_end(args);
-  return out;
 }
 
 std::vector<double> MoveTo(const Vec3& hand, const Vec3& target, double p, double grip) {

@@ -13,8 +13,9 @@
 #include <vector>
 
 #include "envs/core/env.h"
+#include "envs/core/mujoco_util.h"
 #include "envs/core/rng.h"
-#include "envs/sawyer/scene.h"
+#include "envs/core/scene.h"
 
 namespace plex::envs::sawyer {
 
@@ -80,9 +81,6 @@ struct StateView {
   Quat quat2;
   Vec3 goal;
 };
-
-// printf into a std::string, for MJCF with computed numbers in it.
-std::string Fmt(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 
 // Meta-World's expert building block: delta = p * (target - hand), clipped to [-1, 1] by the
 // suite, plus a gripper effort (-1 open, +1 close).

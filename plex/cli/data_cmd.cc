@@ -46,7 +46,7 @@ void AddDataCommands(CLI::App& app, std::vector<Command>* out) {
 
   auto o = std::make_shared<plex::datasets::GenDataOptions>();
   auto* gen = app.add_subcommand("gen-data", "expert demos / noisy play data, one Robomimic HDF5 file per task");
-  gen->add_option("--suite", o->suite, "task suite")->check(CLI::IsMember({"sawyer"}));
+  gen->add_option("--suite", o->suite, "task suite")->check(CLI::IsMember({"sawyer", "panda"}));
   gen->add_option("--tasks", o->tasks, "task names (comma-separated), ml45-train, ml45-test or all");
   gen->add_option("--kind", o->kind, "video (clean MTVD) | play (noisy VMT) | target (clean TTD)")
       ->check(CLI::IsMember({"video", "play", "target"}));
@@ -56,8 +56,8 @@ void AddDataCommands(CLI::App& app, std::vector<Command>* out) {
   gen->add_option("--out", o->out_dir, "output directory (DIR/<task>.hdf5)")->required();
   gen->add_option("--threads", o->threads, "worker threads (0: every core)")->check(CLI::NonNegativeNumber);
   gen->add_option("--image-size", o->image_size, "square image size")->check(CLI::Range(8, 512));
-  gen->add_option("--cameras", o->cameras, "cameras to record (corner, topview, behind, side)")->delimiter(',');
-  gen->add_option("--max-steps", o->max_episode_steps, "episode horizon (0: the suite's 500)")->check(CLI::NonNegativeNumber);
+  gen->add_option("--cameras", o->cameras, "cameras to record (sawyer: corner (default), topview, behind, side; panda: agentview and robot0_eye_in_hand (default), frontview, birdview)")->delimiter(',');
+  gen->add_option("--max-steps", o->max_episode_steps, "episode horizon (0: the suite's, sawyer 500, panda 700)")->check(CLI::NonNegativeNumber);
   gen->add_option("--valid-fraction", o->valid_fraction, "share of demos in mask/valid")->check(CLI::Range(0.0, 1.0));
   gen->add_option("--gzip", o->gzip, "gzip level, 0 = none")->check(CLI::Range(0, 9));
   gen->add_flag("!--no-next-obs", o->next_obs, "do not write next_obs/ (halves the file)");

@@ -24,13 +24,15 @@ using plex::envs::LabelColor;
 int List() {
   const auto tasks = plex::envs::ListTasks();
   std::printf("%-28s %-7s %-6s %s\n", "task", "suite", "split", "description");
-  int test = 0;
+  int sawyer = 0, test = 0, panda = 0;
   for (const auto& t : tasks) {
     std::printf("%-28s %-7s %-6s %s\n", t.name.c_str(), t.suite.c_str(), t.split.c_str(), t.description.c_str());
-    test += t.split == "test";
+    sawyer += t.suite == "sawyer";
+    test += t.suite == "sawyer" && t.split == "test";
+    panda += t.suite == "panda";
   }
-  std::printf("%zu tasks: %d ML45 test (target) tasks, %zu ML45 train tasks\n", tasks.size(), test,
-              tasks.size() - test);
+  std::printf("sawyer: %d tasks: %d ML45 test (target) tasks, %d ML45 train tasks\n", sawyer, test, sawyer - test);
+  std::printf("panda: %d tasks (Robosuite-style, human-like demonstrators)\n", panda);
   return 0;
 }
 
@@ -49,6 +51,12 @@ struct TaskResult {
   int successes = 0;
   long steps = 0;
   int episodes = 0;
+  std::vector<int> lengths;  // per episode, for the spread (human-like demos vary widely)
+  int Length(double q) const {  // the q-quantile of the episode lengths (nearest rank)
+    std::vector<int> v = lengths;
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
+  }
 };
 
 int Check(const CheckArgs& a) {
@@ -78,6 +86,7 @@ int Check(const CheckArgs& a) {
           const auto s = plex::envs::RunExpertEpisode(*env, *expert, a.seed + e, opt);
           r.successes += s.success;
           r.steps += s.length;
+          r.lengths.push_back(s.length);
           ++r.episodes;
         }
         total_steps += r.steps;
@@ -99,7 +108,7 @@ int Check(const CheckArgs& a) {
 
   std::printf("expert check: %d episodes per task, noise std %.3g, seeds %llu..%llu\n", a.episodes, a.noise_std,
               static_cast<unsigned long long>(a.seed), static_cast<unsigned long long>(a.seed + a.episodes - 1));
-  std::printf("%-28s %-6s %9s %12s\n", "task", "split", "success", "mean length");
+  std::printf("%-28s %-6s %9s %12s %22s\n", "task", "split", "success", "mean length", "length min/median/max");
   const auto listing = plex::envs::ListTasks();
   int below = 0;
   double mean = 0;
@@ -109,8 +118,10 @@ int Check(const CheckArgs& a) {
       if (t.name == r.name) split = t.split;
     const double rate = static_cast<double>(r.successes) / r.episodes;
     mean += rate / results.size();
-    std::printf("%-28s %-6s %8.1f%% %12.1f\n", r.name.c_str(), split.c_str(), 100 * rate,
-                static_cast<double>(r.steps) / r.episodes);
+    const std::string spread =
+        std::to_string(r.Length(0)) + " / " + std::to_string(r.Length(0.5)) + " / " + std::to_string(r.Length(1));
+    std::printf("%-28s %-6s %8.1f%% %12.1f %22s\n", r.name.c_str(), split.c_str(), 100 * rate,
+                static_cast<double>(r.steps) / r.episodes, spread.c_str());
     below += a.min_success >= 0 && rate < a.min_success;
   }
   std::printf("mean success over %zu tasks: %.1f%%\n", results.size(), 100 * mean);
@@ -119,10 +130,11 @@ int Check(const CheckArgs& a) {
     {
       std::ofstream f(tmp);
       if (!f) throw plex::UserError("envs check: cannot write '" + a.csv + "'");
-      f << "task,episodes,noise_std,success_rate,mean_length\n";
+      f << "task,episodes,noise_std,success_rate,mean_length,min_length,median_length,max_length\n";
       for (const auto& r : results)
         f << r.name << "," << r.episodes << "," << a.noise_std << "," << static_cast<double>(r.successes) / r.episodes
-          << "," << static_cast<double>(r.steps) / r.episodes << "\n";
+          << "," << static_cast<double>(r.steps) / r.episodes << "," << r.Length(0) << "," << r.Length(0.5) << ","
+          << r.Length(1) << "\n";
     }
     fs::rename(tmp, a.csv);
   }
@@ -137,7 +149,7 @@ struct RenderArgs {
   std::string task;
   std::string out_png;
   std::string out_video;
-  std::string camera = "corner";
+  std::string camera;  // empty: sawyer corner, panda frontview
   int size = 256;
   uint64_t seed = 0;
   double noise_std = 0.0;
@@ -150,9 +162,10 @@ int Render(const RenderArgs& a) {
   c.render = false;  // frames for people come from Render() at --size
   auto env = plex::envs::MakeEnv(c);
   auto expert = plex::envs::MakeExpert(a.task);
+  const std::string camera = !a.camera.empty() ? a.camera : (env->spec().suite == "panda" ? "frontview" : "corner");
   std::vector<plex::envs::Image> frames;
   // the observation each action was chosen from, then the final state
-  auto grab = [&] { frames.push_back(env->Render(a.camera, a.size, a.size)); };
+  auto grab = [&] { frames.push_back(env->Render(camera, a.size, a.size)); };
   plex::envs::RolloutOptions opt;
   opt.noise_std = a.noise_std;
   std::vector<int> success_flags;
@@ -198,12 +211,12 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
     envs->require_subcommand(1);
   }
 
-  auto* list = envs->add_subcommand("list", "every registered task with its ML45 split");
+  auto* list = envs->add_subcommand("list", "every registered task with its suite and ML45 split");
   out->push_back({list, [] { return List(); }});
 
   auto check_args = std::make_shared<CheckArgs>();
   auto* check = envs->add_subcommand("check", "expert success rate and episode length per task");
-  check->add_option("--tasks", check_args->tasks, "task names (comma-separated), ml45-train, ml45-test or all");
+  check->add_option("--tasks", check_args->tasks, "task names (comma-separated), ml45-train, ml45-test, sawyer, panda or all");
   check->add_option("--episodes", check_args->episodes, "episodes per task (seeds seed..seed+N-1)")->check(CLI::PositiveNumber);
   check->add_option("--noise-std", check_args->noise_std, "Gaussian action noise std (the paper's play data: 1.0)")
       ->check(CLI::NonNegativeNumber);
@@ -218,7 +231,7 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
   render->add_option("--task", render_args->task, "task name")->required();
   render->add_option("--out", render_args->out_png, "PNG: four moments of the episode side by side");
   render->add_option("--video", render_args->out_video, "MP4 of the whole episode, labelled success/failure");
-  render->add_option("--camera", render_args->camera, "camera: corner, topview, behind, side");
+  render->add_option("--camera", render_args->camera, "camera: sawyer corner (default), topview, behind, side; panda frontview (default), agentview, robot0_eye_in_hand, birdview");
   render->add_option("--size", render_args->size, "pixels per side")->check(CLI::Range(16, 1024));
   render->add_option("--seed", render_args->seed, "episode seed");
   render->add_option("--noise-std", render_args->noise_std, "Gaussian action noise std")->check(CLI::NonNegativeNumber);

@@ -24,14 +24,17 @@ EnvConfig Config(const std::string& task, bool render = true, int size = 32) {
   return c;
 }
 
-std::vector<std::string> AllTasks() {
-  std::vector<std::string> names;
-  for (const auto& t : ListTasks()) names.push_back(t.name);
-  return names;
+std::vector<std::string> AllTasks() { return ResolveTasks("sawyer"); }
+
+std::vector<TaskListing> SawyerListing() {
+  std::vector<TaskListing> out;
+  for (const auto& t : ListTasks())
+    if (t.suite == "sawyer") out.push_back(t);
+  return out;
 }
 
 TEST(SawyerRegistry, HasAllMl50TasksInOrderWithTheSplit) {
-  const auto tasks = ListTasks();
+  const auto tasks = SawyerListing();
   ASSERT_EQ(tasks.size(), 50u) << "every ML50 task must be registered";
   std::set<std::string> names;
   for (size_t i = 0; i < tasks.size(); ++i) {

@@ -1,5 +1,6 @@
-// The Sawyer-style scene as tasks see it: the compiled model and data plus name lookups and the
-// handful of reads and writes tasks need (object poses, joint positions, the hand).
+// A compiled scene as tasks see it: the model and data plus name lookups and the handful of
+// reads and writes tasks need (object poses, joint positions, the hand). Every suite names its
+// tool-centre site "tcp", its finger joints "finger_l" / "finger_r" and its goal marker "goal".
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -8,14 +9,20 @@
 #include <cmath>
 #include <string>
 
-namespace plex::envs::sawyer {
+namespace plex::envs {
 
 using Vec3 = std::array<double, 3>;
 using Quat = std::array<double, 4>;  // w, x, y, z (MuJoCo's order)
 
+// A finger joint's value when fully open and fully closed (the suites' grippers differ).
+struct FingerRange {
+  double open = 0.0;
+  double closed = 0.037;
+};
+
 class Scene {
  public:
-  Scene(mjModel* m, mjData* d, std::string label);
+  Scene(mjModel* m, mjData* d, std::string label, FingerRange left = {}, FingerRange right = {});
 
   mjModel* model() const { return m_; }
   mjData* data() const { return d_; }
@@ -54,6 +61,7 @@ class Scene {
   mjModel* m_;
   mjData* d_;
   std::string label_;
+  FingerRange range_l_, range_r_;
   int tcp_ = -1, finger_l_ = -1, finger_r_ = -1, goal_ = -1;
 };
 
@@ -95,4 +103,4 @@ inline double AngleAbout(const Quat& q, const Vec3& axis) {
 // the quaternion of a rotation by `angle` about world z
 inline Quat YawQuat(double angle) { return {std::cos(angle / 2), 0, 0, std::sin(angle / 2)}; }
 
-}  // namespace plex::envs::sawyer
+}  // namespace plex::envs

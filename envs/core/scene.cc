@@ -1,12 +1,13 @@
-#include "envs/sawyer/scene.h"
+#include "envs/core/scene.h"
 
 #include <algorithm>
 
 #include "envs/core/mujoco_util.h"
 
-namespace plex::envs::sawyer {
+namespace plex::envs {
 
-Scene::Scene(mjModel* m, mjData* d, std::string label) : m_(m), d_(d), label_(std::move(label)) {
+Scene::Scene(mjModel* m, mjData* d, std::string label, FingerRange left, FingerRange right)
+    : m_(m), d_(d), label_(std::move(label)), range_l_(left), range_r_(right) {
   tcp_ = Site("tcp");
   finger_l_ = Joint("finger_l");
   finger_r_ = Joint("finger_r");
@@ -51,10 +52,11 @@ void Scene::SetQpos(int j, double v) {
 Vec3 Scene::Hand() const { return SitePos(tcp_); }
 
 double Scene::Opening() const {
-  const double q = Qpos(finger_l_) + Qpos(finger_r_);
-  return std::clamp(1.0 - q / (2 * 0.037), 0.0, 1.0);
+  const double l = (Qpos(finger_l_) - range_l_.closed) / (range_l_.open - range_l_.closed);
+  const double r = (Qpos(finger_r_) - range_r_.closed) / (range_r_.open - range_r_.closed);
+  return std::clamp(0.5 * (l + r), 0.0, 1.0);
 }
 
 void Scene::SetGoalMarker(const Vec3& p) { SetSitePos(goal_, p); }
 
-}  // namespace plex::envs::sawyer
+}  // namespace plex::envs

@@ -1,0 +1,21 @@
+#include "envs/panda/tasks.h"
+
+namespace plex::envs::panda {
+
+const std::vector<TaskEntry>& Tasks() {
+  // registration order is listing order; a task lands by adding its row here
+  static const std::vector<TaskEntry> table = [] {
+    std::vector<TaskEntry> t;
+    t.push_back(LiftEntry());
+    return t;
+  }();
+  return table;
+}
+
+const TaskEntry* FindTask(const std::string& name) {
+  for (const auto& e : Tasks())
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+}  // namespace plex::envs::panda
