@@ -35,7 +35,10 @@ plex_add_library(envs
     panda/panda_env.cc
     panda/task.cc
     panda/tasks.cc
+    panda/tasks/door.cc
     panda/tasks/lift.cc
+    panda/tasks/nut_assembly.cc
+    panda/tasks/stack.cc
     registry.cc
     rollout.cc
   DEPS plex::core mujoco::mujoco ${PLEX_GL_LIBRARY})

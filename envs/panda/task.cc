@@ -61,4 +61,14 @@ double WrapAngle(double a) {
   return a;
 }
 
+double NearestQuarterYaw(double object_yaw, double current) {
+  double best = object_yaw, err = 1e9;
+  for (int k = -4; k <= 4; ++k) {
+    const double y = object_yaw + k * kPi / 2;
+    const double e = std::abs(WrapAngle(y - current));
+    if (e < err) err = e, best = y;
+  }
+  return best;
+}
+
 }  // namespace plex::envs::panda

@@ -88,5 +88,8 @@ void AppendDelta(const Vec3& a, const Vec3& b, std::vector<double>* out);
 double Yaw(const Quat& q);
 // Angle wrapped to (-pi, pi].
 double WrapAngle(double a);
+// The yaw of a square object (a cube, a square nut) nearest to `current` among its
+// quarter-turn symmetries.
+double NearestQuarterYaw(double object_yaw, double current);
 
 }  // namespace plex::envs::panda

@@ -7,6 +7,10 @@ const std::vector<TaskEntry>& Tasks() {
   static const std::vector<TaskEntry> table = [] {
     std::vector<TaskEntry> t;
     t.push_back(LiftEntry());
+    t.push_back(StackEntry());
+    t.push_back(DoorEntry());
+    t.push_back(NutAssemblyRoundEntry());
+    t.push_back(NutAssemblySquareEntry());
     return t;
   }();
   return table;

@@ -208,3 +208,54 @@ TEST(PandaTasks, DemonstratorsSucceedWithVariedLengths) {
 
 }  // namespace
 }  // namespace plex::envs
+
+namespace plex::envs {
+namespace {
+
+// Door: the latch holds the door shut against a pull until the lever is pressed down past
+// about 0.26 rad; then the same pull swings it open.
+TEST(PandaDoor, LatchHoldsUntilTheLeverIsPressed) {
+  auto env = MakePanda("Door");
+  env->Reset(2);
+  Scene& s = env->scene();
+  const mjModel* m = s.model();
+  mjData* d = s.data();
+  const int hinge = s.Joint("door_hinge"), lever = s.Joint("handle_hinge");
+  const std::vector<double> still{0, 0, 0, 0, 0, 0, -1};
+  d->qfrc_applied[m->jnt_dofadr[hinge]] = 3.0;  // a firm pull towards the robot (N m)
+  for (int t = 0; t < 20; ++t) env->Step(still);
+  EXPECT_LT(s.Qpos(hinge), 0.03) << "the latched door gives only its play";
+  d->qfrc_applied[m->jnt_dofadr[lever]] = 0.12;  // not enough to lift the latch bar clear
+  for (int t = 0; t < 20; ++t) env->Step(still);
+  EXPECT_LT(s.Qpos(lever), 0.25);
+  EXPECT_LT(s.Qpos(hinge), 0.03);
+  // pressed down (people press first, then pull: a loaded latch bar binds on the catch)
+  d->qfrc_applied[m->jnt_dofadr[hinge]] = 0.0;
+  d->qfrc_applied[m->jnt_dofadr[lever]] = 0.4;
+  for (int t = 0; t < 10; ++t) env->Step(still);
+  EXPECT_GT(s.Qpos(lever), 0.3) << "the lever turns down";
+  d->qfrc_applied[m->jnt_dofadr[hinge]] = 3.0;
+  for (int t = 0; t < 20; ++t) env->Step(still);
+  EXPECT_GT(s.Qpos(hinge), 0.3) << "the unlatched door swings open";
+}
+
+// Stack: cubeA resting on cubeB counts, cubeA beside it does not.
+TEST(PandaStack, SuccessIsCubeARestingOnCubeB) {
+  auto env = MakePanda("Stack");
+  env->Reset(4);
+  Scene& s = env->scene();
+  const int joint_a = s.Joint("cubeA_joint");
+  const Vec3 b = s.BodyPos(s.Body("cubeB"));
+  const std::vector<double> still{0, 0, 0, 0, 0, 0, -1};
+  s.SetFreePose(joint_a, {b[0] + 0.1, b[1], 0.8 + 0.02});
+  mj_forward(s.model(), s.data());
+  EXPECT_FALSE(env->Step(still).success) << "side by side";
+  s.SetFreePose(joint_a, {b[0], b[1], b[2] + 0.025 + 0.02 + 0.001});
+  mj_forward(s.model(), s.data());
+  StepResult r;
+  for (int t = 0; t < 5; ++t) r = env->Step(still);
+  EXPECT_TRUE(r.success) << "cubeA resting on cubeB";
+}
+
+}  // namespace
+}  // namespace plex::envs

@@ -46,17 +46,6 @@ class LiftTask : public Task {
   double half_ = 0.021;
 };
 
-// The yaw of a cube-like object nearest to `current` among its quarter-turn symmetries.
-double NearestQuarterYaw(double object_yaw, double current) {
-  double best = object_yaw, err = 1e9;
-  for (int k = -4; k <= 4; ++k) {
-    const double y = object_yaw + k * kPi / 2;
-    const double e = std::abs(WrapAngle(y - current));
-    if (e < err) err = e, best = y;
-  }
-  return best;
-}
-
 class LiftExpert : public HumanLikeExpert {
  protected:
   void OnReset() override { phase_ = 0, timer_ = 0; }
