@@ -38,6 +38,7 @@ plex_add_library(envs
     panda/tasks/door.cc
     panda/tasks/lift.cc
     panda/tasks/nut_assembly.cc
+    panda/tasks/pick_place.cc
     panda/tasks/stack.cc
     registry.cc
     rollout.cc

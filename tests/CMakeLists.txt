@@ -48,6 +48,9 @@ set_tests_properties(cli.envs_list PROPERTIES PASS_REGULAR_EXPRESSION "sawyer: 5
 add_test(NAME cli.envs_check_targets
          COMMAND plex envs check --tasks ml45-test --episodes 4 --min-success 0.75 --csv ${CMAKE_CURRENT_BINARY_DIR}/envs_check.csv)
 set_tests_properties(cli.envs_check_targets PROPERTIES PASS_REGULAR_EXPRESSION "door-lock +test")
+add_test(NAME cli.envs_check_panda
+         COMMAND plex-envs check --tasks panda --episodes 3 --min-success 0.66)
+set_tests_properties(cli.envs_check_panda PROPERTIES PASS_REGULAR_EXPRESSION "NutAssemblySquare .*length min/median/max|PickPlaceCereal +- +[0-9.]+%")
 add_test(NAME cli.envs_render_png_and_video
          COMMAND plex envs render --task reach --size 64 --out ${CMAKE_CURRENT_BINARY_DIR}/reach.png
                  --video ${CMAKE_CURRENT_BINARY_DIR}/reach.mp4)

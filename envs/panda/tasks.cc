@@ -11,6 +11,10 @@ const std::vector<TaskEntry>& Tasks() {
     t.push_back(DoorEntry());
     t.push_back(NutAssemblyRoundEntry());
     t.push_back(NutAssemblySquareEntry());
+    t.push_back(PickPlaceBreadEntry());
+    t.push_back(PickPlaceCanEntry());
+    t.push_back(PickPlaceMilkEntry());
+    t.push_back(PickPlaceCerealEntry());
     return t;
   }();
   return table;
