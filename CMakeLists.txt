@@ -35,6 +35,7 @@ add_subdirectory(envs)
 add_subdirectory(datasets)
 add_subdirectory(plex)
 add_subdirectory(experiments/metaworld_generalization)
+add_subdirectory(experiments/robosuite_ablation)
 
 if(PLEX_BUILD_TESTS)
   enable_testing()

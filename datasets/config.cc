@@ -16,6 +16,7 @@ void SamplerConfig::Validate(const std::string& where) const {
   if (batch_size < 1) throw UserError(where + ": batch_size must be >= 1");
   if (goal_n < 1) throw UserError(where + ": goal_n must be >= 1");
   if (valid_fraction < 0 || valid_fraction >= 1) throw UserError(where + ": valid_fraction must be in [0, 1)");
+  if (!(return_scale > 0)) throw UserError(where + ": return_scale must be > 0, not " + std::to_string(return_scale));
   if (threads < 0 || prefetch < 1) throw UserError(where + ": threads must be >= 0 and prefetch >= 1");
   for (size_t i = 0; i < datasets.size(); ++i) datasets[i].Validate(where + ": datasets[" + std::to_string(i) + "]");
 }

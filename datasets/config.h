@@ -11,6 +11,8 @@
 //     valid_fraction: 0.1
 //     seed: 0
 //     threads: 2             # background batch-assembly threads (0: assemble on the caller)
+//     return_scale: 1        # returns-to-go are divided by this (the DT's `scale`); used only when
+//                            # the model has condition_on_returns
 //     prefetch: 4            # batches ready ahead
 //     datasets:
 //       - {path: data/video, modality: video, weight: 1}
@@ -68,6 +70,7 @@ struct SamplerConfig {
   uint64_t seed = 0;
   int threads = 2;
   int prefetch = 4;
+  double return_scale = 1.0;  // Batch::returns = (undiscounted reward sum from t to the end) / return_scale
   std::vector<DatasetConfig> datasets;
 
   template <class A>
@@ -82,6 +85,7 @@ struct SamplerConfig {
     a->Visit("seed", &seed);
     a->Visit("threads", &threads);
     a->Visit("prefetch", &prefetch);
+    a->Visit("return_scale", &return_scale);
     a->Visit("datasets", &datasets);
   }
   void Validate(const std::string& where) const;

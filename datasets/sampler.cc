@@ -190,6 +190,15 @@ std::vector<WindowRef> WindowSampler::Draw(Split split, uint64_t batch_index) co
   return out;
 }
 
+void WindowSampler::FillReturns() {
+  for (const auto& s : stores_)
+    for (size_t i = 0; i < s->size(); ++i)
+      if (s->traj(i).returns_to_go.empty())
+        throw plex::UserError("data: dataset '" + s->config().path + "': " + s->traj(i).source + ": " + s->traj(i).name +
+                              " has no rewards; condition_on_returns needs returns-to-go");
+  fill_returns_ = true;
+}
+
 void WindowSampler::UseEmbeddings(std::vector<std::shared_ptr<const EmbeddingTable>> tables) {
   if (tables.size() != stores_.size())
     throw plex::UserError("data: " + std::to_string(tables.size()) + " embedding tables for " + std::to_string(stores_.size()) +
@@ -224,6 +233,8 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
   const int64_t P = proprio_dim_, A = action_dim_;
   torch::Tensor proprio = P ? Zeros({B, T, P}, torch::kFloat32) : torch::Tensor();
   torch::Tensor actions = A ? Zeros({B, T, A}, torch::kFloat32) : torch::Tensor();
+  torch::Tensor returns = fill_returns_ ? Zeros({B, T, 1}, torch::kFloat32) : torch::Tensor();  // 0 on padding
+  const float inv_scale = static_cast<float>(1.0 / config_.return_scale);
   bool any_actions = false, any_proprio = false;
   const bool emb = !tables_.empty();
   const int64_t F = emb ? tables_[0]->dim : 0;
@@ -294,6 +305,10 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
       has_actions[i] = 1;
       any_actions = true;
     }
+    if (fill_returns_) {
+      float* dst = returns.data_ptr<float>() + i * T + pad;  // [count] of [B,T,1]
+      for (int64_t k = 0; k < count; ++k) dst[k] = t.returns_to_go[first + k] * inv_scale;
+    }
   }
   if (emb) {
     b.obs[kFeaturesKey] = feats;
@@ -306,6 +321,7 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
   }
   if (any_proprio) b.proprio = proprio;
   if (any_actions) b.actions = actions;
+  if (fill_returns_) b.returns = returns;
   return out;
 }
 

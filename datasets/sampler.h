@@ -18,6 +18,10 @@
 // proprio, actions; blank goal: play data has no task), full (everything). In a mixed batch
 // the per-sample flags has_actions / has_proprio / has_goal say what is real.
 //
+// Returns-to-go (FillReturns(), for models with condition_on_returns): Batch::returns
+// [B,T,1] = the undiscounted sum of the trajectory's rewards from step t to its end, divided
+// by return_scale (the Decision Transformer's convention); padding steps hold 0.
+//
 // Determinism: batch i of a split is drawn from a generator seeded by (seed, split, i), so
 // BatchLoader gives the same batches whatever its thread count.
 #pragma once
@@ -74,6 +78,10 @@ class WindowSampler {
   SampledBatch Assemble(const std::vector<WindowRef>& windows) const;
   SampledBatch Sample(Split split, uint64_t batch_index) const { return Assemble(Draw(split, batch_index)); }
 
+  // Fill Batch::returns from now on; every trajectory must have rewards (UserError naming
+  // the dataset and trajectory otherwise). Call before batches are drawn.
+  void FillReturns();
+
   // Planner batches from cached features instead of images (one table per dataset, in order).
   void UseEmbeddings(std::vector<std::shared_ptr<const EmbeddingTable>> tables);
   bool uses_embeddings() const { return !tables_.empty(); }
@@ -98,6 +106,7 @@ class WindowSampler {
   std::vector<Pool> train_, valid_;
   std::vector<std::shared_ptr<const EmbeddingTable>> tables_;
   int64_t proprio_dim_ = 0, action_dim_ = 0, H_ = 0, W_ = 0;
+  bool fill_returns_ = false;
   std::vector<std::string> cameras_;
 };
 

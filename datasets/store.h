@@ -25,6 +25,7 @@ struct StoredTrajectory {
   std::vector<std::vector<uint8_t>> frames;  // per camera [N,H,W,3]; empty when lazy
   std::vector<float> proprio;                // [N,P]; empty when the dataset has none
   std::vector<float> actions;                // [N,A]; empty for video-only data
+  std::vector<float> returns_to_go;          // [N] sum of rewards from step t to the end; empty without rewards
   std::vector<int64_t> success_steps;        // steps whose success flag is set, ascending
   bool file_train = false, file_valid = false;  // robomimic mask/train, mask/valid membership
   int reader = -1;                           // lazy: which open file

@@ -42,9 +42,13 @@ plex_add_library(eval TORCH SOURCES eval/evaluator.cc DEPS plex::deploy plex::da
 # experiment protocols (the paper's experiments as library calls; experiments/ holds thin mains)
 plex_add_library(experiment TORCH
   SOURCES
+    experiment/ablation.cc
+    experiment/command.cc
     experiment/generalization.cc
+    experiment/protocol.cc
     experiment/results.cc
   DEPS plex::training plex::eval plex::report)
+# experiment/command.cc includes CLI11 (header-only, /usr/include like the `plex` program's)
 
 find_package(CLI11 QUIET)
 # subcommands that need no LibTorch live in their own library, shared by `plex` and `plex-envs`

@@ -20,4 +20,16 @@ inline void UseTinyImages(models::ObsEncoderConfig* obs, std::vector<std::string
   obs->image.feature_dim = 8;
 }
 
+// A tiny experiment model: hidden 16, tiny images of one camera, 1-layer 2-head transformers
+// over K = 4 steps (planner and executor, or the DT's one).
+inline void UseTinyExperimentModel(models::ModelConfig* m, const std::string& camera) {
+  m->hidden = 16;
+  UseTinyImages(&m->obs, {camera});
+  for (auto* t : {&m->planner, &m->executor}) {
+    t->layers = 1;
+    t->heads = 2;
+    t->context = 4;
+  }
+}
+
 }  // namespace plex::testing

@@ -2,7 +2,3 @@
 add_executable(mw_generalization main.cc)
 plex_use_torch_pch(mw_generalization)
 target_link_libraries(mw_generalization PRIVATE plex::experiment)
-find_package(CLI11 QUIET)
-if(TARGET CLI11::CLI11)
-  target_link_libraries(mw_generalization PRIVATE CLI11::CLI11)
-endif()

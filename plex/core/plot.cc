@@ -411,12 +411,22 @@ ChartLayout LineChart(const std::vector<Series>& series, const ChartOptions& o, 
       throw UserError(png + ": series '" + s.name + "' has " + std::to_string(s.x.size()) + " x values but " +
                       std::to_string(s.y.size()) + " y values");
     }
+    const bool bars = !s.y_low.empty() || !s.y_high.empty();
+    if (bars && (s.y_low.size() != s.y.size() || s.y_high.size() != s.y.size())) {
+      throw UserError(png + ": series '" + s.name + "' has " + std::to_string(s.y_low.size()) + " y_low and " +
+                      std::to_string(s.y_high.size()) + " y_high values for " + std::to_string(s.y.size()) +
+                      " points (both empty, or one per point)");
+    }
     for (size_t i = 0; i < s.x.size(); ++i) {
       if (!drawable(s.x[i], s.y[i])) continue;
       xlo = std::min(xlo, s.x[i]);
       xhi = std::max(xhi, s.x[i]);
       ylo = std::min(ylo, s.y[i]);
       yhi = std::max(yhi, s.y[i]);
+      if (bars && drawable(s.x[i], s.y_low[i]) && drawable(s.x[i], s.y_high[i])) {
+        ylo = std::min(ylo, s.y_low[i]);
+        yhi = std::max(yhi, s.y_high[i]);
+      }
     }
     names.push_back(s.name);
   }
@@ -460,6 +470,17 @@ ChartLayout LineChart(const std::vector<Series>& series, const ChartOptions& o, 
       const double row = std::clamp(m.Row(s.y[i]), -1e5, 1e5);
       pts.emplace_back(static_cast<int>(std::lround(m.Col(s.x[i]) * 16)), static_cast<int>(std::lround(row * 16)));
     }
+    if (!s.y_low.empty()) {  // intervals: capped vertical bars, clipped to the plot area
+      for (size_t i = 0; i < s.x.size(); ++i) {
+        if (!drawable(s.x[i], s.y[i]) || !drawable(s.x[i], s.y_low[i]) || !drawable(s.x[i], s.y_high[i])) continue;
+        const int col = static_cast<int>(std::lround(m.Col(s.x[i])));
+        auto row = [&](double v) { return static_cast<int>(std::lround(std::clamp(m.Row(v), double(m.r.top), double(m.r.bottom)))); };
+        const int lo = row(s.y_low[i]), hi = row(s.y_high[i]);
+        cv::line(img, {col, lo}, {col, hi}, c, 1);
+        cv::line(img, {col - 4, lo}, {col + 4, lo}, c, 1);
+        cv::line(img, {col - 4, hi}, {col + 4, hi}, c, 1);
+      }
+    }
     if (pts.size() == 1) {
       const cv::Point p(pts[0].x / 16, pts[0].y / 16);
       if (clip.contains(p)) cv::circle(img, p, 3, c, cv::FILLED, cv::LINE_AA);
@@ -474,6 +495,24 @@ ChartLayout LineChart(const std::vector<Series>& series, const ChartOptions& o, 
   const PixelRect legend = DrawLegend(img, names, f, m.r, /*bars=*/false);
   WriteImage(img, png);
   return LayoutOf(m, legend);
+}
+
+void PanelGrid(const std::vector<std::string>& pngs, int columns, const std::string& png) {
+  if (pngs.empty()) throw UserError(png + ": a panel grid needs at least one picture");
+  if (columns < 1) throw UserError(png + ": a panel grid needs at least one column, got " + std::to_string(columns));
+  std::vector<cv::Mat3b> panels;
+  int w = 0, h = 0;
+  for (const auto& p : pngs) {
+    cv::Mat3b img = cv::imread(p, cv::IMREAD_COLOR);
+    if (img.empty()) throw UserError(png + ": cannot read panel '" + p + "'");
+    w = std::max(w, img.cols);
+    h = std::max(h, img.rows);
+    panels.push_back(img);
+  }
+  const int n = static_cast<int>(panels.size()), cols = std::min(columns, n), rows = (n + cols - 1) / cols;
+  cv::Mat3b grid(rows * h, cols * w, cv::Vec3b(255, 255, 255));
+  for (int i = 0; i < n; ++i) panels[i].copyTo(grid(cv::Rect((i % cols) * w, (i / cols) * h, panels[i].cols, panels[i].rows)));
+  WriteImage(grid, png);
 }
 
 ChartLayout BarChart(const std::vector<BarGroup>& groups, const std::vector<std::string>& series_names,

@@ -29,9 +29,12 @@ struct ChartOptions {
 // One curve. Points with a NaN (or, under log_y, non-positive) coordinate are skipped and the
 // line joins their neighbours, so a metric logged every N steps (NaN between) plots as a line.
 // A series with one drawable point is a dot; an empty one only gets its legend entry.
+// y_low / y_high, when given (one per point), are the ENDS of each point's interval in data
+// units; they are drawn as capped vertical bars in the series' colour (NaN: no bar).
 struct Series {
   std::string name;
   std::vector<double> x, y;
+  std::vector<double> y_low, y_high;
 };
 
 // One group of bars (one task), one bar per series (method). err_low / err_high are the ENDS
@@ -66,6 +69,10 @@ struct ChartLayout {
 
 // Writes a line chart to `png` (the file's extension picks the codec: .png, .jpg).
 ChartLayout LineChart(const std::vector<Series>& series, const ChartOptions& o, const std::string& png);
+
+// Tiles pictures (e.g. one LineChart per task) into one grid, `columns` wide, in row-major
+// order on a white background; cells are as large as the largest picture.
+void PanelGrid(const std::vector<std::string>& pngs, int columns, const std::string& png);
 
 // Writes a grouped bar chart: per group a cluster of bars, one per entry of series_names,
 // coloured like a legend entry; long group labels are wrapped at spaces, '-' and '_', and

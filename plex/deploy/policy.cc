@@ -35,6 +35,7 @@ struct Policy::Impl {
   struct History {
     bool reset = false;
     int64_t t = 0;                      // steps since Reset
+    double return_to_go = 0;            // target_return minus the rewards so far
     TensorMap goal;                     // raw goal: camera -> [3,H,W] uint8, or "state" [F]
     torch::Tensor goal_token;           // [h] (incremental PLEX)
     torch::Tensor goal_image;           // [h] (ex_only)
@@ -116,6 +117,8 @@ struct Policy::Impl {
 Policy::Policy(std::shared_ptr<models::PolicyImpl> model, PolicyOptions options) : impl_(std::make_unique<Impl>()) {
   auto& s = *impl_;
   if (!model) throw UserError("deploy policy: no model");
+  if (!(options.return_scale > 0))
+    throw UserError("deploy policy: return_scale must be > 0, got " + std::to_string(options.return_scale));
   if (options.num_envs < 1) throw UserError("deploy policy: num_envs must be >= 1, got " + std::to_string(options.num_envs));
   if (options.mode != "plex" && options.mode != "ex_only")
     throw UserError("deploy policy: mode must be plex or ex_only, got '" + options.mode + "'");
@@ -191,9 +194,18 @@ void Policy::Reset(int env, const envs::Observation& goal) {
   }
   hist.actions = torch::zeros({K, s.A}, s.Float());
   hist.returns = torch::zeros({K, 1}, s.Float());
+  hist.return_to_go = s.options.target_return;
   hist.mask = torch::zeros({K}, s.Float());
   hist.timesteps = torch::zeros({K}, s.Float().dtype(torch::kLong));
   s.histories[env] = std::move(hist);
+}
+
+void Policy::AddReward(int env, double reward) {
+  auto& s = *impl_;
+  if (env < 0 || env >= static_cast<int>(s.histories.size()))
+    throw UserError("deploy policy: AddReward: env " + std::to_string(env) + " is out of range [0, " +
+                    std::to_string(s.histories.size()) + ")");
+  s.histories[env].return_to_go -= reward;
 }
 
 std::vector<std::vector<double>> Policy::ActBatch(const std::vector<int>& envs,
@@ -253,7 +265,7 @@ std::vector<std::vector<double>> Policy::ActBatch(const std::vector<int>& envs,
   for (int64_t i = 0; i < n; ++i) {
     auto& hist = s.histories[envs[i]];
     hist.actions = Push(hist.actions, torch::zeros({s.A}, s.Float()));  // the current slot: 0
-    hist.returns = Push(hist.returns, torch::full({1}, s.options.target_return, s.Float()));
+    hist.returns = Push(hist.returns, torch::full({1}, hist.return_to_go / s.options.return_scale, s.Float()));
     hist.mask = Push(hist.mask, torch::scalar_tensor(1.0, s.Float()));
     hist.timesteps = Push(hist.timesteps, torch::scalar_tensor(hist.t, s.Float().dtype(torch::kLong)));
     ++hist.t;

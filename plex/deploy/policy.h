@@ -47,9 +47,12 @@ struct PolicyOptions {
   std::string mode = "plex"; // plex | ex_only
   bool incremental = true;   // reuse the history's embeddings (PLEX only)
   std::string device = "cpu";   // torch::Device string: cpu, cuda, cuda:1, ...
-  // Return-to-go fed at every step to models with condition_on_returns (the same constant
-  // for the whole episode: ActBatch sees no rewards to decrement it with).
+  // Models with condition_on_returns: the return-to-go at an episode's first step, in reward
+  // units. It drops by each reward passed to AddReward (the Decision Transformer's
+  // convention); without AddReward calls it stays constant. The model sees it divided by
+  // return_scale, which must be the training data's data.return_scale.
   double target_return = 0.0;
+  double return_scale = 1.0;
 };
 
 class Policy {
@@ -70,6 +73,10 @@ class Policy {
   std::vector<std::vector<double>> ActBatch(const std::vector<int>& envs,
                                             const std::vector<const envs::Observation*>& observations);
   std::vector<double> Act(const envs::Observation& obs) { return ActBatch({0}, {&obs})[0]; }
+
+  // The reward the env gave for the action last returned for `env`: that history's
+  // return-to-go drops by it before the next step (no effect on models without returns).
+  void AddReward(int env, double reward);
 
   const PolicyOptions& options() const;
   int context() const;  // K

@@ -168,13 +168,13 @@ Goals ExpertGoals(const EvalConfig& c, envs::EnvConfig env_config, ThreadTeam& t
   return g;
 }
 
-// goal_source demos: frame k of demo j, k = the first step whose `successes` flag is set (the
-// training sampler's first-success frame; the last frame if none).
+// goal_source demos: frame k of demo goal_demos_first + j, k = the first step whose
+// `successes` flag is set (the training sampler's first-success frame; the last frame if none).
 Goals DemoGoals(const EvalConfig& c, const models::ModelConfig& mc) {
   datasets::RobomimicReader reader(c.goal_demos);
-  if (reader.size() < static_cast<size_t>(c.goal_demos_count))
-    throw UserError(c.goal_demos + ": " + std::to_string(reader.size()) + " demos, goal_demos_count asks for " +
-                    std::to_string(c.goal_demos_count));
+  if (reader.size() < static_cast<size_t>(c.goal_demos_first + c.goal_demos_count))
+    throw UserError(c.goal_demos + ": " + std::to_string(reader.size()) + " demos, goal_demos_first + goal_demos_count asks for " +
+                    std::to_string(c.goal_demos_first + c.goal_demos_count));
   datasets::ReadOptions ro;
   ro.require_actions = false;
   const bool image = mc.obs.kind == "image";
@@ -185,7 +185,7 @@ Goals DemoGoals(const EvalConfig& c, const models::ModelConfig& mc) {
   }
   Goals g;
   for (int j = 0; j < c.goal_demos_count; ++j) {
-    const datasets::Episode e = reader.Read(j, ro);
+    const datasets::Episode e = reader.Read(c.goal_demos_first + j, ro);
     const std::string where = c.goal_demos + ": " + e.name;
     if (e.successes.empty()) throw UserError(where + ": no 'successes' key (needed for goal_source: demos)");
     int64_t k = e.length - 1;
@@ -238,12 +238,14 @@ void EvalConfig::Validate(const std::string& w) const {
   if (goal_source != "expert" && goal_source != "demos")
     Bad(w, "goal_source", "must be expert or demos, got '" + goal_source + "'");
   if (goal_demos_count < 1) Bad(w, "goal_demos_count", "must be >= 1, got " + std::to_string(goal_demos_count));
+  if (goal_demos_first < 0) Bad(w, "goal_demos_first", "must be >= 0, got " + std::to_string(goal_demos_first));
   if (goal_source == "demos" && goal_demos.empty())
     Bad(w, "goal_demos", "is required when goal_source = demos (a Robomimic file of the task)");
   for (int e : video_episodes)
     if (e < 0 || e >= episodes)
       Bad(w, "video_episodes", "episode " + std::to_string(e) + " is not in [0, episodes=" + std::to_string(episodes) + ")");
   if (!video_episodes.empty() && video_dir.empty()) Bad(w, "video_dir", "is required when video_episodes is set");
+  if (!(return_scale > 0)) Bad(w, "return_scale", "must be > 0, got " + std::to_string(return_scale));
   if (video_size < 16 || video_size > 1024) Bad(w, "video_size", "must be in [16, 1024], got " + std::to_string(video_size));
 }
 
@@ -287,6 +289,8 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
   deploy::PolicyOptions po;
   po.num_envs = E;
   po.mode = c.mode;
+  po.target_return = c.target_return;
+  po.return_scale = c.return_scale;
   auto params = model->parameters();
   if (!params.empty()) po.device = params.front().device().str();  // stay where the model is
   deploy::Policy policy(model, po);
@@ -362,10 +366,12 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     if (active.empty()) break;
     const auto actions = policy.ActBatch(active, obs);  // one model call for every running env
     std::vector<int> done(E, 0), index_of(E, -1);
+    std::vector<double> reward(E, 0);
     for (size_t k = 0; k < active.size(); ++k) index_of[active[k]] = static_cast<int>(k);
     ForOwned(team, active, [&](int i) {
       Slot& s = slots[i];
       envs::StepResult r = envs[i]->Step(actions[index_of[i]]);
+      reward[i] = r.reward;
       ++s.result.length;
       s.run = r.success ? s.run + 1 : 0;
       if (r.success && s.result.first_success < 0) s.result.first_success = s.result.length;
@@ -378,6 +384,8 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
       done[i] = s.result.success || r.terminated || r.truncated;
       if (done[i]) finish(s);  // writes its video here, on the owning thread
     });
+    for (int i : active)
+      if (!done[i]) policy.AddReward(i, reward[i]);  // the return-to-go of the next step
     // refill finished slots in episode order
     std::vector<int> refill, episode_of(E, -1);
     for (int i : active)

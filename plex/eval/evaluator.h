@@ -35,10 +35,15 @@ struct EvalConfig {
                                        //   demos run with seeds goal_seed + j; demos: goal_demos
   uint64_t goal_seed = 900000;
   int goal_demos_count = 10;       // number of distinct goal demos
+  int goal_demos_first = 0;        // goal_source = demos: demos goal_demos_first, +1, ... of the file
   std::string goal_demos;          // goal_source = demos: a Robomimic file of the task
   std::vector<int> video_episodes; // episodes to record as MP4 (labelled success / failure)
   std::string video_dir;           // where videos go (required when video_episodes is set)
   int video_size = 168;            // rendered size of video frames
+  // models with condition_on_returns: the episode's initial return-to-go (reward units); it
+  // drops by every reward received (DT convention). return_scale = the training data's.
+  double target_return = 0;
+  double return_scale = 1;
 
   template <class A>
   void Serialize(A* a) {
@@ -54,9 +59,12 @@ struct EvalConfig {
     a->Visit("goal_seed", &goal_seed);
     a->Visit("goal_demos_count", &goal_demos_count);
     a->Visit("goal_demos", &goal_demos);
+    a->Visit("goal_demos_first", &goal_demos_first);
     a->Visit("video_episodes", &video_episodes);
     a->Visit("video_dir", &video_dir);
     a->Visit("video_size", &video_size);
+    a->Visit("target_return", &target_return);
+    a->Visit("return_scale", &return_scale);
   }
   void Validate(const std::string& where) const;
 };
@@ -85,8 +93,8 @@ struct EvalResult {
 // model's cameras at its image_size; the policy runs on the device the model is on. Goal
 // frames: goal_source expert = the observation returned by the first step whose success flag
 // is set in a noise-free expert episode (seed goal_seed + j), built once per call; demos =
-// frame k of demo j of `goal_demos`, k the first step with its `successes` flag set (the
-// training sampler's first-success frame). Videos go to
+// frame k of demo goal_demos_first + j of `goal_demos`, k the first step with its `successes`
+// flag set (the training sampler's first-success frame). Videos go to
 // <video_dir>/<task>-epNNN-<success|failure>.mp4. Batched inference makes results equal across
 // num_envs and threads up to floating-point differences of batch composition.
 EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& config);

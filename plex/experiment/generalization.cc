@@ -9,8 +9,8 @@
 #include "envs/registry.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/experiment/protocol.h"
 #include "plex/training/checkpoint.h"
-#include "plex/training/trainer.h"
 
 namespace plex::experiment {
 
@@ -23,55 +23,27 @@ const std::vector<std::string> kConditions{"ex_zero_shot", "plex_zero_shot", "pl
 const std::vector<std::string> kLabels{"EX-only zero-shot", "PLEX zero-shot", "PLEX FT 10 video demos",
                                        "PLEX FT 10 full demos", "PLEX BC 10 full demos"};
 
-std::string P(const std::string& a, const std::string& b) { return (fs::path(a) / b).string(); }
+auto* const P = &JoinPath;
 
 bool Has(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
-
-void Say(const std::string& s) {
-  std::printf("[experiment] %s\n", s.c_str());
-  std::fflush(stdout);
-}
 
 struct Ctx {
   const GeneralizationConfig& cfg;
   std::string out, data_dir;
 };
 
-// One training stage in `dir`; skipped when done, resumed when interrupted. Returns the
-// checkpoint the next stage starts from (best).
-std::string RunStage(const Ctx& c, training::TrainConfig train, std::vector<datasets::DatasetConfig> sets,
-                     uint64_t seed, const std::string& dir, const std::string& cache_dir,
-                     const training::TrainerOptions::IterationCallback& on_iteration = nullptr) {
-  const std::string done = P(dir, "done.json");
-  training::RunConfig run;
-  run.model = c.cfg.model;
-  run.model.seed = seed;
-  run.data = c.cfg.sampler;
-  run.data.seed = seed;
-  run.data.datasets = std::move(sets);
-  train.seed = seed;
-  train.cache_dir = cache_dir;
-  run.train = std::move(train);
-  run.Validate(dir);
-  if (fs::exists(done)) {
-    // a finished run is reused only if it was made with this very config
-    if (ReadFile(P(dir, "config.yaml")) != ToYaml(run))
-      throw UserError(dir + ": finished with a different config than this experiment's; use another --out");
-    return json::parse(ReadFile(done)).at("checkpoint").get<std::string>();
-  }
-  training::TrainerOptions opt;
-  opt.resume = true;
-  opt.on_iteration = on_iteration;
-  opt.command = "plex-experiment (" + dir + ")";
-  Say("training " + run.train.stage + " -> " + dir);
-  training::Trainer trainer(run, dir, opt);
-  const auto r = trainer.Run();
-  json j = {{"checkpoint", r.best_checkpoint}, {"best_iteration", r.best_iteration}, {"steps_per_s", r.steps_per_s}};
-  json scores = json::array();
-  for (const auto& it : r.iterations) scores.push_back(it.score ? json(*it.score) : json(nullptr));
-  j["scores"] = scores;
-  WriteFileAtomic(done, j.dump(2) + "\n");
-  return r.best_checkpoint;
+// One training stage of this experiment's model and windows in `dir`.
+StageSpec Spec(const Ctx& c, const training::TrainConfig& train, std::vector<datasets::DatasetConfig> sets, uint64_t seed,
+               const std::string& dir, const std::string& cache_dir) {
+  StageSpec s;
+  s.model = c.cfg.model;
+  s.sampler = c.cfg.sampler;
+  s.datasets = std::move(sets);
+  s.train = train;
+  s.seed = seed;
+  s.dir = dir;
+  s.cache_dir = cache_dir;
+  return s;
 }
 
 // `video_dir`: where eval.video_episodes go for this evaluation.
@@ -81,7 +53,7 @@ eval::EvalConfig EvalFor(const Ctx& c, const std::string& task, const std::strin
   if (!e.video_episodes.empty()) e.video_dir = video_dir;
   e.task = task;
   e.mode = mode;
-  e.seed = c.cfg.eval.seed + 10000 * seed;  // each training seed is evaluated on its own episodes
+  e.seed = EvalSeed(c.cfg.eval.seed, seed);  // each training seed is evaluated on its own episodes
   if (e.goal_source == "demos" && e.goal_demos.empty()) {
     // goals from the task's target demos: as many as there are
     e.goal_demos = P(P(c.data_dir, "target"), task + ".hdf5");
@@ -118,31 +90,9 @@ ResultRow Finetuned(const Ctx& c, const std::string& task, const std::string& co
   d.path = P(P(c.data_dir, "target"), task + ".hdf5");
   d.modality = modality;
   d.max_per_task = c.cfg.data.target_episodes;
-  const eval::EvalConfig ec = EvalFor(c, task, "plex", seed, "");
-  auto on_iteration = [&](const training::IterationReport& r, const models::Policy& p) -> std::optional<double> {
-    if (r.iteration % c.cfg.eval_every != 0 && r.iteration != t.iterations) return std::nullopt;
-    char name[48];
-    std::snprintf(name, sizeof name, "eval_iter_%03d", r.iteration);
-    eval::EvalConfig e = ec;
-    if (!e.video_episodes.empty()) e.video_dir = P(dir, std::string(name) + "_videos");
-    const auto res = eval::Evaluate(p, e);
-    eval::WriteEpisodesCsv(res, P(dir, std::string(name) + ".csv"));
-    std::printf("[experiment] %s %s iteration %d: success %.1f%% (%.0f env steps/s)\n", condition.c_str(), task.c_str(),
-                r.iteration, 100 * res.success_rate, res.env_steps_per_s());
-    return res.success_rate;
-  };
-  RunStage(c, t, {d}, seed, dir, cache_dir, on_iteration);
-  json j = json::parse(ReadFile(P(dir, "done.json")));
-  ResultRow row{task, condition, seed, 0, ec.episodes, j.at("best_iteration"), ""};
-  double best = 0;
-  for (const auto& s : j.at("scores")) {
-    if (!s.is_number()) continue;
-    best = std::max(best, s.get<double>());
-    char b[16];
-    std::snprintf(b, sizeof b, "%s%.2f", row.detail.empty() ? "" : " ", s.get<double>());
-    row.detail += b;
-  }
-  row.success = best;
+  ResultRow row = TrainEvaluated(Spec(c, t, {d}, seed, dir, cache_dir), EvalFor(c, task, "plex", seed, ""), c.cfg.eval_every,
+                                 task, condition);
+  row.demos = c.cfg.data.target_episodes;
   return row;
 }
 
@@ -178,14 +128,7 @@ void GeneralizationConfig::Validate(const std::string& where) const {
 }
 
 GeneralizationConfig LoadGeneralizationConfig(const std::string& file, const std::vector<std::string>& overrides) {
-  YAML::Node root = LoadYamlNode(file);
-  for (const auto& o : overrides) ApplyYamlOverride(root, o);
-  GeneralizationConfig c;
-  YamlReader reader(root, file, "");
-  c.Serialize(&reader);
-  reader.CheckNoUnknownKeys();
-  c.Validate(file);
-  return c;
+  return LoadExperimentConfig<GeneralizationConfig>(file, overrides);
 }
 
 std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const std::string& out) {
@@ -215,10 +158,7 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
     o.cameras = d.cameras;
     o.max_episode_steps = d.max_episode_steps;
     o.progress = false;
-    Say(std::string("data: ") + g.kind + " (" + g.tasks + ", " + std::to_string(g.episodes) + " episodes per task)");
-    const auto rep = datasets::GenerateData(o);
-    Say("  " + std::to_string(rep.written.size()) + " files written, " + std::to_string(rep.skipped.size()) +
-        " already complete");
+    GenerateDataLogged(o, std::string(g.kind) + " (" + g.tasks + ", " + std::to_string(g.episodes) + " episodes per task)");
   }
   const auto targets = envs::ResolveTasks(d.target_tasks);
   auto dataset = [&](const std::string& kind, const std::string& modality) {
@@ -242,13 +182,13 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
   for (uint64_t seed : cfg.seeds) {
     const std::string sd = P(out, "seed_" + std::to_string(seed));
     const std::string cache = P(sd, "cache");
-    const std::string ex = RunStage(c, cfg.ex, {dataset("play", "visuomotor")}, seed, P(sd, "ex"), cache);
+    const std::string ex = RunStage(Spec(c, cfg.ex, {dataset("play", "visuomotor")}, seed, P(sd, "ex"), cache));
     std::string pl;
     auto need_pl = [&] {
       if (pl.empty()) {
         training::TrainConfig t = cfg.pl;
         t.init = ex;
-        pl = RunStage(c, t, {dataset("video", "video")}, seed, P(sd, "pl"), cache);
+        pl = RunStage(Spec(c, t, {dataset("video", "video")}, seed, P(sd, "pl"), cache));
       }
       return pl;
     };

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
+#include <tuple>
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
@@ -24,39 +26,44 @@ stats::Summary Clamp(stats::Summary s) {
   return s;
 }
 
-const char* kRunColumns[] = {"task", "condition", "seed", "success", "episodes", "best_iteration", "per_iteration"};
+const char* kRunColumns[] = {"task", "condition", "seed", "success", "episodes", "best_iteration", "per_iteration", "demos"};
+
+void WriteRuns(const std::vector<ResultRow>& rows, const std::string& path) {
+  stats::ResultsTable runs({std::begin(kRunColumns), std::end(kRunColumns)});
+  for (const auto& r : rows)
+    runs.AddRow({r.task, r.condition, std::to_string(r.seed), stats::FormatNumber(r.success, 4), std::to_string(r.episodes),
+                 std::to_string(r.best_iteration), r.detail, std::to_string(r.demos)});
+  runs.WriteCsv(path);
+}
+
+// `order` first (those that occur), then the others in order of appearance.
+std::vector<std::string> Ordered(const std::vector<std::string>& order, const std::vector<ResultRow>& rows,
+                                 std::string ResultRow::*field) {
+  std::vector<std::string> seen, out;
+  for (const auto& r : rows) AddOnce(&seen, r.*field);
+  for (const auto& x : order)
+    if (std::find(seen.begin(), seen.end(), x) != seen.end()) out.push_back(x);
+  for (const auto& x : seen) AddOnce(&out, x);
+  return out;
+}
+
+std::string Label(const ResultsOptions& o, const std::string& c) {
+  for (size_t i = 0; i < o.condition_order.size() && i < o.condition_labels.size(); ++i)
+    if (o.condition_order[i] == c && !o.condition_labels[i].empty()) return o.condition_labels[i];
+  return c;
+}
+
+const char* kMdLead = "Success rate, % (mean over seeds [95% t interval, clipped to 0-100])";
 
 }  // namespace
 
 std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& o, const std::string& prefix) {
-  // every run
-  stats::ResultsTable runs({std::begin(kRunColumns), std::end(kRunColumns)});
-  for (const auto& r : rows)
-    runs.AddRow({r.task, r.condition, std::to_string(r.seed), stats::FormatNumber(r.success, 4), std::to_string(r.episodes),
-                 std::to_string(r.best_iteration), r.detail});
-  runs.WriteCsv(prefix + "_runs.csv");
+  WriteRuns(rows, prefix + "_runs.csv");
 
   // per task x condition over seeds, in the requested order
-  std::vector<std::string> tasks = o.task_order, conds = o.condition_order;
-  std::vector<std::string> seen_tasks, seen_conds;
-  for (const auto& r : rows) {
-    AddOnce(&seen_tasks, r.task);
-    AddOnce(&seen_conds, r.condition);
-  }
-  auto keep = [](std::vector<std::string>& order, const std::vector<std::string>& seen) {
-    std::vector<std::string> out;
-    for (const auto& x : order)
-      if (std::find(seen.begin(), seen.end(), x) != seen.end()) out.push_back(x);
-    for (const auto& x : seen) AddOnce(&out, x);
-    order = out;
-  };
-  keep(tasks, seen_tasks);
-  keep(conds, seen_conds);
-  auto label = [&](const std::string& c) {
-    for (size_t i = 0; i < o.condition_order.size() && i < o.condition_labels.size(); ++i)
-      if (o.condition_order[i] == c && !o.condition_labels[i].empty()) return o.condition_labels[i];
-    return c;
-  };
+  const std::vector<std::string> tasks = Ordered(o.task_order, rows, &ResultRow::task);
+  const std::vector<std::string> conds = Ordered(o.condition_order, rows, &ResultRow::condition);
+  auto label = [&](const std::string& c) { return Label(o, c); };
   std::map<std::pair<std::string, std::string>, std::vector<double>> cell;  // success % per seed
   for (const auto& r : rows) cell[{r.task, r.condition}].push_back(100.0 * r.success);
 
@@ -121,10 +128,7 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
     groups.push_back(ga);
   }
   csv.WriteCsv(prefix + ".csv");
-  const std::string md =
-      "Success rate, % (mean over seeds [95% t interval, clipped to 0-100]); the average row averages over tasks "
-      "per seed.\n\n" +
-                         table.ToMarkdown();
+  const std::string md = std::string(kMdLead) + "; the average row averages over tasks per seed.\n\n" + table.ToMarkdown();
   WriteFileAtomic(prefix + ".md", md);
   if (!groups.empty()) {
     plot::ChartOptions co;
@@ -140,18 +144,81 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
   return md;
 }
 
+std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsOptions& o, const std::string& prefix) {
+  WriteRuns(rows, prefix + "_runs.csv");
+  const std::vector<std::string> tasks = Ordered(o.task_order, rows, &ResultRow::task);
+  const std::vector<std::string> conds = Ordered(o.condition_order, rows, &ResultRow::condition);
+  std::map<std::tuple<std::string, std::string, int>, std::vector<double>> cell;  // success % per seed
+  std::map<std::string, std::set<int>> demos_of;                                   // per task, ascending
+  for (const auto& r : rows) {
+    cell[{r.task, r.condition, r.demos}].push_back(100.0 * r.success);
+    demos_of[r.task].insert(r.demos);
+  }
+  std::vector<std::string> cols{"task", "demos"};
+  for (const auto& c : conds) cols.push_back(Label(o, c));
+  stats::ResultsTable table(cols), csv({"task", "condition", "demos", "seeds", "mean", "ci_low", "ci_high", "stddev"});
+  std::vector<std::string> panels;
+  for (const auto& t : tasks) {
+    std::vector<plot::Series> series;
+    for (const auto& c : conds) series.push_back({Label(o, c), {}, {}, {}, {}});
+    for (int n : demos_of[t]) {
+      std::vector<std::string> line{t, std::to_string(n)};
+      for (size_t k = 0; k < conds.size(); ++k) {
+        auto it = cell.find({t, conds[k], n});
+        if (it == cell.end()) {
+          line.push_back("-");
+          continue;
+        }
+        const auto s = Clamp(stats::Summarize(it->second));
+        line.push_back(stats::FormatSummary(s) + " (n=" + std::to_string(s.n) + ")");
+        csv.AddRow({t, conds[k], std::to_string(n), std::to_string(s.n), stats::FormatNumber(s.mean, 2),
+                    stats::FormatNumber(s.ci_low, 2), stats::FormatNumber(s.ci_high, 2), stats::FormatNumber(s.stddev, 2)});
+        plot::Series& ps = series[k];
+        ps.x.push_back(n);
+        ps.y.push_back(s.mean);
+        // one seed has no interval: NaN ends draw no bar
+        ps.y_low.push_back(s.n > 1 ? s.ci_low : NAN);
+        ps.y_high.push_back(s.n > 1 ? s.ci_high : NAN);
+      }
+      table.AddRow(line);
+    }
+    plot::ChartOptions co;
+    co.title = t;
+    co.x_label = "target-task demos";
+    co.y_label = "success rate (%)";
+    co.y_min = 0;
+    co.y_max = 100;
+    co.width = 640;
+    co.height = 420;
+    panels.push_back(prefix + "_" + t + ".png");
+    plot::LineChart(series, co, panels.back());
+  }
+  csv.WriteCsv(prefix + ".csv");
+  const std::string md = (o.title.empty() ? "" : "**" + o.title + "**\n\n") + std::string(kMdLead) + ".\n\n" +
+                         table.ToMarkdown();
+  WriteFileAtomic(prefix + ".md", md);
+  if (!panels.empty()) plot::PanelGrid(panels, 3, prefix + ".png");
+  return md;
+}
+
 std::vector<ResultRow> ReadResultRows(const std::string& path) {
   const auto records = stats::ParseCsvRows(ReadFile(path));
   if (records.empty()) throw UserError(path + ": empty results file");
+  // files written before the demos column existed have the first 7 columns
+  const size_t ncols = records[0].size();
+  const size_t all = std::size(kRunColumns);
+  if (ncols != all && ncols != all - 1)
+    throw UserError(path + ": header has " + std::to_string(ncols) + " fields, expected " + std::to_string(all));
   std::vector<ResultRow> rows;
   for (size_t n = 2; n <= records.size(); ++n) {  // record 1 is the header
     const auto& f = records[n - 1];
     if (f.size() == 1 && f[0].empty()) continue;
-    if (f.size() != std::size(kRunColumns))
-      throw UserError(path + ": record " + std::to_string(n) + ": expected " + std::to_string(std::size(kRunColumns)) +
-                      " fields, got " + std::to_string(f.size()));
+    if (f.size() != ncols)
+      throw UserError(path + ": record " + std::to_string(n) + ": expected " + std::to_string(ncols) + " fields, got " +
+                      std::to_string(f.size()));
     try {
-      rows.push_back({f[0], f[1], std::stoull(f[2]), std::stod(f[3]), std::stoi(f[4]), std::stoi(f[5]), f[6]});
+      rows.push_back({f[0], f[1], std::stoull(f[2]), std::stod(f[3]), std::stoi(f[4]), std::stoi(f[5]), f[6],
+                      ncols == all ? std::stoi(f[7]) : 0});
     } catch (const std::exception&) {
       throw UserError(path + ": record " + std::to_string(n) + ": not a number where one is expected");
     }

@@ -1,6 +1,7 @@
 // Results of an experiment: one row per (task, condition, seed) success rate, aggregated over
 // seeds into mean and 95% interval, written as CSV and Markdown, drawn as a grouped bar
-// chart (one group per task, one bar per condition, like the paper's Figure 2). No torch.
+// chart (one group per task, one bar per condition, like the paper's Figure 2) or, over a
+// number of demos, as success curves (Figure 3). No torch.
 #pragma once
 
 #include <string>
@@ -16,6 +17,7 @@ struct ResultRow {
   int episodes = 0;
   int best_iteration = 0; // 0: no iterations (zero-shot)
   std::string detail;     // e.g. success per iteration "0.10 0.30 0.25"
+  int demos = 0;          // training demos per task (the ablation's |TTD|); 0: not recorded
 };
 
 struct ResultsOptions {
@@ -30,6 +32,14 @@ struct ResultsOptions {
 // <prefix>.png (the bar chart). Returns the Markdown table.
 std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& options,
                          const std::string& prefix);
+
+// Results over a number of demos (the paper's Figure 3): per task, success against `demos`,
+// one line per condition with its 95% interval over seeds. Writes <prefix>_runs.csv,
+// <prefix>.csv (task, condition, demos: mean and interval), <prefix>.md (one row per task and
+// demos count, one column per condition) and <prefix>.png (one panel per task, tiled; the
+// panels are kept as <prefix>_<task>.png). Returns the Markdown table.
+std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsOptions& options,
+                              const std::string& prefix);
 
 // Reads a <prefix>_runs.csv back (to resume an experiment or redraw its figure).
 std::vector<ResultRow> ReadResultRows(const std::string& csv);

@@ -171,6 +171,7 @@ void Trainer::State::Setup() {
 
   // data; the embedding cache when the encoder is frozen
   sampler = datasets::WindowSampler::FromConfig(cfg.data);
+  if (cfg.model.condition_on_returns) sampler->FillReturns();  // returns-to-go from the rewards
   if (sampler->action_dim() > 0 && sampler->action_dim() != cfg.model.action_dim)
     throw UserError("data: actions have " + std::to_string(sampler->action_dim()) + " dims, model.action_dim is " +
                     std::to_string(cfg.model.action_dim));

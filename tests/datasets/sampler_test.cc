@@ -162,6 +162,40 @@ TEST(Sampler, ModalitiesAndMixtureWeights) {
   (void)play;
 }
 
+TEST(Sampler, ReturnsToGoAreRewardSuffixSumsOverTheScale) {
+  std::vector<Episode> eps{TinyEpisode("demo_0", 3, 6, 8, 1, 0), TinyEpisode("demo_1", 9, 6, 8, 5, 1)};
+  for (auto& e : eps)
+    for (size_t t = 0; t < e.rewards.size(); ++t) e.rewards[t] = 0.5 * t + e.name.back() - '0';  // 0.5 t + traj
+  auto store = Store(eps);
+  SamplerConfig c = Config(4, 1, 32);
+  EXPECT_FALSE(WindowSampler(c, {store}).Sample(Split::kTrain, 0).batch.returns.defined());  // only when asked
+  c.return_scale = 4;
+  WindowSampler s(c, {store});
+  s.FillReturns();
+  const SampledBatch sb = s.Sample(Split::kTrain, 0);
+  ASSERT_EQ(sb.batch.returns.sizes(), (std::vector<int64_t>{32, 5, 1}));
+  bool saw_padding = false;
+  for (int i = 0; i < 32; ++i) {
+    const WindowRef& r = sb.windows[i];
+    const auto& rewards = eps[r.traj].rewards;
+    for (int k = 0; k < 5; ++k) {
+      const int64_t step = r.end - 4 + k;
+      double want = 0;  // padding
+      if (step >= 0)
+        for (size_t t = step; t < rewards.size(); ++t) want += rewards[t];
+      saw_padding |= step < 0;
+      EXPECT_NEAR(sb.batch.returns[i][k][0].item<float>(), want / 4, 1e-5) << i << " " << k;
+    }
+  }
+  EXPECT_TRUE(saw_padding);
+  // a trajectory without rewards cannot give returns
+  eps[1].rewards.clear();
+  WindowSampler no_rewards(c, {Store(eps)});
+  EXPECT_THROW(no_rewards.FillReturns(), UserError);
+  c.return_scale = 0;
+  EXPECT_THROW(c.Validate("data"), UserError);
+}
+
 TEST(Sampler, SeededSplitCapsAndDeterminism) {
   std::vector<Episode> eps;
   for (int i = 0; i < 10; ++i) eps.push_back(TinyEpisode("demo_" + std::to_string(i), 5 + i, 6, 8, 2, i));

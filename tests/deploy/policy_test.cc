@@ -221,6 +221,51 @@ TEST(DeployPolicy, DecisionTransformerUsesTheRawWindow) {
   }
 }
 
+// Records the returns-to-go of every window it acts on; acts 0.
+class ReturnsProbe : public models::PolicyImpl {
+ public:
+  using PolicyImpl::PolicyImpl;
+  models::PolicyOutput Forward(const models::Batch&, const models::LossWeights&) override { return {}; }
+  torch::Tensor Act(const models::Batch& w) override {
+    seen.push_back(w.returns.clone());  // [B,K,1]
+    return torch::zeros({w.mask.size(0), config_.action_dim});
+  }
+  void ApplyTune(const models::TuneConfig&) override {}
+  std::vector<models::ReferenceName> ReferenceNames() const override { return {}; }
+  std::vector<torch::Tensor> seen;
+};
+
+// DT convention: the return-to-go starts at target_return and drops by each reward; the model
+// sees it over return_scale, padding 0
+TEST(DeployPolicy, ReturnToGoDropsByTheRewardsReceived) {
+  ModelConfig c = TinyPlex("global", /*mask_actions=*/true);
+  c.kind = "dt";
+  c.condition_on_returns = true;
+  auto probe = std::make_shared<ReturnsProbe>(c);
+  PolicyOptions o;
+  o.num_envs = 2;
+  o.target_return = 10;
+  o.return_scale = 2;
+  Policy p(probe, o);
+  std::mt19937 rng(4);
+  const auto goal = RandomObs(&rng);
+  p.Reset(0, goal);
+  p.Reset(1, goal);
+  const auto obs = RandomObs(&rng);
+  p.ActBatch({0, 1}, {&obs, &obs});
+  p.AddReward(0, 3);  // env 1 gets nothing
+  p.ActBatch({0, 1}, {&obs, &obs});
+  p.AddReward(0, 1.5);
+  p.ActBatch({0}, {&obs});
+  ASSERT_EQ(probe->seen.size(), 3u);
+  const auto last = probe->seen[2][0].squeeze(-1);  // env 0's window [K]
+  EXPECT_TRUE(AllClose(last, torch::tensor({0.0f, 5.0f, 3.5f, 2.75f}), 1e-6)) << last;
+  EXPECT_TRUE(AllClose(probe->seen[1][1].squeeze(-1), torch::tensor({0.0f, 0.0f, 5.0f, 5.0f}), 1e-6));
+  o.return_scale = 0;
+  EXPECT_THROW(Policy(probe, o), UserError);
+  EXPECT_THROW(p.AddReward(2, 1.0), UserError);
+}
+
 // a checkpoint directory gives the policy back, same actions
 TEST(DeployPolicy, FromCheckpoint) {
   auto model = Make(TinyPlex("relative", true));

@@ -222,6 +222,12 @@ TEST(Evaluator, GoalsFromADemoFile) {
   const auto r = Evaluate(TinyPlex(), c);
   EXPECT_EQ(r.episodes.size(), 2u);
   EXPECT_EQ(r.goal_fallbacks, 0);
+  c.goal_demos_count = 1;
+  c.goal_demos_first = 1;  // the second demo alone fits
+  EXPECT_EQ(Evaluate(TinyPlex(), c).episodes.size(), 2u);
+  c.goal_demos_count = 2;  // demos 1 and 2 of a file of 2 do not
+  EXPECT_THROW(Evaluate(TinyPlex(), c), UserError);
+  c.goal_demos_first = 0;
   c.goal_demos_count = 3;
   try {
     Evaluate(TinyPlex(), c);

@@ -8,6 +8,7 @@
 #include "plex/core/files.h"
 #include "plex/experiment/generalization.h"
 #include "tests/datasets/test_util.h"
+#include "tests/tiny_configs.h"
 
 namespace plex::experiment {
 namespace {
@@ -25,18 +26,7 @@ GeneralizationConfig Tiny() {
   c.data.image_size = 16;
   c.data.max_episode_steps = 12;
   c.data.threads = 1;
-  c.model.hidden = 16;
-  c.model.obs.image.image_size = 16;
-  c.model.obs.image.crop_size = 12;
-  c.model.obs.image.trunk = "light";
-  c.model.obs.image.light_channels = 4;
-  c.model.obs.image.keypoints = 4;
-  c.model.obs.image.feature_dim = 8;
-  for (auto* t : {&c.model.planner, &c.model.executor}) {
-    t->layers = 1;
-    t->heads = 2;
-    t->context = 4;
-  }
+  plex::testing::UseTinyExperimentModel(&c.model, "corner");
   c.sampler.context = 4;
   c.sampler.batch_size = 4;
   c.sampler.threads = 0;

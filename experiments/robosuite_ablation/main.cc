@@ -1,0 +1,15 @@
+// The paper's positional-encoding ablation (section 4.2, Figure 3) on a Robosuite-style suite.
+// Wiring only: the protocol lives in plex/experiment/ablation.h.
+//
+//   build/experiments/robosuite_ablation/rs_ablation \
+//       --config experiments/robosuite_ablation/cpu.yaml --out out/rs_cpu
+#include "plex/experiment/ablation.h"
+#include "plex/experiment/command.h"
+
+int main(int argc, char** argv) {
+  return plex::experiment::ExperimentCommand(
+      argc, argv, "rs_ablation", "PLEX positional-encoding ablation (paper section 4.2)",
+      [](const std::string& config, const std::vector<std::string>& sets, const std::string& out) {
+        plex::experiment::RunAblation(plex::experiment::LoadAblationConfig(config, sets), out);
+      });
+}

@@ -1,0 +1,218 @@
+#include "plex/experiment/ablation.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include "datasets/robomimic.h"
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/experiment/protocol.h"
+
+namespace plex::experiment {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::string> kVariants{"plex_rel", "plex_abs", "dt_global", "dt_global_returns"};
+const std::vector<std::string> kLabels{"PLEX, relative PE", "PLEX, absolute PE", "DT, global PE",
+                                       "DT, global PE, returns"};
+
+bool IsPlex(const std::string& variant) { return variant.rfind("plex_", 0) == 0; }
+
+std::string DataFile(const std::string& out, const std::string& task) {
+  return JoinPath(JoinPath(out, "data"), task + ".hdf5");
+}
+
+// The undiscounted return of the best of demos 0 .. n-1 (the returns-conditioned variant's
+// default evaluation target).
+double BestReturn(const std::string& file, int n) {
+  datasets::RobomimicReader reader(file);
+  datasets::ReadOptions ro;
+  ro.require_actions = false;
+  ro.read_images = false;
+  double best = 0;
+  for (int i = 0; i < n && i < static_cast<int>(reader.size()); ++i) {
+    const auto e = reader.Read(i, ro);
+    if (e.rewards.empty()) throw UserError(file + ": " + e.name + " has no rewards (needed by dt_global_returns)");
+    double sum = 0;
+    for (double r : e.rewards) sum += r;
+    best = i == 0 ? sum : std::max(best, sum);
+  }
+  return best;
+}
+
+}  // namespace
+
+AblationConfig::AblationConfig() {
+  train.stage = "bc";
+  train.tune = training::StageTune("bc");
+  // the paper's Robosuite BC schedule: 10 x 500 steps
+  train.iterations = 10;
+  train.steps_per_iteration = 500;
+  train.valid_batches = 0;  // split: file with every demo in mask/train leaves no validation set
+  // Robosuite runs mask actions only (proprio is real)
+  plex_model.masked = {"action"};
+  dt_model.kind = "dt";
+  dt_model.masked = {"action"};
+  dt_model.planner.position = "global";
+  dt_model.planner.layers = 4;  // the paper's Robosuite DT
+  dt_model.action_head.hidden_layers = 0;
+  eval.goal_source = "demos";
+}
+
+int AblationConfig::max_ttd() const {
+  return ttd_sizes.empty() ? 0 : *std::max_element(ttd_sizes.begin(), ttd_sizes.end());
+}
+
+models::ModelConfig AblationModel(const AblationConfig& c, const std::string& variant) {
+  if (std::find(kVariants.begin(), kVariants.end(), variant) == kVariants.end())
+    throw UserError("ablation: unknown variant '" + variant + "' (valid: plex_rel, plex_abs, dt_global, dt_global_returns)");
+  models::ModelConfig m = IsPlex(variant) ? c.plex_model : c.dt_model;
+  // the cameras are the data's
+  m.obs.image.cameras = c.data.cameras;
+  m.obs.image.image_size = c.data.image_size;
+  if (IsPlex(variant)) {
+    m.planner.position = m.executor.position = variant == "plex_rel" ? "relative" : "absolute";
+  } else {
+    m.planner.position = "global";
+    m.condition_on_returns = variant == "dt_global_returns";
+  }
+  return m;
+}
+
+datasets::DatasetConfig AblationDataset(const AblationConfig& c, const std::string& out, const std::string& task, int n) {
+  datasets::DatasetConfig d;
+  d.path = DataFile(out, task);
+  d.modality = "full";
+  d.image_keys = c.data.image_keys;
+  if (d.image_keys.empty())  // gen-data's keys
+    for (const auto& cam : c.data.cameras) d.image_keys.push_back(cam + "_image");
+  d.camera_names = c.data.cameras;
+  d.proprio_keys = c.data.proprio_keys;
+  // gen-data wrote mask/train = every demo (valid_fraction 0): the file split keeps them in
+  // file order, and the cap takes the first n
+  d.split = "file";
+  d.max_per_task = n;
+  return d;
+}
+
+void AblationConfig::Validate(const std::string& where) const {
+  auto bad = [&](const std::string& key, const std::string& why) { throw UserError(where + ": key '" + key + "': " + why); };
+  if (seeds.empty()) bad("seeds", "at least one seed");
+  if (tasks.empty()) bad("tasks", "at least one task");
+  if (ttd_sizes.empty()) bad("ttd_sizes", "at least one size");
+  for (int n : ttd_sizes)
+    if (n < 1) bad("ttd_sizes", "sizes must be >= 1, got " + std::to_string(n));
+  if (variants.empty()) bad("variants", "at least one variant");
+  for (const auto& v : variants)
+    if (std::find(kVariants.begin(), kVariants.end(), v) == kVariants.end())
+      bad("variants", "unknown variant '" + v + "' (valid: plex_rel, plex_abs, dt_global, dt_global_returns)");
+  if (train.stage != "bc") bad("train.stage", "must be 'bc' (training from scratch), got '" + train.stage + "'");
+  if (!train.init.empty()) bad("train.init", "must be empty: every variant trains from scratch");
+  if (eval_every < 1) bad("eval_every", "must be >= 1");
+  if (target_return < 0) bad("target_return", "must be >= 0 (0: the best training demo's return)");
+  const int goals = eval.goal_source == "demos" && eval.goal_demos.empty() ? eval.goal_demos_count : 0;
+  if (data.demos < max_ttd() + goals)
+    bad("data.demos", std::to_string(data.demos) + " demos per task, but the largest ttd size (" +
+                          std::to_string(max_ttd()) + ") plus the goal demos (eval.goal_demos_count " +
+                          std::to_string(goals) + ") need " + std::to_string(max_ttd() + goals));
+  if (data.cameras.empty()) bad("data.cameras", "at least one camera");
+  if (!data.image_keys.empty() && data.image_keys.size() != data.cameras.size())
+    bad("data.image_keys", "one key per camera of data.cameras");
+  for (const auto& v : variants) {
+    const models::ModelConfig m = AblationModel(*this, v);
+    if (IsPlex(v) && m.kind != "plex") bad("plex_model.kind", "must be plex");
+    if (!IsPlex(v) && m.kind != "dt") bad("dt_model.kind", "must be dt");
+    // the run this variant trains, with a placeholder file: the sections must agree
+    training::RunConfig run;
+    run.model = m;
+    run.data = sampler;
+    run.data.lookahead = IsPlex(v) ? m.lookahead : 0;
+    run.data.datasets = {AblationDataset(*this, "out", tasks.front(), ttd_sizes.front())};
+    run.train = train;
+    run.Validate(where + " (variant " + v + ")");
+  }
+  train.Validate(where);
+}
+
+AblationConfig LoadAblationConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  return LoadExperimentConfig<AblationConfig>(file, overrides);
+}
+
+std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string& out) {
+  cfg.Validate("ablation");
+  fs::create_directories(out);
+  WriteFileAtomic(JoinPath(out, "experiment.yaml"), ToYaml(cfg));
+
+  // data: one file per task, generated once
+  const auto& d = cfg.data;
+  datasets::GenDataOptions g;
+  g.suite = d.suite;
+  g.tasks.clear();
+  for (const auto& t : cfg.tasks) g.tasks += (g.tasks.empty() ? "" : ",") + t;
+  g.kind = "target";
+  g.episodes = d.demos;
+  g.seed = d.seed;
+  g.out_dir = JoinPath(out, "data");
+  g.threads = d.threads;
+  g.image_size = d.image_size;
+  g.cameras = d.cameras;
+  g.max_episode_steps = d.max_episode_steps;
+  g.valid_fraction = 0;  // mask/train = every demo: the runs take the first n of them
+  g.progress = false;
+  GenerateDataLogged(g, g.tasks + " (" + std::to_string(d.demos) + " demos per task, suite " + d.suite + ")");
+
+  ResultsOptions ro;
+  ro.title = "Positional-encoding ablation: success against target-task demos (BC from scratch)";
+  ro.task_order = cfg.tasks;
+  for (size_t i = 0; i < kVariants.size(); ++i)
+    if (std::find(cfg.variants.begin(), cfg.variants.end(), kVariants[i]) != cfg.variants.end()) {
+      ro.condition_order.push_back(kVariants[i]);
+      ro.condition_labels.push_back(kLabels[i]);
+    }
+  std::vector<ResultRow> rows;
+  auto publish = [&] { WriteCurveResults(rows, ro, JoinPath(out, "results")); };
+
+  const size_t total = cfg.seeds.size() * cfg.tasks.size() * cfg.ttd_sizes.size() * ro.condition_order.size();
+  for (uint64_t seed : cfg.seeds) {
+    const std::string sd = JoinPath(out, "seed_" + std::to_string(seed));
+    for (const auto& task : cfg.tasks) {
+      for (int n : cfg.ttd_sizes) {
+        for (const auto& variant : ro.condition_order) {
+          StageSpec s;
+          s.model = AblationModel(cfg, variant);
+          s.sampler = cfg.sampler;
+          s.sampler.lookahead = IsPlex(variant) ? s.model.lookahead : 0;
+          s.datasets = {AblationDataset(cfg, out, task, n)};
+          s.train = cfg.train;
+          s.seed = seed;
+          s.dir = JoinPath(JoinPath(JoinPath(sd, task), "n" + std::to_string(n)), variant);
+          s.cache_dir = JoinPath(sd, "cache");
+          eval::EvalConfig e = cfg.eval;
+          e.task = task;
+          e.mode = "plex";
+          e.seed = EvalSeed(cfg.eval.seed, seed);
+          if (e.goal_source == "demos" && e.goal_demos.empty()) {
+            e.goal_demos = DataFile(out, task);  // the demos after the training pool
+            e.goal_demos_first = cfg.max_ttd();
+          }
+          e.return_scale = cfg.sampler.return_scale;
+          if (s.model.condition_on_returns)
+            e.target_return = cfg.target_return > 0 ? cfg.target_return : BestReturn(DataFile(out, task), n);
+          Say("run " + std::to_string(rows.size() + 1) + "/" + std::to_string(total) + ": " + variant + " on " + task +
+              ", " + std::to_string(n) + " demos, seed " + std::to_string(seed));
+          rows.push_back(TrainEvaluated(s, e, cfg.eval_every, task, variant));
+          rows.back().demos = n;
+          Say(variant + " " + task + " n=" + std::to_string(n) + " seed " + std::to_string(seed) + ": success " +
+              std::to_string(static_cast<int>(100 * rows.back().success + 0.5)) + "%");
+          publish();
+        }
+      }
+    }
+  }
+  publish();
+  return rows;
+}
+
+}  // namespace plex::experiment

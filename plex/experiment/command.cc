@@ -1,0 +1,39 @@
+#include "plex/experiment/command.h"
+
+#include <CLI/CLI.hpp>
+#include <c10/util/Exception.h>
+
+#include <iostream>
+
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+
+namespace plex::experiment {
+
+int ExperimentCommand(int argc, char** argv, const std::string& program, const std::string& about,
+                      const ExperimentRun& run) {
+  CLI::App app{about};
+  std::string config, out;
+  std::vector<std::string> sets;
+  app.add_option("--config", config, "experiment YAML (quickstart.yaml, cpu.yaml, paper.yaml)")->required();
+  app.add_option("--out", out, "output directory (data, runs, results); a rerun resumes")->required();
+  app.add_option("--set", sets, "override a key, e.g. --set seeds=[0] (repeatable)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    run(config, sets, out);
+    std::cout << "\n" << ReadFile(out + "/results.md") << "\nwrote " << out << "/results.{csv,md,png}\n";
+  } catch (const UserError& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return 2;
+  } catch (const c10::Error& e) {
+    std::cerr << program << ": " << e.what_without_backtrace() << "\n";
+    return 2;
+  }
+  return 0;
+}
+
+}  // namespace plex::experiment

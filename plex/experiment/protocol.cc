@@ -1,0 +1,103 @@
+#include "plex/experiment/protocol.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+#include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/training/trainer.h"
+
+namespace plex::experiment {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationCallback& on_iteration) {
+  const std::string done = JoinPath(s.dir, "done.json");
+  training::RunConfig run;
+  run.model = s.model;
+  run.model.seed = s.seed;
+  run.data = s.sampler;
+  run.data.seed = s.seed;
+  run.data.datasets = s.datasets;
+  run.train = s.train;
+  run.train.seed = s.seed;
+  run.train.cache_dir = s.cache_dir;
+  run.Validate(s.dir);
+  if (fs::exists(done)) {
+    // a finished run is reused only if it was made with this very config
+    if (ReadFile(JoinPath(s.dir, "config.yaml")) != ToYaml(run))
+      throw UserError(s.dir + ": finished with a different config than this experiment's; use another --out");
+    return json::parse(ReadFile(done)).at("checkpoint").get<std::string>();
+  }
+  training::TrainerOptions opt;
+  opt.resume = true;
+  opt.on_iteration = on_iteration;
+  opt.command = "plex-experiment (" + s.dir + ")";
+  Say("training " + run.train.stage + " -> " + s.dir);
+  training::Trainer trainer(run, s.dir, opt);
+  const auto r = trainer.Run();
+  json j = {{"checkpoint", r.best_checkpoint}, {"best_iteration", r.best_iteration}, {"steps_per_s", r.steps_per_s}};
+  json scores = json::array();
+  for (const auto& it : r.iterations) scores.push_back(it.score ? json(*it.score) : json(nullptr));
+  j["scores"] = scores;
+  WriteFileAtomic(done, j.dump(2) + "\n");
+  return r.best_checkpoint;
+}
+
+}  // namespace
+
+std::string JoinPath(const std::string& a, const std::string& b) { return (fs::path(a) / b).string(); }
+
+void Say(const std::string& line) {
+  std::printf("[experiment] %s\n", line.c_str());
+  std::fflush(stdout);
+}
+
+void GenerateDataLogged(const datasets::GenDataOptions& options, const std::string& what) {
+  Say("data: " + what);
+  const auto rep = datasets::GenerateData(options);
+  Say("  " + std::to_string(rep.written.size()) + " files written, " + std::to_string(rep.skipped.size()) +
+      " already complete");
+}
+
+uint64_t EvalSeed(uint64_t base, uint64_t seed) { return base + 10000 * seed; }
+
+std::string RunStage(const StageSpec& spec) { return Stage(spec, nullptr); }
+
+ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, int eval_every, const std::string& task,
+                         const std::string& condition) {
+  const int iterations = spec.train.iterations;
+  auto on_iteration = [&](const training::IterationReport& r, const models::Policy& p) -> std::optional<double> {
+    if (r.iteration % eval_every != 0 && r.iteration != iterations) return std::nullopt;
+    char name[48];
+    std::snprintf(name, sizeof name, "eval_iter_%03d", r.iteration);
+    eval::EvalConfig e = eval;
+    if (!e.video_episodes.empty()) e.video_dir = JoinPath(spec.dir, std::string(name) + "_videos");
+    const auto res = eval::Evaluate(p, e);
+    eval::WriteEpisodesCsv(res, JoinPath(spec.dir, std::string(name) + ".csv"));
+    std::printf("[experiment] %s %s iteration %d: success %.1f%% (%.0f env steps/s)\n", condition.c_str(), task.c_str(),
+                r.iteration, 100 * res.success_rate, res.env_steps_per_s());
+    return res.success_rate;
+  };
+  Stage(spec, on_iteration);
+  json j = json::parse(ReadFile(JoinPath(spec.dir, "done.json")));
+  ResultRow row{task, condition, spec.seed, 0, eval.episodes, j.at("best_iteration"), ""};
+  double best = 0;
+  for (const auto& s : j.at("scores")) {
+    if (!s.is_number()) continue;
+    best = std::max(best, s.get<double>());
+    char b[16];
+    std::snprintf(b, sizeof b, "%s%.2f", row.detail.empty() ? "" : " ", s.get<double>());
+    row.detail += b;
+  }
+  row.success = best;
+  return row;
+}
+
+}  // namespace plex::experiment
