@@ -9,6 +9,7 @@ plex_add_library(models TORCH
   SOURCES
     models/action_head.cc
     models/batch.cc
+    models/bc_rnn.cc
     models/config.cc
     models/decision_transformer.cc
     models/executor.cc

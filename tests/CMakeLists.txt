@@ -7,12 +7,14 @@ add_executable(plex_tests
   golden.cc
   core/config_test.cc
   models/action_head_test.cc
+  models/bc_rnn_test.cc
   models/decision_transformer_test.cc
   models/gpt2_test.cc
   models/image_encoder_test.cc
   models/mlp_bc_test.cc
   models/plex_behaviour_test.cc
   models/plex_model_test.cc
+  models/shipped_configs_test.cc
 )
 plex_use_torch_pch(plex_tests)
 target_link_libraries(plex_tests PRIVATE plex::models GTest::gtest)
@@ -71,7 +73,11 @@ add_test(NAME cli.model_summary_finetune
          COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper_finetune.yaml)
 set_tests_properties(cli.model_summary_finetune PROPERTIES PASS_REGULAR_EXPRESSION "trainable: 5\\.15% of this model")
 add_test(NAME cli.model_summary_list COMMAND plex model-summary --list)
-set_tests_properties(cli.model_summary_list PROPERTIES PASS_REGULAR_EXPRESSION "plex.*dt.*mlp_bc")
+set_tests_properties(cli.model_summary_list PROPERTIES PASS_REGULAR_EXPRESSION "plex.*dt.*mlp_bc.*bc_rnn")
+add_test(NAME cli.model_summary_bc_rnn
+         COMMAND plex model-summary --config ${PLEX_CONFIGS}/bc_rnn_robosuite_paper.yaml)
+set_tests_properties(cli.model_summary_bc_rnn PROPERTIES PASS_REGULAR_EXPRESSION
+  "model bc_rnn .*rnn +12,564,000.*total +35,033,251")
 add_test(NAME cli.unknown_subcommand_fails COMMAND plex no-such-command)
 set_tests_properties(cli.unknown_subcommand_fails PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.missing_config_names_file COMMAND plex model-summary --config /nonexistent/model.yaml)

@@ -32,4 +32,12 @@ inline void UseTinyExperimentModel(models::ModelConfig* m, const std::string& ca
   }
 }
 
+// bc_rnn: 2 LSTM layers of width 8 over the window the config already has (the horizon
+// must equal planner.context); other kinds ignore these keys.
+inline void UseTinyRnn(models::ModelConfig* c) {
+  c->rnn.layers = 2;
+  c->rnn.hidden = 8;
+  c->rnn.horizon = c->planner.context;
+}
+
 }  // namespace plex::testing

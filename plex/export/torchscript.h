@@ -33,9 +33,9 @@
 // Supported: kind plex with position relative | absolute | global (planner and executor
 // independently), trunk light | resnet18, one or several cameras, proprio masked or not,
 // action head deterministic | gaussian (its mean, as Act); kind dt (Decision Transformer,
-// DecisionTransformerImpl::Act) with the same options. Anything else (kind mlp_bc, gmm
-// heads, obs.kind lowdim, trunk torchscript, condition_on_returns, unmasked actions) is a
-// plex::UserError naming the option.
+// DecisionTransformerImpl::Act) with the same options. Anything else (kinds mlp_bc and
+// bc_rnn, gmm heads, obs.kind lowdim, trunk torchscript, condition_on_returns, unmasked
+// actions) is a plex::UserError naming the option.
 #pragma once
 
 #include <string>

@@ -49,6 +49,12 @@ void ActionHeadConfig::Validate(const std::string& w) const {
   if (min_std <= 0) Bad(w, "action_head.min_std", "must be > 0");
 }
 
+void RnnConfig::Validate(const std::string& w) const {
+  if (layers < 1) Bad(w, "rnn.layers", "must be >= 1, got " + std::to_string(layers));
+  if (hidden < 1) Bad(w, "rnn.hidden", "must be >= 1, got " + std::to_string(hidden));
+  if (horizon < 1) Bad(w, "rnn.horizon", "must be >= 1, got " + std::to_string(horizon));
+}
+
 bool ModelConfig::IsMasked(const std::string& m) const {
   return std::find(masked.begin(), masked.end(), m) != masked.end();
 }
@@ -71,6 +77,14 @@ void ModelConfig::Validate(const std::string& w) const {
   }
   action_head.Validate(w);
   if (kind == "mlp_bc" && mlp_hidden.empty()) Bad(w, "mlp_hidden", "needs at least one layer");
+  if (kind == "bc_rnn") {
+    rnn.Validate(w);
+    // the trainer's window check and the deploy policy's history both read planner.context
+    if (planner.context != rnn.horizon)
+      Bad(w, "planner.context", "must equal rnn.horizon=" + std::to_string(rnn.horizon) +
+                                    " for bc_rnn (the window it trains and deploys on), got " +
+                                    std::to_string(planner.context));
+  }
 }
 
 ModelConfig LoadModelConfig(const std::string& file) {

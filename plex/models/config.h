@@ -98,6 +98,22 @@ struct ActionHeadConfig {
   void Validate(const std::string& where) const;
 };
 
+// bc_rnn: the recurrent core of Robomimic's BC-RNN (its algo.rnn defaults).
+struct RnnConfig {
+  int layers = 2;     // LSTM layers, >= 1
+  int hidden = 1000;  // LSTM hidden size, >= 1
+  int horizon = 10;   // steps per LSTM run from a zero state (Robomimic's seq_length and
+                      // rollout reset period); must equal planner.context, the window length
+                      // the trainer and the deploy policy use for every non-PLEX model
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("layers", &layers);
+    a->Visit("hidden", &hidden);
+    a->Visit("horizon", &horizon);
+  }
+  void Validate(const std::string& where) const;
+};
+
 // Which parameters train (see plex/models/freezing.h).
 struct TuneConfig {
   std::string image_encoder = "all";  // all | fc | none
@@ -114,7 +130,7 @@ struct TuneConfig {
 };
 
 struct ModelConfig {
-  std::string kind = "plex";            // plex | dt | mlp_bc (see plex/models/registry.h)
+  std::string kind = "plex";            // plex | dt | mlp_bc | bc_rnn (see plex/models/registry.h)
   int hidden = 256;
   ObsEncoderConfig obs;
   int proprio_dim = 8;                  // 0 = no proprio
@@ -128,12 +144,13 @@ struct ModelConfig {
                                         // (the reference drops it: a bug; false reproduces it)
   ActionHeadConfig action_head;
   std::vector<int> mlp_hidden{256, 256};  // mlp_bc
+  RnnConfig rnn;                        // bc_rnn
   TuneConfig tune;
   uint64_t seed = 0;                    // parameter init and crop randomness
 
   template <class A>
   void Serialize(A* a) {
-    a->Visit("kind", &kind, {"plex", "dt", "mlp_bc"});
+    a->Visit("kind", &kind, {"plex", "dt", "mlp_bc", "bc_rnn"});
     a->Visit("hidden", &hidden);
     a->Visit("obs", &obs);
     a->Visit("proprio_dim", &proprio_dim);
@@ -146,6 +163,7 @@ struct ModelConfig {
     a->Visit("pos_on_predicted", &pos_on_predicted);
     a->Visit("action_head", &action_head);
     a->Visit("mlp_hidden", &mlp_hidden);
+    a->Visit("rnn", &rnn);
     a->Visit("tune", &tune);
     a->Visit("seed", &seed);
   }

@@ -1,6 +1,7 @@
 #include "plex/models/registry.h"
 
 #include "plex/core/error.h"
+#include "plex/models/bc_rnn.h"
 #include "plex/models/decision_transformer.h"
 #include "plex/models/mlp_bc.h"
 #include "plex/models/plex_model.h"
@@ -15,6 +16,8 @@ const std::vector<ModelEntry>& ModelRegistry() {
        [](const ModelConfig& c) -> Policy { return std::make_shared<DecisionTransformerImpl>(c); }},
       {"mlp_bc", "MLP behaviour cloning baseline",
        [](const ModelConfig& c) -> Policy { return std::make_shared<MlpBcImpl>(c); }},
+      {"bc_rnn", "Robomimic's BC-RNN baseline (LSTM over the window)",
+       [](const ModelConfig& c) -> Policy { return std::make_shared<BcRnnImpl>(c); }},
   };
   return entries;
 }

@@ -266,6 +266,25 @@ TEST(DeployPolicy, ReturnToGoDropsByTheRewardsReceived) {
   EXPECT_THROW(p.AddReward(2, 1.0), UserError);
 }
 
+// BC-RNN takes the raw path too: the left-padded K-step window acts as the unpadded history
+// (the LSTM starts from the zero state at the first real step) and slides past K
+TEST(DeployPolicy, BcRnnUsesTheRawWindow) {
+  ModelConfig c = TinyPlex("relative", /*mask_actions=*/true);
+  c.kind = "bc_rnn";
+  c.masked = {"action"};  // proprio is an input
+  plex::testing::UseTinyRnn(&c);
+  auto model = Make(c);
+  std::mt19937 rng(5);
+  const auto goal = RandomObs(&rng);
+  Policy p(model, {});
+  p.Reset(goal);
+  RawWindow raw(goal);
+  for (int t = 0; t < 7; ++t) {
+    const auto obs = RandomObs(&rng);
+    EXPECT_TRUE(AllClose(ToTensor(p.Act(obs)), raw.Act(*model, obs, 2), 1e-5)) << "step " << t;
+  }
+}
+
 // a checkpoint directory gives the policy back, same actions
 TEST(DeployPolicy, FromCheckpoint) {
   auto model = Make(TinyPlex("relative", true));

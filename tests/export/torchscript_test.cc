@@ -293,6 +293,13 @@ TEST(ExportTorchScript, UnsupportedOptionsAreNamed) {
   ModelConfig bc = TinyPlex(Case{"bc"});
   bc.kind = "mlp_bc";
   expect_refused(bc, "model kind 'mlp_bc'");
+  ModelConfig rnn = TinyPlex(Case{"bc_rnn"});
+  rnn.kind = "bc_rnn";
+  plex::testing::UseTinyRnn(&rnn);
+  expect_refused(rnn, "model kind 'bc_rnn'");
+  auto rnn_policy = models::MakePolicy(rnn);
+  EXPECT_THROW(ExportTorchScript(*rnn_policy, dir / "bc_rnn.pt"), UserError);
+  EXPECT_FALSE(fs::exists(dir / "bc_rnn.pt"));
   ModelConfig returns = TinyPlex(Case{"returns"});
   returns.condition_on_returns = true;
   expect_refused(returns, "condition_on_returns");

@@ -254,6 +254,7 @@ TEST(Registry, EveryModelBuildsTrainsAndActs) {
       c.kind = e.kind;
       if (e.kind == "dt") c.planner.position = "global";
       c.mlp_hidden = {16};
+      plex::testing::UseTinyRnn(&c);
       auto p = MakePolicy(c);
       auto b = SyntheticBatch(c, 2, 1);
       p->train();

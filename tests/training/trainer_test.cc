@@ -215,9 +215,10 @@ TEST(Trainer, BaselinesTrainThroughTheSameTrainer) {
   const std::string data = WriteDemos(d, "reach.hdf5");
   TrainerOptions quiet;
   quiet.progress = false;
-  for (const char* kind : {"dt", "mlp_bc"}) {
+  for (const char* kind : {"dt", "mlp_bc", "bc_rnn"}) {
     auto cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml",
-                              {std::string("model.kind=") + kind, "data.lookahead=0", "model.mlp_hidden=[16]"});
+                              {std::string("model.kind=") + kind, "data.lookahead=0", "model.mlp_hidden=[16]",
+                               "model.rnn.hidden=8", "model.rnn.horizon=4"});
     Trainer t(cfg, d / kind, quiet);
     const auto before = Flat(t.policy()).clone();
     const auto r = t.Run();
