@@ -17,6 +17,7 @@ endif()
 
 plex_add_library(envs
   SOURCES
+    core/camera_rig.cc
     core/mujoco_util.cc
     core/renderer.cc
     ${PLEX_GL_SOURCE}

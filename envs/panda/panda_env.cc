@@ -147,7 +147,8 @@ std::string SceneXml(const Task& task) {
   return xml;
 }
 
-PandaEnv::PandaEnv(std::unique_ptr<Task> task, const EnvConfig& config) : task_(std::move(task)), config_(config) {
+PandaEnv::PandaEnv(std::unique_ptr<Task> task, const EnvConfig& config)
+    : task_(std::move(task)), config_(config), cameras_("panda task '" + config.task + "'") {
   info_ = task_->Info();
   const std::string label = "panda task '" + config.task + "'";
   model_ = LoadModelFromXml(SceneXml(*task_), label);
@@ -185,21 +186,10 @@ PandaEnv::PandaEnv(std::unique_ptr<Task> task, const EnvConfig& config) : task_(
                        {"robot0_joint_pos", "state", 10, kArmDofs},
                        {"object", "state", kObjectOffset, task_->ObjectDim()}};
   if (config.render) {
-    if (config.image_size <= 0 || config.image_size > 2048)
-      throw plex::UserError(label + ": image_size " + std::to_string(config.image_size) + " is outside 1..2048");
     if (config_.cameras.empty()) config_.cameras = {"agentview", "robot0_eye_in_hand"};
-    for (const auto& c : config_.cameras) {
-      const int id = mj_name2id(model_.get(), mjOBJ_CAMERA, c.c_str());
-      if (id < 0) {
-        std::string known;
-        for (const auto& n : CameraNames()) known += (known.empty() ? "" : ", ") + n;
-        throw plex::UserError(label + ": unknown camera '" + c + "' (cameras: " + known + ")");
-      }
-      camera_ids_.push_back(id);
-    }
+    cameras_.SetViews(model_.get(), config_.cameras, config.image_size, CameraNames());
     spec_.cameras = config_.cameras;
     spec_.image_height = spec_.image_width = config.image_size;
-    renderer_ = std::make_unique<Renderer>(model_.get(), config.image_size, config.image_size);
   }
 }
 
@@ -295,41 +285,14 @@ Observation PandaEnv::Observe() {
   std::copy(objects.begin(), objects.end(), s + kObjectOffset);
   // proprio as Robosuite stores it: eef_pos, eef_quat (x, y, z, w), gripper_qpos
   obs.proprio = {eef[0], eef[1], eef[2], q[1], q[2], q[3], q[0], s[8], s[9]};
-  if (renderer_) {
-    obs.images.resize(camera_ids_.size());
-    for (size_t c = 0; c < camera_ids_.size(); ++c)
-      renderer_->Render(model_.get(), data_.get(), camera_ids_[c], config_.image_size, config_.image_size,
-                        &obs.images[c]);
-  }
+  cameras_.Observe(model_.get(), data_.get(), &obs.images);
   return obs;
 }
 
 Image PandaEnv::Render(const std::string& camera, int height, int width) {
-  const int id = RequireId(model_.get(), mjOBJ_CAMERA, camera, "panda task '" + config_.task + "'");
-  Image img;
-  if (renderer_ && width <= config_.image_size && height <= config_.image_size) {
-    renderer_->Render(model_.get(), data_.get(), id, width, height, &img);
-    return img;
-  }
-  if (!display_ || display_w_ < width || display_h_ < height) {
-    display_.reset();
-    display_ = std::make_unique<Renderer>(model_.get(), width, height);
-    display_w_ = width, display_h_ = height;
-  }
-  display_->Render(model_.get(), data_.get(), id, width, height, &img);
-  return img;
+  return cameras_.Render(model_.get(), data_.get(), camera, height, width);
 }
 
-std::vector<double> PandaEnv::SimState() const {
-  const mjModel* m = model_.get();
-  const mjData* d = data_.get();
-  std::vector<double> s;
-  s.reserve(1 + m->nq + m->nv + m->na);
-  s.push_back(d->time);
-  s.insert(s.end(), d->qpos, d->qpos + m->nq);
-  s.insert(s.end(), d->qvel, d->qvel + m->nv);
-  s.insert(s.end(), d->act, d->act + m->na);
-  return s;
-}
+std::vector<double> PandaEnv::SimState() const { return FlatSimState(model_.get(), data_.get()); }
 
 }  // namespace plex::envs::panda

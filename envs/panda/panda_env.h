@@ -16,7 +16,7 @@
 
 #include "envs/core/env.h"
 #include "envs/core/mujoco_util.h"
-#include "envs/core/renderer.h"
+#include "envs/core/camera_rig.h"
 #include "envs/core/rng.h"
 #include "envs/core/scene.h"
 #include "envs/panda/osc.h"
@@ -67,10 +67,7 @@ class PandaEnv : public Env {
   DataPtr data_;
   std::unique_ptr<Scene> scene_;
   std::unique_ptr<OscPoseController> osc_;
-  std::unique_ptr<Renderer> renderer_;
-  std::unique_ptr<Renderer> display_;
-  int display_w_ = 0, display_h_ = 0;
-  std::vector<int> camera_ids_;
+  CameraRig cameras_;
   Rng rng_;
   int steps_ = 0;
   bool done_ = true;

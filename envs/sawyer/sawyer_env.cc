@@ -144,7 +144,7 @@ std::string SceneXml(const Task& task) {
 }
 
 SawyerEnv::SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config)
-    : task_(std::move(task)), config_(config) {
+    : task_(std::move(task)), config_(config), cameras_("sawyer task '" + config.task + "'") {
   info_ = task_->Info();
   const std::string label = "sawyer task '" + config.task + "'";
   model_ = LoadModelFromXml(SceneXml(*task_), label);
@@ -175,21 +175,10 @@ SawyerEnv::SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config)
   spec_.max_episode_steps = config.max_episode_steps > 0 ? config.max_episode_steps : kMaxSteps;
   spec_.control_dt = model_->opt.timestep * kFrameSkip;
   if (config.render) {
-    if (config.image_size <= 0 || config.image_size > 2048)
-      throw plex::UserError(label + ": image_size " + std::to_string(config.image_size) + " is outside 1..2048");
     if (config_.cameras.empty()) config_.cameras = {"corner"};
-    for (const auto& c : config_.cameras) {
-      const int id = mj_name2id(model_.get(), mjOBJ_CAMERA, c.c_str());
-      if (id < 0) {
-        std::string known;
-        for (const auto& n : CameraNames()) known += (known.empty() ? "" : ", ") + n;
-        throw plex::UserError(label + ": unknown camera '" + c + "' (cameras: " + known + ")");
-      }
-      camera_ids_.push_back(id);
-    }
+    cameras_.SetViews(model_.get(), config_.cameras, config.image_size, CameraNames());
     spec_.cameras = config_.cameras;
     spec_.image_height = spec_.image_width = config.image_size;
-    renderer_ = std::make_unique<Renderer>(model_.get(), config.image_size, config.image_size);
   }
 }
 
@@ -288,44 +277,14 @@ Observation SawyerEnv::Observe() {
   for (int i = 0; i < 4; ++i) s[14 + i] = o.quat2[i];
   for (int i = 0; i < 3; ++i) s[36 + i] = goal[i];
   obs.proprio = {hand[0], hand[1], hand[2], opening, 0, 0, 0, 0};
-  if (renderer_) {
-    obs.images.resize(camera_ids_.size());
-    for (size_t c = 0; c < camera_ids_.size(); ++c)
-      renderer_->Render(model_.get(), data_.get(), camera_ids_[c], config_.image_size, config_.image_size,
-                        &obs.images[c]);
-  }
+  cameras_.Observe(model_.get(), data_.get(), &obs.images);
   return obs;
 }
 
 Image SawyerEnv::Render(const std::string& camera, int height, int width) {
-  const int id = RequireId(model_.get(), mjOBJ_CAMERA, camera, "sawyer task '" + config_.task + "'");
-  // pictures for people may be larger than the training images: a renderer of their own size
-  Image img;
-  if (renderer_ && width <= config_.image_size && height <= config_.image_size) {
-    renderer_->Render(model_.get(), data_.get(), id, width, height, &img);
-    return img;
-  }
-  if (!display_ || display_w_ < width || display_h_ < height) {
-    display_.reset();
-    display_ = std::make_unique<Renderer>(model_.get(), width, height);
-    display_w_ = width, display_h_ = height;
-  }
-  display_->Render(model_.get(), data_.get(), id, width, height, &img);
-  return img;
+  return cameras_.Render(model_.get(), data_.get(), camera, height, width);
 }
 
-std::vector<double> SawyerEnv::SimState() const {
-  const mjModel* m = model_.get();
-  const mjData* d = data_.get();
-  std::vector<double> s;
-  s.reserve(1 + m->nq + m->nv + m->na + 7 * m->nmocap);
-  s.push_back(d->time);
-  s.insert(s.end(), d->qpos, d->qpos + m->nq);
-  s.insert(s.end(), d->qvel, d->qvel + m->nv);
-  s.insert(s.end(), d->act, d->act + m->na);
-  s.insert(s.end(), d->mocap_pos, d->mocap_pos + 3 * m->nmocap);
-  s.insert(s.end(), d->mocap_quat, d->mocap_quat + 4 * m->nmocap);
-  return s;
-}
+std::vector<double> SawyerEnv::SimState() const { return FlatSimState(model_.get(), data_.get()); }
 
 }  // namespace plex::envs::sawyer

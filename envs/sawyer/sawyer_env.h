@@ -10,7 +10,7 @@
 
 #include "envs/core/env.h"
 #include "envs/core/mujoco_util.h"
-#include "envs/core/renderer.h"
+#include "envs/core/camera_rig.h"
 #include "envs/core/rng.h"
 #include "envs/sawyer/task.h"
 
@@ -56,10 +56,7 @@ class SawyerEnv : public Env {
   ModelPtr model_;
   DataPtr data_;
   std::unique_ptr<Scene> scene_;
-  std::unique_ptr<Renderer> renderer_;
-  std::unique_ptr<Renderer> display_;  // larger pictures for people (render / video commands)
-  int display_w_ = 0, display_h_ = 0;
-  std::vector<int> camera_ids_;
+  CameraRig cameras_;
   Rng rng_;
   int steps_ = 0;
   bool done_ = true;
