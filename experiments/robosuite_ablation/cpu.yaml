@@ -1,9 +1,11 @@
 # The ablation sized for a 2-core CPU machine: three of the paper's tasks (an easy, a medium
-# and a hard one), the paper's five |TTD| sizes, the four variants, two seeds (120 runs); the
-# CPU model of the Meta-World cpu.yaml (light 16-channel trunk, hidden 64, 2 x 2 heads, K 10),
-# 3 x 100 BC steps at batch 32, 10 evaluation episodes of at most 400 steps after every
-# iteration (the paper: 700). Estimated 4 hours, not measured on the Panda suite: on the Sawyer
-# suite with one camera, a run of 3 x 150 steps with its 3 evaluations took about 1.5 minutes.
+# and a hard one, Figure 3's), the paper's five |TTD| sizes, the four variants, two seeds (120
+# runs); the CPU model of the Meta-World cpu.yaml (light 16-channel trunk, hidden 64, 2 x 2
+# heads, K 10), 4 x 150 BC steps at batch 32, 10 evaluation episodes of at most 400 steps after
+# every iteration (the paper: 700). A probe on Lift (20 demos) reached 40% after 500 steps and
+# fell to 0% by 1000, so the best-iteration protocol matters. Measured on the Panda suite:
+# about 2.5 minutes per run, 5 hours in all; runs go seed-major, so seed 0 of every task and
+# size finishes first, and an interrupted run resumes where it stopped.
 seeds: [0, 1]
 tasks: [Lift, PickPlaceCan, NutAssemblySquare]
 ttd_sizes: [5, 10, 25, 50, 75]
@@ -41,6 +43,6 @@ dt_model:
   action_head: {kind: deterministic, hidden_layers: 0}
 sampler: {context: 10, batch_size: 32, goal_style: first-success, goal_source: other, threads: 1, prefetch: 4,
           return_scale: 100}
-train: {iterations: 3, steps_per_iteration: 100, warmup_steps: 50, valid_batches: 0, threads: 1}
+train: {iterations: 4, steps_per_iteration: 150, warmup_steps: 50, valid_batches: 0, threads: 1}
 eval: {episodes: 10, num_envs: 10, threads: 2, max_steps: 400, goal_source: demos, goal_demos_count: 10}
 eval_every: 1
