@@ -19,14 +19,18 @@ Mat3 MatMul(const Mat3& a, const Mat3& b) {
   return r;
 }
 
-// Solves (A) X = B for symmetric positive definite A [n,n] and B [n,k], in place on copies.
-// A tiny diagonal floor keeps near-singular poses (the arm stretched out) finite.
-void SolveSpd(std::vector<mjtNum> a, int n, const mjtNum* b, int k, mjtNum* x) {
-  mju_cholFactor(a.data(), n, 1e-8);
-  std::vector<mjtNum> col(n), out(n);
+// Compute() runs every substep: its scratch lives on the stack, sized for this many dofs.
+constexpr int kMaxDofs = 16;
+
+// Solves (A) X = B for symmetric positive definite A [n,n] and B [n,k] (A is factored in a
+// copy). A tiny diagonal floor keeps near-singular poses (the arm stretched out) finite.
+void SolveSpd(const mjtNum* a_in, int n, const mjtNum* b, int k, mjtNum* x) {
+  mjtNum a[kMaxDofs * kMaxDofs], col[kMaxDofs], out[kMaxDofs];
+  std::copy(a_in, a_in + n * n, a);
+  mju_cholFactor(a, n, 1e-8);
   for (int j = 0; j < k; ++j) {
     for (int i = 0; i < n; ++i) col[i] = b[i * k + j];
-    mju_cholSolve(out.data(), a.data(), col.data(), n);
+    mju_cholSolve(out, a, col, n);
     for (int i = 0; i < n; ++i) x[i * k + j] = out[i];
   }
 }
@@ -56,6 +60,9 @@ double RotationAngle(const Mat3& a, const Mat3& b) {
 OscPoseController::OscPoseController(const mjModel* m, int site, std::vector<int> dofs, std::vector<int> actuators,
                                      const OscConfig& config)
     : site_(site), dofs_(std::move(dofs)), actuators_(std::move(actuators)), config_(config) {
+  if (dofs_.empty() || dofs_.size() > static_cast<size_t>(kMaxDofs))
+    throw std::invalid_argument("OscPoseController: " + std::to_string(dofs_.size()) + " dofs (1.." +
+                                std::to_string(kMaxDofs) + " supported)");
   if (dofs_.size() != actuators_.size())
     throw std::invalid_argument("OscPoseController: " + std::to_string(dofs_.size()) + " dofs but " +
                                 std::to_string(actuators_.size()) + " actuators");
@@ -97,7 +104,7 @@ void OscPoseController::Compute(const mjModel* m, mjData* d) {
   mj_jacSite(m, d, jacp_.data(), jacr_.data(), site_);
   mj_fullM(m, full_m_.data(), d->qM);
   // the arm's blocks: J [6,n], M [n,n]
-  std::vector<mjtNum> jac(6 * n), mass(n * n);
+  mjtNum jac[6 * kMaxDofs], mass[kMaxDofs * kMaxDofs];
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < n; ++c) {
       jac[r * n + c] = jacp_[r * nv + dofs_[c]];
@@ -105,19 +112,19 @@ void OscPoseController::Compute(const mjModel* m, mjData* d) {
     }
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c) mass[r * n + c] = full_m_[dofs_[r] * nv + dofs_[c]];
-  std::vector<mjtNum> qd(n), q(n);
+  mjtNum qd[kMaxDofs], q[kMaxDofs];
   for (int i = 0; i < n; ++i) {
     qd[i] = d->qvel[dofs_[i]];
     q[i] = d->qpos[m->jnt_qposadr[m->dof_jntid[dofs_[i]]]];
   }
 
   // M^-1 J^T [n,6]
-  std::vector<mjtNum> jt(n * 6), minv_jt(n * 6);
+  mjtNum jt[kMaxDofs * 6], minv_jt[kMaxDofs * 6];
   for (int r = 0; r < 6; ++r)
     for (int c = 0; c < n; ++c) jt[c * 6 + r] = jac[r * n + c];
-  SolveSpd(mass, n, jt.data(), 6, minv_jt.data());
+  SolveSpd(mass, n, jt, 6, minv_jt);
   // Lambda^-1 = J M^-1 J^T [6,6]
-  std::vector<mjtNum> lam_inv(36, 0.0);
+  mjtNum lam_inv[36] = {};
   for (int r = 0; r < 6; ++r)
     for (int c = 0; c < 6; ++c)
       for (int k = 0; k < n; ++k) lam_inv[r * 6 + c] += jac[r * n + k] * minv_jt[k * 6 + c];
@@ -139,26 +146,26 @@ void OscPoseController::Compute(const mjModel* m, mjData* d) {
   // decoupled task inertias (Robosuite's default): Lambda_p = (Jp M^-1 Jp^T)^-1, likewise rot
   mjtNum wrench[6];
   for (int blk = 0; blk < 2; ++blk) {
-    std::vector<mjtNum> li(9);
+    mjtNum li[9];
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) li[r * 3 + c] = lam_inv[(3 * blk + r) * 6 + 3 * blk + c];
     SolveSpd(li, 3, blk == 0 ? acc_p : acc_r, 1, wrench + 3 * blk);
   }
-  std::vector<double> tau(n, 0.0);
+  double tau[kMaxDofs] = {};
   for (int k = 0; k < n; ++k)
     for (int r = 0; r < 6; ++r) tau[k] += jac[r * n + k] * wrench[r];
 
   // nullspace posture torques: N^T M (kp_n (q0 - q) - kd_n qd), N = I - Jbar J,
   // Jbar = M^-1 J^T Lambda (full Lambda)
-  std::vector<mjtNum> lam_minv_jt_t(6 * n);  // Lambda J M^-1 = (M^-1 J^T Lambda)^T = Jbar^T [6,n]
+  mjtNum lam_minv_jt_t[6 * kMaxDofs];  // Lambda J M^-1 = (M^-1 J^T Lambda)^T = Jbar^T [6,n]
   {
-    std::vector<mjtNum> rhs(6 * n);
+    mjtNum rhs[6 * kMaxDofs];
     for (int r = 0; r < 6; ++r)
       for (int c = 0; c < n; ++c) rhs[r * n + c] = minv_jt[c * 6 + r];  // J M^-1 [6,n]
-    SolveSpd(lam_inv, 6, rhs.data(), n, lam_minv_jt_t.data());
+    SolveSpd(lam_inv, 6, rhs, n, lam_minv_jt_t);
   }
   const double kpn = config_.kp_null, kdn = 2 * std::sqrt(kpn);
-  std::vector<double> acc_n(n), pose_tau(n, 0.0);
+  double acc_n[kMaxDofs], pose_tau[kMaxDofs] = {};
   for (int i = 0; i < n; ++i) acc_n[i] = kpn * (posture_[i] - q[i]) - kdn * qd[i];
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c) pose_tau[r] += mass[r * n + c] * acc_n[c];
