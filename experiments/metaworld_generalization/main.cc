@@ -9,7 +9,8 @@
 int main(int argc, char** argv) {
   return plex::experiment::ExperimentCommand(
       argc, argv, "mw_generalization", "PLEX Meta-World-style generalisation experiment (paper section 4.1)",
-      [](const std::string& config, const std::vector<std::string>& sets, const std::string& out) {
+      [](const std::string& config, const std::vector<std::string>& sets, const std::string& out,
+         const plex::experiment::ExperimentFlags&) {
         plex::experiment::RunGeneralization(plex::experiment::LoadGeneralizationConfig(config, sets), out);
       });
 }

@@ -2,14 +2,16 @@
 // Wiring only: the protocol lives in plex/experiment/ablation.h.
 //
 //   build/experiments/robosuite_ablation/rs_ablation \
-//       --config experiments/robosuite_ablation/cpu.yaml --out out/rs_cpu
+//       --config experiments/robosuite_ablation/cpu.yaml --out out/rs_cpu [--finished-only]
 #include "plex/experiment/ablation.h"
 #include "plex/experiment/command.h"
 
 int main(int argc, char** argv) {
   return plex::experiment::ExperimentCommand(
       argc, argv, "rs_ablation", "PLEX positional-encoding ablation (paper section 4.2)",
-      [](const std::string& config, const std::vector<std::string>& sets, const std::string& out) {
-        plex::experiment::RunAblation(plex::experiment::LoadAblationConfig(config, sets), out);
-      });
+      [](const std::string& config, const std::vector<std::string>& sets, const std::string& out,
+         const plex::experiment::ExperimentFlags& flags) {
+        plex::experiment::RunAblation(plex::experiment::LoadAblationConfig(config, sets), out, flags.finished_only);
+      },
+      /*finished_only_flag=*/true);
 }

@@ -24,6 +24,11 @@ Summary Summarize(const std::vector<double>& xs, double confidence = 0.95);
 // unlike the normal approximation); stddev is the per-trial sqrt(p (1 - p)).
 Summary SummarizeProportion(int successes, int trials, double confidence = 0.95);
 
+// The two-sided exact sign test of paired comparisons with `a_wins` pairs favouring one side
+// and `b_wins` the other (ties are left out before calling): the probability, under "either
+// side equally likely", of a split at least this uneven. 1 when there are no untied pairs.
+double SignTestP(int a_wins, int b_wins);
+
 // Every value of `s` times `k` (fractions to percent: Scaled(s, 100)).
 Summary Scaled(const Summary& s, double k);
 

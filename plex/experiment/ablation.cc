@@ -140,10 +140,12 @@ AblationConfig LoadAblationConfig(const std::string& file, const std::vector<std
   return LoadExperimentConfig<AblationConfig>(file, overrides);
 }
 
-std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string& out) {
+std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string& out, bool finished_only) {
   cfg.Validate("ablation");
+  if (finished_only && !fs::exists(JoinPath(out, "experiment.yaml")))
+    throw UserError(out + ": no experiment here (no experiment.yaml) to report on");
   fs::create_directories(out);
-  WriteFileAtomic(JoinPath(out, "experiment.yaml"), ToYaml(cfg));
+  if (!finished_only) WriteFileAtomic(JoinPath(out, "experiment.yaml"), ToYaml(cfg));
 
   // data: one file per task, generated once
   const auto& d = cfg.data;
@@ -161,7 +163,8 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
   g.max_episode_steps = d.max_episode_steps;
   g.valid_fraction = 0;  // mask/train = every demo: the runs take the first n of them
   g.progress = false;
-  GenerateDataLogged(g, g.tasks + " (" + std::to_string(d.demos) + " demos per task, suite " + d.suite + ")");
+  if (!finished_only)
+    GenerateDataLogged(g, g.tasks + " (" + std::to_string(d.demos) + " demos per task, suite " + d.suite + ")");
 
   ResultsOptions ro;
   ro.title = "Positional-encoding ablation: success against target-task demos (BC from scratch)";
@@ -171,10 +174,15 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
       ro.condition_order.push_back(kVariants[i]);
       ro.condition_labels.push_back(kLabels[i]);
     }
+  // the paper's two claims, run by run: relative against absolute, and each PLEX against DT;
+  // then what returns add to DT
+  ro.paired = {{"plex_rel", "plex_abs"}, {"plex_rel", "dt_global"}, {"plex_abs", "dt_global"},
+               {"dt_global_returns", "dt_global"}};
   std::vector<ResultRow> rows;
   auto publish = [&] { WriteCurveResults(rows, ro, JoinPath(out, "results")); };
 
   const size_t total = cfg.seeds.size() * cfg.tasks.size() * cfg.ttd_sizes.size() * ro.condition_order.size();
+  size_t visited = 0;
   for (uint64_t seed : cfg.seeds) {
     const std::string sd = JoinPath(out, "seed_" + std::to_string(seed));
     for (const auto& task : cfg.tasks) {
@@ -200,8 +208,10 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
           e.return_scale = cfg.sampler.return_scale;
           if (s.model.condition_on_returns)
             e.target_return = cfg.target_return > 0 ? cfg.target_return : BestReturn(DataFile(out, task), n);
-          Say("run " + std::to_string(rows.size() + 1) + "/" + std::to_string(total) + ": " + variant + " on " + task +
-              ", " + std::to_string(n) + " demos, seed " + std::to_string(seed));
+          ++visited;
+          if (finished_only && !fs::exists(JoinPath(s.dir, "done.json"))) continue;
+          Say("run " + std::to_string(visited) + "/" + std::to_string(total) + ": " + variant + " on " + task + ", " +
+              std::to_string(n) + " demos, seed " + std::to_string(seed));
           rows.push_back(TrainEvaluated(s, e, cfg.eval_every, task, variant));
           rows.back().demos = n;
           Say(variant + " " + task + " n=" + std::to_string(n) + " seed " + std::to_string(seed) + ": success " +
@@ -212,6 +222,7 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
     }
   }
   publish();
+  if (finished_only) Say(std::to_string(rows.size()) + " of " + std::to_string(total) + " runs finished; the results cover those");
   return rows;
 }
 

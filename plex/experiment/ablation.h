@@ -112,7 +112,9 @@ datasets::DatasetConfig AblationDataset(const AblationConfig& config, const std:
                                         int n);
 
 // Runs (or resumes) the whole ablation in `out`; returns one row per (seed, task, n, variant)
-// with ResultRow::demos = n and condition = the variant.
-std::vector<ResultRow> RunAblation(const AblationConfig& config, const std::string& out);
+// with ResultRow::demos = n and condition = the variant. With `finished_only` nothing is
+// generated or trained: the results files are written from the runs already finished (an
+// experiment in progress, or one that other processes share out with `--set seeds=[S]`).
+std::vector<ResultRow> RunAblation(const AblationConfig& config, const std::string& out, bool finished_only = false);
 
 }  // namespace plex::experiment

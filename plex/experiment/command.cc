@@ -11,20 +11,24 @@
 namespace plex::experiment {
 
 int ExperimentCommand(int argc, char** argv, const std::string& program, const std::string& about,
-                      const ExperimentRun& run) {
+                      const ExperimentRun& run, bool finished_only_flag) {
   CLI::App app{about};
   std::string config, out;
   std::vector<std::string> sets;
   app.add_option("--config", config, "experiment YAML (quickstart.yaml, cpu.yaml, paper.yaml)")->required();
   app.add_option("--out", out, "output directory (data, runs, results); a rerun resumes")->required();
   app.add_option("--set", sets, "override a key, e.g. --set seeds=[0] (repeatable)");
+  ExperimentFlags flags;
+  if (finished_only_flag)
+    app.add_flag("--finished-only", flags.finished_only,
+                 "write the results of the runs already finished; generate and train nothing");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    run(config, sets, out);
+    run(config, sets, out, flags);
     std::cout << "\n" << ReadFile(out + "/results.md") << "\nwrote " << out << "/results.{csv,md,png}\n";
   } catch (const UserError& e) {
     std::cerr << program << ": " << e.what() << "\n";

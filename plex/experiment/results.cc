@@ -55,6 +55,52 @@ std::string Label(const ResultsOptions& o, const std::string& c) {
 
 const char* kMdLead = "Success rate, % (mean over seeds [95% t interval, clipped to 0-100])";
 
+// The paired comparisons of `o.paired` over `tasks` and over all of them (Markdown; CSV to
+// `csv_path`). A pair of runs is matched on task, demos and seed, so both saw the same
+// training demos and the same evaluation episodes; the nested demo subsets make the runs of
+// one seed dependent, so the sign test's p is a guide, not an exact level.
+std::string PairedSection(const std::vector<ResultRow>& rows, const ResultsOptions& o,
+                          const std::vector<std::string>& tasks, const std::string& csv_path) {
+  std::map<std::tuple<std::string, std::string, int, uint64_t>, double> at;  // (task, condition, demos, seed) -> %
+  for (const auto& r : rows) at[{r.task, r.condition, r.demos, r.seed}] = 100.0 * r.success;
+  stats::ResultsTable md({"comparison (a vs b)", "task", "runs", "a better", "ties", "b better",
+                          "a - b, points [95% t]", "sign test p"});
+  stats::ResultsTable csv({"a", "b", "task", "runs", "a_better", "ties", "b_better", "mean_diff", "ci_low", "ci_high",
+                           "sign_test_p"});
+  std::vector<std::string> scopes = tasks;
+  scopes.push_back("");  // every task
+  for (const auto& [a, b] : o.paired) {
+    for (const auto& scope : scopes) {
+      std::vector<double> diff;
+      for (const auto& [key, value] : at) {
+        const auto& [task, cond, demos, seed] = key;
+        if (cond != a || (!scope.empty() && task != scope)) continue;
+        const auto other = at.find({task, b, demos, seed});
+        if (other != at.end()) diff.push_back(value - other->second);
+      }
+      if (diff.empty()) continue;
+      const int a_better = std::count_if(diff.begin(), diff.end(), [](double d) { return d > 0; });
+      const int b_better = std::count_if(diff.begin(), diff.end(), [](double d) { return d < 0; });
+      const int ties = static_cast<int>(diff.size()) - a_better - b_better;
+      const auto s = stats::Summarize(diff);
+      const double p = stats::SignTestP(a_better, b_better);
+      const std::string task = scope.empty() ? "all" : scope;
+      md.AddRow({Label(o, a) + " vs " + Label(o, b), scope.empty() ? "**all**" : scope, std::to_string(s.n),
+                 std::to_string(a_better), std::to_string(ties), std::to_string(b_better), stats::FormatSummary(s),
+                 stats::FormatNumber(p, 3)});
+      csv.AddRow({a, b, task, std::to_string(s.n), std::to_string(a_better), std::to_string(ties),
+                  std::to_string(b_better), stats::FormatNumber(s.mean, 2), stats::FormatNumber(s.ci_low, 2),
+                  stats::FormatNumber(s.ci_high, 2), stats::FormatNumber(p, 4)});
+    }
+  }
+  csv.WriteCsv(csv_path);
+  if (md.rows().empty()) return "";
+  return "\n**Paired comparisons**: each run of a against b's run on the same task, demos and seed (the same "
+         "training demos and evaluation episodes); differences in percentage points, the sign test leaves ties "
+         "out. The runs of one seed share nested demo subsets, so p is a guide, not an exact level.\n\n" +
+         md.ToMarkdown();
+}
+
 }  // namespace
 
 std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& o, const std::string& prefix) {
@@ -194,8 +240,9 @@ std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsO
     plot::LineChart(series, co, panels.back());
   }
   csv.WriteCsv(prefix + ".csv");
-  const std::string md = (o.title.empty() ? "" : "**" + o.title + "**\n\n") + std::string(kMdLead) + ".\n\n" +
-                         table.ToMarkdown();
+  std::string md = (o.title.empty() ? "" : "**" + o.title + "**\n\n") + std::string(kMdLead) + ".\n\n" +
+                   table.ToMarkdown();
+  if (!o.paired.empty()) md += PairedSection(rows, o, tasks, prefix + "_paired.csv");
   WriteFileAtomic(prefix + ".md", md);
   if (!panels.empty()) plot::PanelGrid(panels, 3, prefix + ".png");
   return md;

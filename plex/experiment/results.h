@@ -4,7 +4,9 @@
 // number of demos, as success curves (Figure 3). No torch.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace plex::experiment {
@@ -25,6 +27,9 @@ struct ResultsOptions {
   std::vector<std::string> task_order;       // groups in this order (default: first seen)
   std::vector<std::string> condition_order;  // bars in this order
   std::vector<std::string> condition_labels; // legend names, same order ("" = the id)
+  // condition pairs (a, b) compared run by run: wherever both ran on the same task, demos and
+  // seed, a's success minus b's (WriteCurveResults; pairs with no such runs are left out)
+  std::vector<std::pair<std::string, std::string>> paired;
 };
 
 // Writes <prefix>_runs.csv (every row), <prefix>.csv and <prefix>.md (per task and condition:
@@ -37,7 +42,10 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
 // one line per condition with its 95% interval over seeds. Writes <prefix>_runs.csv,
 // <prefix>.csv (task, condition, demos: mean and interval), <prefix>.md (one row per task and
 // demos count, one column per condition) and <prefix>.png (one panel per task, tiled; the
-// panels are kept as <prefix>_<task>.png). Returns the Markdown table.
+// panels are kept as <prefix>_<task>.png). With `options.paired`, <prefix>.md also gets the
+// paired comparisons (per task and over all tasks: runs, wins each way and ties, the mean
+// difference in points with its 95% t interval, the exact sign test) and they are written to
+// <prefix>_paired.csv. Returns the Markdown.
 std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsOptions& options,
                               const std::string& prefix);
 

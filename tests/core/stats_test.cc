@@ -46,6 +46,16 @@ TEST(Stats, IncompleteBetaKnownValues) {
   EXPECT_EQ(RegularizedIncompleteBeta(2, 2, 1), 1.0);
 }
 
+TEST(Stats, SignTestMatchesBinomialSums) {
+  EXPECT_NEAR(SignTestP(8, 2), 2.0 * 56.0 / 1024.0, 1e-12);  // 2 P(X <= 2), X ~ B(10, 1/2)
+  EXPECT_NEAR(SignTestP(2, 8), SignTestP(8, 2), 1e-15);       // symmetric
+  EXPECT_NEAR(SignTestP(6, 0), 2.0 / 64.0, 1e-12);
+  EXPECT_NEAR(SignTestP(7, 5), 3172.0 / 4096.0, 1e-12);      // 2 P(X <= 5), X ~ B(12, 1/2)
+  EXPECT_EQ(SignTestP(3, 3), 1.0);
+  EXPECT_EQ(SignTestP(0, 0), 1.0);
+  EXPECT_THROW(SignTestP(-1, 2), UserError);
+}
+
 TEST(Stats, SummarizeGivesMeanAndTInterval) {
   const Summary s = Summarize({1, 2, 3, 4, 5});
   EXPECT_EQ(s.n, 5);

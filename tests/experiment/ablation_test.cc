@@ -111,6 +111,15 @@ TEST(Ablation, RunsEveryCombinationWritesResultsAndResumes) {
   for (size_t i = 0; i < rows.size(); ++i) EXPECT_DOUBLE_EQ(again[i].success, rows[i].success) << i;
   EXPECT_EQ(fs::last_write_time(ckpt), stamp);
   EXPECT_EQ(ReadFile(out + "/results.md"), md);
+
+  // --finished-only: a run without done.json is left out, not trained
+  const std::string last = out + "/seed_5/reach/n3/dt_global_returns";
+  fs::remove(last + "/done.json");
+  const auto finished = RunAblation(cfg, out, /*finished_only=*/true);
+  EXPECT_EQ(finished.size(), rows.size() - 1);
+  EXPECT_FALSE(fs::exists(last + "/done.json"));
+  EXPECT_EQ(ReadResultRows(out + "/results_runs.csv").size(), rows.size() - 1);
+  EXPECT_THROW(RunAblation(cfg, d / "nothing_here", true), UserError);
   auto changed = cfg;
   changed.train.lr = 1e-3;
   EXPECT_THROW(RunAblation(changed, out), UserError);
