@@ -145,7 +145,8 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
   if (finished_only && !fs::exists(JoinPath(out, "experiment.yaml")))
     throw UserError(out + ": no experiment here (no experiment.yaml) to report on");
   fs::create_directories(out);
-  if (!finished_only) WriteFileAtomic(JoinPath(out, "experiment.yaml"), ToYaml(cfg));
+  // the config the results files describe (processes sharing out by seed each wrote their own)
+  WriteFileAtomic(JoinPath(out, "experiment.yaml"), ToYaml(cfg));
 
   // data: one file per task, generated once
   const auto& d = cfg.data;
