@@ -7,7 +7,8 @@
 //     batch_size: 256
 //     goal_style: first-success   # first-success | random-success | random-next | random-last | blank
 //     goal_n: 10             # N of random-next / random-last
-//     goal_source: other     # other (another trajectory of the same task, as the paper) | same
+//     goal_source: other     # other (another trajectory of the same task) | same (the window's own
+//                            #   trajectory: what the authors' sampler does for video data)
 //     valid_fraction: 0.1
 //     seed: 0
 //     threads: 2             # background batch-assembly threads (0: assemble on the caller)
@@ -38,6 +39,8 @@ struct DatasetConfig {
   int max_per_task = 0;                   // cap on training trajectories per task (0: all)
   std::string filter_key;                 // robomimic mask to read (e.g. 20_percent); empty: every demo
   std::string split = "seeded";           // seeded (valid_fraction, seed) | file (mask/train, mask/valid)
+                                          // | train (every trajectory trains) | valid (every one is held
+                                          //   out: a validation set of separate episodes)
   bool lazy = false;                      // keep frames on disk, read windows by hyperslab
   std::string task;                       // task name; default env_args.env_name (mw: metadata task or file stem)
 
@@ -52,7 +55,7 @@ struct DatasetConfig {
     a->Visit("weight", &weight);
     a->Visit("max_per_task", &max_per_task);
     a->Visit("filter_key", &filter_key);
-    a->Visit("split", &split, {"seeded", "file"});
+    a->Visit("split", &split, {"seeded", "file", "train", "valid"});
     a->Visit("lazy", &lazy);
     a->Visit("task", &task);
   }

@@ -94,7 +94,11 @@ void WindowSampler::BuildPools() {
     std::vector<int> train, valid;
     for (auto& [task, idx] : by_task) {
       std::vector<int> t, v;
-      if (dc.split == "file") {
+      if (dc.split == "train") {
+        t = idx;
+      } else if (dc.split == "valid") {
+        v = idx;
+      } else if (dc.split == "file") {
         for (int i : idx) {
           if (s.traj(i).file_train) t.push_back(i);
           if (s.traj(i).file_valid) v.push_back(i);

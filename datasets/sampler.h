@@ -7,8 +7,9 @@
 // timestep 0; real steps carry their absolute episode timestep.
 //
 // Goal image styles (goal_style), from another trajectory of the same task (goal_source:
-// other, the paper's default; falls back to the same one when the task has a single
-// trajectory in the split) or the same trajectory:
+// other; falls back to the same one when the task has a single trajectory in the split) or
+// the window's own trajectory (same: what the authors' sampler does for video-only data; the
+// paper does not say):
 //   first-success   the first frame whose success flag is set (the last frame if none)
 //   random-success  a uniformly drawn success frame (the last frame if none)
 //   random-next     a frame among the N after the window's end (same trajectory; clamped)

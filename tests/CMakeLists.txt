@@ -71,7 +71,7 @@ set_tests_properties(cli.model_summary_paper PROPERTIES PASS_REGULAR_EXPRESSION
   "reference total +16,639,405.*obs_encoder \\(all rows\\) +11,197,088")
 add_test(NAME cli.model_summary_finetune
          COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper_finetune.yaml)
-set_tests_properties(cli.model_summary_finetune PROPERTIES PASS_REGULAR_EXPRESSION "trainable: 5\\.15% of this model")
+set_tests_properties(cli.model_summary_finetune PROPERTIES PASS_REGULAR_EXPRESSION "trainable: 5\\.55% of this model")
 add_test(NAME cli.model_summary_list COMMAND plex model-summary --list)
 set_tests_properties(cli.model_summary_list PROPERTIES PASS_REGULAR_EXPRESSION "plex.*dt.*mlp_bc.*bc_rnn")
 add_test(NAME cli.model_summary_bc_rnn

@@ -12,6 +12,8 @@ data:
   play_episodes: 40
   play_noise_std: 1.0
   target_episodes: 10
+  play_valid_episodes: 5
+  video_valid_episodes: 2
   image_size: 84
   cameras: [corner]
   seed: 0
@@ -34,8 +36,6 @@ sampler:
   lookahead: 1
   batch_size: 32
   goal_style: first-success
-  goal_source: other
-  valid_fraction: 0.1
   threads: 1
   prefetch: 4
 ex: {iterations: 8, steps_per_iteration: 250, warmup_steps: 100, valid_batches: 2, threads: 1}

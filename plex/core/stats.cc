@@ -230,6 +230,57 @@ double SignTestP(int a_wins, int b_wins) {
   return std::min(1.0, 2.0 * RegularizedIncompleteBeta(m - k, k + 1, 0.5));
 }
 
+void RegressionFit::Add(const float* prediction, const float* target, int dims) {
+  if (dims != this->dims())
+    throw UserError("regression fit: a sample of " + std::to_string(dims) + " dims, expected " +
+                    std::to_string(this->dims()));
+  for (int d = 0; d < dims; ++d) {
+    const double y = target[d], e = double(prediction[d]) - y;
+    sse_[d] += e * e;
+    sum_[d] += y;
+    sum_sq_[d] += y * y;
+  }
+  ++n_;
+}
+
+namespace {
+// sum of squares about the mean, never negative through rounding
+double Centred(double sum, double sum_sq, int64_t n) { return std::max(0.0, sum_sq - sum * sum / double(n)); }
+}  // namespace
+
+double RegressionFit::mse() const {
+  if (n_ == 0 || sse_.empty()) return NAN;
+  double s = 0;
+  for (double e : sse_) s += e;
+  return s / (double(n_) * sse_.size());
+}
+
+double RegressionFit::constant_mse() const {
+  if (n_ == 0 || sse_.empty()) return NAN;
+  double s = 0;
+  for (size_t d = 0; d < sse_.size(); ++d) s += Centred(sum_[d], sum_sq_[d], n_);
+  return s / (double(n_) * sse_.size());
+}
+
+std::vector<double> RegressionFit::r2() const {
+  std::vector<double> r(sse_.size(), NAN);
+  if (n_ < 2) return r;
+  for (size_t d = 0; d < sse_.size(); ++d) {
+    const double sst = Centred(sum_[d], sum_sq_[d], n_);
+    // targets that do not vary (relative to their size) leave R^2 undefined
+    if (sst > 1e-12 * std::max(1.0, sum_sq_[d])) r[d] = 1.0 - sse_[d] / sst;
+  }
+  return r;
+}
+
+double RegressionFit::mean_r2() const {
+  double s = 0;
+  int k = 0;
+  for (double v : r2())
+    if (std::isfinite(v)) s += v, ++k;
+  return k ? s / k : NAN;
+}
+
 Summary Scaled(const Summary& s, double k) {
   Summary out = s;
   out.mean *= k;

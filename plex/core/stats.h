@@ -3,6 +3,7 @@
 // the append-only CSV metrics log that training writes while it runs.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -28,6 +29,28 @@ Summary SummarizeProportion(int successes, int trials, double confidence = 0.95)
 // and `b_wins` the other (ties are left out before calling): the probability, under "either
 // side equally likely", of a split at least this uneven. 1 when there are no untied pairs.
 double SignTestP(int a_wins, int b_wins);
+
+// How well predictions fit targets in D dimensions, accumulated one sample at a time: the
+// MSE, the MSE of the best constant predictor (each dimension's target mean; the floor a
+// model that ignores its inputs can reach) and R^2 = 1 - SSE / SST per dimension. A model
+// that learned nothing has R^2 of about 0; a perfect one 1. Sums are kept in double, so
+// millions of samples are fine.
+class RegressionFit {
+ public:
+  explicit RegressionFit(int dims = 0) : sse_(dims), sum_(dims), sum_sq_(dims) {}
+  // One sample of `dims()` predictions and targets (UserError on another size).
+  void Add(const float* prediction, const float* target, int dims);
+  int dims() const { return static_cast<int>(sse_.size()); }
+  int64_t count() const { return n_; }
+  double mse() const;                // mean over samples and dimensions; NaN without samples
+  double constant_mse() const;       // the same for the per-dimension target mean
+  std::vector<double> r2() const;    // per dimension; NaN where the targets do not vary
+  double mean_r2() const;            // over the dimensions whose R^2 is defined; NaN if none
+
+ private:
+  std::vector<double> sse_, sum_, sum_sq_;
+  int64_t n_ = 0;
+};
 
 // Every value of `s` times `k` (fractions to percent: Scaled(s, 100)).
 Summary Scaled(const Summary& s, double k);

@@ -9,6 +9,7 @@
 #include "envs/registry.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/core/stats.h"
 #include "plex/experiment/protocol.h"
 #include "plex/training/checkpoint.h"
 
@@ -20,8 +21,19 @@ using nlohmann::json;
 namespace {
 
 const std::vector<std::string> kConditions{"ex_zero_shot", "plex_zero_shot", "plex_ft_video", "plex_ft_full", "plex_bc"};
-const std::vector<std::string> kLabels{"EX-only zero-shot", "PLEX zero-shot", "PLEX FT 10 video demos",
-                                       "PLEX FT 10 full demos", "PLEX BC 10 full demos"};
+
+// The condition's name in tables and figures; `demos` is the target demos per task.
+std::string Label(const std::string& condition, int demos) {
+  const std::string n = std::to_string(demos);
+  if (condition == "ex_zero_shot") return "EX-only zero-shot";
+  if (condition == "plex_zero_shot") return "PLEX zero-shot";
+  if (condition == "plex_ft_video") return "PLEX FT " + n + " video demos";
+  if (condition == "plex_ft_full") return "PLEX FT " + n + " full demos";
+  return "PLEX BC " + n + " full demos";
+}
+
+// Validation episodes are generated with a seed of their own: they never repeat a training episode.
+uint64_t ValidSeed(uint64_t seed) { return seed ^ 0x5EED0F7A11D5ull; }
 
 auto* const P = &JoinPath;
 
@@ -65,7 +77,7 @@ eval::EvalConfig EvalFor(const Ctx& c, const std::string& task, const std::strin
 // Evaluates a checkpoint once (recorded in `record`, skipped when it exists).
 ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& condition, const std::string& ckpt,
                    const std::string& mode, uint64_t seed, const std::string& record) {
-  ResultRow row{task, condition, seed, 0, 0, 0, ""};
+  ResultRow row{task, condition, seed, 0, 0, 0, "", 0, ""};
   if (!fs::exists(record)) {
     Say(condition + " on " + task + " (seed " + std::to_string(seed) + ")");
     const std::string stem = record.substr(0, record.size() - 5);  // without ".json"
@@ -77,6 +89,7 @@ ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& con
   json j = json::parse(ReadFile(record));
   row.success = j.at("success");
   row.episodes = j.at("episodes");
+  row.outcomes = ReadOutcomes(record.substr(0, record.size() - 5) + "_episodes.csv");
   return row;
 }
 
@@ -90,6 +103,7 @@ ResultRow Finetuned(const Ctx& c, const std::string& task, const std::string& co
   d.path = P(P(c.data_dir, "target"), task + ".hdf5");
   d.modality = modality;
   d.max_per_task = c.cfg.data.target_episodes;
+  d.split = c.cfg.finetune_on_all_demos ? "train" : "seeded";
   ResultRow row = TrainEvaluated(Spec(c, t, {d}, seed, dir, cache_dir), EvalFor(c, task, "plex", seed, ""), c.cfg.eval_every,
                                  task, condition);
   row.demos = c.cfg.data.target_episodes;
@@ -107,6 +121,11 @@ GeneralizationConfig::GeneralizationConfig() {
   ft.iterations = bc.iterations = 10;
   ft.steps_per_iteration = bc.steps_per_iteration = 100;
   eval.goal_source = "demos";
+  // PL goals: the first-success frame of the window's own trajectory, as the authors' sampler
+  // does for video-only data (the paper does not say); `other` draws it from another demo of
+  // the task, like the goals at evaluation
+  sampler.goal_source = "same";
+  sampler.valid_fraction = 0;  // validation comes from the separate validation episodes
 }
 
 void GeneralizationConfig::Validate(const std::string& where) const {
@@ -124,6 +143,8 @@ void GeneralizationConfig::Validate(const std::string& where) const {
   if (eval_every < 1) throw UserError(where + ": key 'eval_every': must be >= 1");
   if (data.target_episodes < 1 || data.play_episodes < 1 || data.video_episodes < 1)
     throw UserError(where + ": key 'data': episode counts must be >= 1");
+  if (data.play_valid_episodes < 0 || data.video_valid_episodes < 0)
+    throw UserError(where + ": key 'data': validation episode counts must be >= 0");
   model.Validate(where);
 }
 
@@ -140,32 +161,45 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
   const auto& d = cfg.data;
   struct Gen {
     const char* kind;
+    std::string dir;
     std::string tasks;
     int episodes;
     double noise;
+    uint64_t seed;
   };
-  for (const Gen& g : {Gen{"video", d.video_tasks, d.video_episodes, 0.0}, Gen{"play", d.target_tasks, d.play_episodes, d.play_noise_std},
-                       Gen{"target", d.target_tasks, d.target_episodes, 0.0}}) {
+  for (const Gen& g : {Gen{"video", "video", d.video_tasks, d.video_episodes, 0.0, d.seed},
+                       Gen{"play", "play", d.target_tasks, d.play_episodes, d.play_noise_std, d.seed},
+                       Gen{"target", "target", d.target_tasks, d.target_episodes, 0.0, d.seed},
+                       Gen{"video", "video_valid", d.video_tasks, d.video_valid_episodes, 0.0, ValidSeed(d.seed)},
+                       Gen{"play", "play_valid", d.target_tasks, d.play_valid_episodes, d.play_noise_std, ValidSeed(d.seed)}}) {
+    if (g.episodes == 0) continue;
     datasets::GenDataOptions o;
     o.tasks = g.tasks;
     o.kind = g.kind;
     o.episodes = g.episodes;
     o.noise_std = g.noise;
-    o.seed = d.seed;
-    o.out_dir = P(c.data_dir, g.kind);
+    o.seed = g.seed;
+    o.out_dir = P(c.data_dir, g.dir);
     o.threads = d.threads;
     o.image_size = d.image_size;
     o.cameras = d.cameras;
     o.max_episode_steps = d.max_episode_steps;
     o.progress = false;
-    GenerateDataLogged(o, std::string(g.kind) + " (" + g.tasks + ", " + std::to_string(g.episodes) + " episodes per task)");
+    GenerateDataLogged(o, g.dir + " (" + g.tasks + ", " + std::to_string(g.episodes) + " episodes per task)");
   }
   const auto targets = envs::ResolveTasks(d.target_tasks);
-  auto dataset = [&](const std::string& kind, const std::string& modality) {
+  // a pretraining set: every episode trains and the separate validation episodes are held
+  // out, or (without them) the seeded valid_fraction split of one set
+  auto datasets = [&](const std::string& kind, const std::string& modality, int valid_episodes) {
     datasets::DatasetConfig dc;
     dc.path = P(c.data_dir, kind);
     dc.modality = modality;
-    return dc;
+    if (valid_episodes == 0) return std::vector<datasets::DatasetConfig>{dc};
+    dc.split = "train";
+    datasets::DatasetConfig v = dc;
+    v.path = P(c.data_dir, kind + "_valid");
+    v.split = "valid";
+    return std::vector<datasets::DatasetConfig>{dc, v};
   };
 
   std::vector<ResultRow> rows;
@@ -175,23 +209,48 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
   for (size_t i = 0; i < kConditions.size(); ++i)
     if (Has(cfg.conditions, kConditions[i])) {
       ro.condition_order.push_back(kConditions[i]);
-      ro.condition_labels.push_back(kLabels[i]);
+      ro.condition_labels.push_back(Label(kConditions[i], d.target_episodes));
     }
+  // the paper's claims as paired comparisons: PLEX zero-shot over EX-only (C1), FT on video
+  // demos over EX-only (C2, at least 2x), full demos against video-only ones (C3)
+  for (auto [a, b] : {std::pair{"plex_zero_shot", "ex_zero_shot"}, {"plex_ft_video", "ex_zero_shot"},
+                      {"plex_ft_video", "plex_zero_shot"}, {"plex_ft_full", "plex_ft_video"}, {"plex_bc", "plex_ft_full"}})
+    if (Has(cfg.conditions, a) && Has(cfg.conditions, b)) ro.paired.push_back({a, b});
   auto publish = [&] { WriteResults(rows, ro, P(out, "results")); };
+
+  // the diagnostics of every pretraining run, one row per seed and stage
+  stats::ResultsTable diag({"seed", "stage", "action_mse", "action_const_mse", "action_r2", "future_mse", "future_copy_mse"});
+  auto diagnose = [&](uint64_t seed, const std::string& stage, const std::string& dir) {
+    Say(stage + " diagnostics (seed " + std::to_string(seed) + "): " + DiagnosticsLine(dir));
+    const std::string f = P(dir, "diagnostics.json");
+    json j = fs::exists(f) ? json::parse(ReadFile(f)) : json::object();
+    auto cell = [&](const char* k) { return j.contains(k) && j[k].is_number() ? stats::FormatNumber(j[k].get<double>(), 5) : ""; };
+    diag.AddRow({std::to_string(seed), stage, cell("action_mse"), cell("action_const_mse"), cell("action_r2"),
+                 cell("future_mse"), cell("future_copy_mse")});
+    diag.WriteCsv(P(out, "diagnostics.csv"));
+  };
 
   for (uint64_t seed : cfg.seeds) {
     const std::string sd = P(out, "seed_" + std::to_string(seed));
     const std::string cache = P(sd, "cache");
-    const std::string ex = RunStage(Spec(c, cfg.ex, {dataset("play", "visuomotor")}, seed, P(sd, "ex"), cache));
+    auto ex_spec = Spec(c, cfg.ex, datasets("play", "visuomotor", d.play_valid_episodes), seed, P(sd, "ex"), cache);
+    ex_spec.handoff = cfg.handoff;
+    const std::string ex = RunStage(ex_spec);
+    diagnose(seed, "ex", ex_spec.dir);
     std::string pl;
     auto need_pl = [&] {
       if (pl.empty()) {
         training::TrainConfig t = cfg.pl;
         t.init = ex;
-        pl = RunStage(Spec(c, t, {dataset("video", "video")}, seed, P(sd, "pl"), cache));
+        auto pl_spec = Spec(c, t, datasets("video", "video", d.video_valid_episodes), seed, P(sd, "pl"), cache);
+        pl_spec.handoff = cfg.handoff;
+        pl = RunStage(pl_spec);
+        diagnose(seed, "pl", pl_spec.dir);
       }
       return pl;
     };
+    training::TrainConfig ft_full = cfg.ft;
+    ft_full.tune.executor = cfg.ft_full_executor;
     for (const auto& task : targets) {
       const std::string td = P(sd, task);
       fs::create_directories(td);
@@ -203,7 +262,7 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
         else if (cond == "plex_ft_video")
           rows.push_back(Finetuned(c, task, cond, cfg.ft, need_pl(), "video", seed, P(td, cond), cache));
         else if (cond == "plex_ft_full")
-          rows.push_back(Finetuned(c, task, cond, cfg.ft, need_pl(), "full", seed, P(td, cond), cache));
+          rows.push_back(Finetuned(c, task, cond, ft_full, need_pl(), "full", seed, P(td, cond), cache));
         else if (cond == "plex_bc")
           rows.push_back(Finetuned(c, task, cond, cfg.bc, "", "full", seed, P(td, cond), cache));
         Say(cond + " " + task + " seed " + std::to_string(seed) + ": success " +

@@ -4,15 +4,20 @@
 //   data    video demos of the 45 ML45 train tasks (MTVD), noisy play on the 5 target tasks
 //           (VMT, noise std 1.0), 10 full demos per target task (TTD)
 //   EX      executor + encoders pretrained on the play data (grounded loss)
-//   PL      planner pretrained from EX on the video demos (future loss; cached embeddings)
+//   PL      planner pretrained from EX on the video demos (future loss; cached embeddings);
+//           goals from the window's own trajectory (sampler.goal_source: same, as the
+//           authors' sampler does for video data)
 //   per target task and seed:
 //     ex_zero_shot    EX alone, the goal image's embedding as the target of every step
 //     plex_zero_shot  EX + PL, no target-task data
 //     plex_ft_video   PL's planner last block finetuned on the 10 demos as video only
-//     plex_ft_full    the same on the 10 full demos (0/1/1: predicted + future losses)
+//     plex_ft_full    the same on the 10 full demos (0/1/1: predicted + future losses), with
+//                     the executor's last block and action head (ft_full_executor)
 //     plex_bc         PLEX trained from scratch on the 10 full demos
-//   finetuning evaluates after every iteration and reports the best iteration (the paper's
-//   protocol); results over seeds as mean and 95% interval.
+//   EX hands its latest checkpoint to PL, PL its latest to finetuning (handoff); finetuning
+//   evaluates after every iteration and reports the best iteration (the paper's protocol);
+//   results over seeds as mean and 95% interval, with paired comparisons (PLEX zero-shot vs
+//   EX-only, FT video vs EX-only, FT full vs FT video).
 //
 // Every stage writes into <out>; a rerun skips what is complete (data files, finished runs,
 // recorded evaluations), so an interrupted experiment continues where it stopped.
@@ -36,6 +41,12 @@ struct GeneralizationData {
   int play_episodes = 75;                   // per target task (paper 75)
   double play_noise_std = 1.0;
   int target_episodes = 10;                 // TTD per target task
+  // Validation episodes, generated separately (their own seed) so that training uses every
+  // play / video episode above: they feed the held-out losses and the diagnostics of EX and
+  // PL. 0: no separate set; the pretraining data is then split by sampler.valid_fraction
+  // (plex-cpp's earlier protocol).
+  int play_valid_episodes = 5;              // per target task
+  int video_valid_episodes = 2;             // per video task
   int image_size = 84;
   std::vector<std::string> cameras{"corner"};
   uint64_t seed = 0;
@@ -49,6 +60,8 @@ struct GeneralizationData {
     a->Visit("play_episodes", &play_episodes);
     a->Visit("play_noise_std", &play_noise_std);
     a->Visit("target_episodes", &target_episodes);
+    a->Visit("play_valid_episodes", &play_valid_episodes);
+    a->Visit("video_valid_episodes", &video_valid_episodes);
     a->Visit("image_size", &image_size);
     a->Visit("cameras", &cameras);
     a->Visit("seed", &seed);
@@ -67,6 +80,17 @@ struct GeneralizationConfig {
   training::TrainConfig ex, pl, ft, bc;
   eval::EvalConfig eval;            // `task` and `goal_demos` are filled per task
   int eval_every = 1;               // finetuning / BC: evaluate after every N iterations
+  // The checkpoint EX hands to PL and PL to finetuning, and the one evaluated zero-shot:
+  // latest (the reference's hand-off; the paper evaluates zero-shot at the end of
+  // pretraining) | best (lowest validation loss).
+  std::string handoff = "latest";
+  // FT and BC train on every target demo (as the authors' finetuning script); false: hold out
+  // sampler.valid_fraction of them for a validation loss (plex-cpp's earlier protocol).
+  bool finetune_on_all_demos = true;
+  // plex_ft_full: what the executor tunes besides the planner's last block. last_block: its
+  // last block + final LayerNorm + action head (paper section 4.1, about 11% of the paper
+  // instance); none: the planner only, like plex_ft_video.
+  std::string ft_full_executor = "last_block";
 
   GeneralizationConfig();  // stage presets (train.stage and tune) for ex, pl, ft, bc
   template <class A>
@@ -82,6 +106,9 @@ struct GeneralizationConfig {
     a->Visit("bc", &bc);
     a->Visit("eval", &eval);
     a->Visit("eval_every", &eval_every);
+    a->Visit("handoff", &handoff, {"latest", "best"});
+    a->Visit("finetune_on_all_demos", &finetune_on_all_demos);
+    a->Visit("ft_full_executor", &ft_full_executor, {"last_block", "linear_probe", "all", "none"});
   }
   void Validate(const std::string& where) const;
 };

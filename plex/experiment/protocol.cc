@@ -8,6 +8,7 @@
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/core/stats.h"
 #include "plex/training/trainer.h"
 
 namespace plex::experiment {
@@ -16,6 +17,20 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+std::string EvalCsv(const std::string& dir, int iteration) {
+  char name[48];
+  std::snprintf(name, sizeof name, "eval_iter_%03d", iteration);
+  return JoinPath(dir, name);
+}
+
+// The checkpoint a finished run hands on: its best (by validation, or by evaluation score) or
+// its latest. done.json files written before "latest" was recorded name only the best.
+std::string HandedOn(const json& done, const std::string& dir, const std::string& handoff) {
+  if (handoff == "best") return done.at("checkpoint").get<std::string>();
+  if (handoff != "latest") throw UserError("handoff: '" + handoff + "' (valid: latest, best)");
+  return done.contains("latest") ? done.at("latest").get<std::string>() : JoinPath(JoinPath(dir, "checkpoints"), "latest");
+}
 
 std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationCallback& on_iteration) {
   const std::string done = JoinPath(s.dir, "done.json");
@@ -33,7 +48,7 @@ std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationC
     // a finished run is reused only if it was made with this very config
     if (ReadFile(JoinPath(s.dir, "config.yaml")) != ToYaml(run))
       throw UserError(s.dir + ": finished with a different config than this experiment's; use another --out");
-    return json::parse(ReadFile(done)).at("checkpoint").get<std::string>();
+    return HandedOn(json::parse(ReadFile(done)), s.dir, s.handoff);
   }
   training::TrainerOptions opt;
   opt.resume = true;
@@ -42,12 +57,13 @@ std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationC
   Say("training " + run.train.stage + " -> " + s.dir);
   training::Trainer trainer(run, s.dir, opt);
   const auto r = trainer.Run();
-  json j = {{"checkpoint", r.best_checkpoint}, {"best_iteration", r.best_iteration}, {"steps_per_s", r.steps_per_s}};
+  json j = {{"checkpoint", r.best_checkpoint}, {"latest", r.latest_checkpoint}, {"best_iteration", r.best_iteration},
+            {"steps_per_s", r.steps_per_s}};
   json scores = json::array();
   for (const auto& it : r.iterations) scores.push_back(it.score ? json(*it.score) : json(nullptr));
   j["scores"] = scores;
   WriteFileAtomic(done, j.dump(2) + "\n");
-  return r.best_checkpoint;
+  return HandedOn(j, s.dir, s.handoff);
 }
 
 }  // namespace
@@ -75,12 +91,11 @@ ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, in
   const int iterations = spec.train.iterations;
   auto on_iteration = [&](const training::IterationReport& r, const models::Policy& p) -> std::optional<double> {
     if (r.iteration % eval_every != 0 && r.iteration != iterations) return std::nullopt;
-    char name[48];
-    std::snprintf(name, sizeof name, "eval_iter_%03d", r.iteration);
+    const std::string name = EvalCsv(spec.dir, r.iteration);
     eval::EvalConfig e = eval;
-    if (!e.video_episodes.empty()) e.video_dir = JoinPath(spec.dir, std::string(name) + "_videos");
+    if (!e.video_episodes.empty()) e.video_dir = name + "_videos";
     const auto res = eval::Evaluate(p, e);
-    eval::WriteEpisodesCsv(res, JoinPath(spec.dir, std::string(name) + ".csv"));
+    eval::WriteEpisodesCsv(res, name + ".csv");
     std::printf("[experiment] %s %s iteration %d: success %.1f%% (%.0f env steps/s)\n", condition.c_str(), task.c_str(),
                 r.iteration, 100 * res.success_rate, res.env_steps_per_s());
     return res.success_rate;
@@ -97,7 +112,31 @@ ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, in
     row.detail += b;
   }
   row.success = best;
+  if (row.best_iteration > 0) row.outcomes = ReadOutcomes(EvalCsv(spec.dir, row.best_iteration) + ".csv");
   return row;
+}
+
+std::string DiagnosticsLine(const std::string& run_dir) {
+  const std::string path = JoinPath(run_dir, "diagnostics.json");
+  if (!fs::exists(path)) return "no validation diagnostics (no held-out data)";
+  const json d = json::parse(ReadFile(path));
+  auto num = [&](const char* k, int decimals) {
+    return d.contains(k) && d.at(k).is_number() ? stats::FormatNumber(d.at(k).get<double>(), decimals) : std::string("-");
+  };
+  std::string line;
+  if (d.contains("action_mse")) {
+    line += "held-out action MSE " + num("action_mse", 4) + " (best constant " + num("action_const_mse", 4) + "), R2 " +
+            num("action_r2", 3) + " [";
+    for (int k = 0; d.contains("action_r2_" + std::to_string(k)); ++k) {
+      const std::string key = "action_r2_" + std::to_string(k);
+      line += (k ? " " : "") + num(key.c_str(), 2);
+    }
+    line += "]";
+  }
+  if (d.contains("future_mse"))
+    line += std::string(line.empty() ? "" : "; ") + "held-out future MSE " + num("future_mse", 4) +
+            " (copy the current embedding " + num("future_copy_mse", 4) + ")";
+  return line + " at iteration " + num("iteration", 0);
 }
 
 }  // namespace plex::experiment

@@ -4,7 +4,7 @@
 // paper's finetuning protocol). No torch in this header.
 //
 // A run directory holds the trainer's files (plex/training/trainer.h) and, once finished,
-// done.json: {"checkpoint": best, "best_iteration", "steps_per_s", "scores": per iteration
+// done.json: {"checkpoint": best, "latest", "best_iteration", "steps_per_s", "scores": per iteration
 // (null where not evaluated)}. A finished run is reused only when its config.yaml equals the
 // config asked for now; otherwise it is a UserError (an experiment never mixes results made
 // with different settings in one directory).
@@ -39,9 +39,12 @@ struct StageSpec {
   uint64_t seed = 0;
   std::string dir;        // the run directory
   std::string cache_dir;  // embedding cache (shared by the runs of a seed)
+  // which checkpoint RunStage hands on: latest (the authors' hand-off from stage to stage) |
+  // best (lowest validation loss)
+  std::string handoff = "best";
 };
 
-// Trains (or resumes, or skips when done) `spec`; returns the best checkpoint.
+// Trains (or resumes, or skips when done) `spec`; returns the checkpoint `spec.handoff` names.
 std::string RunStage(const StageSpec& spec);
 
 // Trains `spec` evaluating the policy with `eval` after every `eval_every` iterations (and
@@ -50,6 +53,11 @@ std::string RunStage(const StageSpec& spec);
 // is set). The row's detail lists the success of every evaluated iteration.
 ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, int eval_every,
                          const std::string& task, const std::string& condition);
+
+// One line on a finished run's diagnostics.json (training/trainer.h): held-out action MSE
+// against the best constant and R^2 per action dim, future-embedding MSE against copying the
+// current embedding.
+std::string DiagnosticsLine(const std::string& run_dir);
 
 // datasets::GenerateData with progress lines: `what` first, then how many files were written
 // and how many were complete already (skipped).

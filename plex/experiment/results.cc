@@ -26,13 +26,14 @@ stats::Summary Clamp(stats::Summary s) {
   return s;
 }
 
-const char* kRunColumns[] = {"task", "condition", "seed", "success", "episodes", "best_iteration", "per_iteration", "demos"};
+const char* kRunColumns[] = {"task",          "condition", "seed",     "success", "episodes",
+                             "best_iteration", "per_iteration", "demos", "outcomes"};
 
 void WriteRuns(const std::vector<ResultRow>& rows, const std::string& path) {
   stats::ResultsTable runs({std::begin(kRunColumns), std::end(kRunColumns)});
   for (const auto& r : rows)
     runs.AddRow({r.task, r.condition, std::to_string(r.seed), stats::FormatNumber(r.success, 4), std::to_string(r.episodes),
-                 std::to_string(r.best_iteration), r.detail, std::to_string(r.demos)});
+                 std::to_string(r.best_iteration), r.detail, std::to_string(r.demos), r.outcomes});
   runs.WriteCsv(path);
 }
 
@@ -101,7 +102,98 @@ std::string PairedSection(const std::vector<ResultRow>& rows, const ResultsOptio
          md.ToMarkdown();
 }
 
+const ResultRow* Find(const std::vector<ResultRow>& rows, const std::string& task, const std::string& condition) {
+  for (const auto& r : rows)
+    if (r.task == task && r.condition == condition) return &r;
+  return nullptr;
+}
+
+// The paired comparisons of the generalisation experiment (every condition of a seed is
+// evaluated on the same episodes): by seed, the difference of the task averages; by episode,
+// the difference of the outcomes of the same episodes. Markdown; CSV to `csv_path`.
+std::string SeedPairedSection(const std::vector<ResultRow>& rows, const ResultsOptions& o,
+                              const std::vector<std::string>& tasks, const std::string& csv_path) {
+  std::map<std::tuple<std::string, uint64_t, std::string>, const ResultRow*> at;  // (condition, seed, task)
+  for (const auto& r : rows) at[{r.condition, r.seed, r.task}] = &r;
+  stats::ResultsTable md({"comparison (a vs b)", "seeds", "a - b by seed, points [95% t]", "seeds a better / ties / b better",
+                          "episodes", "a - b by episode, points [95%]", "a / b"});
+  stats::ResultsTable csv({"a", "b", "seeds", "seed_mean_diff", "seed_ci_low", "seed_ci_high", "a_better", "ties",
+                           "b_better", "episodes", "episode_mean_diff", "episode_ci_low", "episode_ci_high", "mean_a",
+                           "mean_b", "ratio"});
+  for (const auto& [a, b] : o.paired) {
+    std::vector<double> by_seed, by_episode;
+    double sum_a = 0, sum_b = 0;
+    int n_ab = 0;
+    std::set<uint64_t> seeds;
+    for (const auto& r : rows) seeds.insert(r.seed);
+    for (uint64_t seed : seeds) {
+      double d = 0;
+      int k = 0;
+      for (const auto& t : tasks) {
+        auto ra = at.find({a, seed, t}), rb = at.find({b, seed, t});
+        if (ra == at.end() || rb == at.end()) continue;
+        d += 100.0 * (ra->second->success - rb->second->success);
+        sum_a += 100.0 * ra->second->success;
+        sum_b += 100.0 * rb->second->success;
+        ++k, ++n_ab;
+        const std::string &oa = ra->second->outcomes, &ob = rb->second->outcomes;
+        if (!oa.empty() && oa.size() == ob.size())
+          for (size_t e = 0; e < oa.size(); ++e) by_episode.push_back(100.0 * ((oa[e] == '1') - (ob[e] == '1')));
+      }
+      // a seed counts only with every task of both conditions: its average is then comparable
+      if (k == static_cast<int>(tasks.size()) && k > 0) by_seed.push_back(d / k);
+    }
+    if (by_seed.empty()) continue;
+    const auto s = stats::Summarize(by_seed);
+    const int a_better = std::count_if(by_seed.begin(), by_seed.end(), [](double d) { return d > 0; });
+    const int b_better = std::count_if(by_seed.begin(), by_seed.end(), [](double d) { return d < 0; });
+    const int ties = s.n - a_better - b_better;
+    const double mean_a = sum_a / n_ab, mean_b = sum_b / n_ab;
+    const double ratio = mean_b > 0 ? mean_a / mean_b : NAN;
+    std::string ep = "-", ep_n = "0";
+    stats::Summary e{};
+    if (!by_episode.empty()) {
+      e = stats::Summarize(by_episode);
+      ep = stats::FormatSummary(e);
+      ep_n = std::to_string(e.n);
+    }
+    md.AddRow({Label(o, a) + " vs " + Label(o, b), std::to_string(s.n), s.n > 1 ? stats::FormatSummary(s) : stats::FormatNumber(s.mean, 1),
+               std::to_string(a_better) + " / " + std::to_string(ties) + " / " + std::to_string(b_better), ep_n, ep,
+               std::isfinite(ratio) ? stats::FormatNumber(ratio, 2) : (mean_a > 0 ? "inf" : "-")});
+    csv.AddRow({a, b, std::to_string(s.n), stats::FormatNumber(s.mean, 2), stats::FormatNumber(s.ci_low, 2),
+                stats::FormatNumber(s.ci_high, 2), std::to_string(a_better), std::to_string(ties), std::to_string(b_better),
+                ep_n, stats::FormatNumber(e.mean, 2), stats::FormatNumber(e.ci_low, 2), stats::FormatNumber(e.ci_high, 2),
+                stats::FormatNumber(mean_a, 2), stats::FormatNumber(mean_b, 2), stats::FormatNumber(ratio, 3)});
+  }
+  csv.WriteCsv(csv_path);
+  if (md.rows().empty()) return "";
+  return "\n**Paired comparisons** (every condition of a seed is evaluated on the same episodes). By seed: the "
+         "difference of the averages over tasks, with the t interval over seeds (the claim's test). By episode: the "
+         "difference of the outcomes of the same episode (same task, seed, initial state and goal), with the interval "
+         "over episodes; it treats episodes as independent, so with few seeds it is narrower than the truth. a / b: "
+         "the ratio of the averages.\n\n" +
+         md.ToMarkdown();
+}
+
 }  // namespace
+
+std::string ReadOutcomes(const std::string& path) {
+  const auto records = stats::ParseCsvRows(ReadFile(path));
+  if (records.empty()) throw UserError(path + ": empty episodes file");
+  const auto& head = records[0];
+  const auto col = std::find(head.begin(), head.end(), "success");
+  if (col == head.end()) throw UserError(path + ": no 'success' column (not an episodes CSV)");
+  const size_t c = static_cast<size_t>(col - head.begin());
+  std::string out;
+  for (size_t n = 1; n < records.size(); ++n) {
+    const auto& f = records[n];
+    if (f.size() == 1 && f[0].empty()) continue;
+    if (c >= f.size() || (f[c] != "0" && f[c] != "1"))
+      throw UserError(path + ": record " + std::to_string(n + 1) + ": success must be 0 or 1");
+    out += f[c];
+  }
+  return out;
+}
 
 std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& o, const std::string& prefix) {
   WriteRuns(rows, prefix + "_runs.csv");
@@ -131,8 +223,16 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
         g.err_high.push_back(NAN);
         continue;
       }
-      const auto s = Clamp(stats::Summarize(it->second));
-      line.push_back(stats::FormatSummary(s) + " (n=" + std::to_string(s.n) + ")");
+      auto s = Clamp(stats::Summarize(it->second));
+      std::string n = "n=" + std::to_string(s.n);
+      const ResultRow* only = s.n == 1 ? Find(rows, t, c) : nullptr;
+      if (only && only->episodes > 0) {
+        // one seed: the interval over its episodes (Wilson), so a single run still says how sure it is
+        s = stats::Scaled(stats::SummarizeProportion(static_cast<int>(std::lround(only->success * only->episodes)),
+                                                     only->episodes), 100);
+        n = "1 seed, " + std::to_string(only->episodes) + " ep.";
+      }
+      line.push_back(stats::FormatSummary(s) + " (" + n + ")");
       csv.AddRow({t, c, std::to_string(s.n), stats::FormatNumber(s.mean, 2), stats::FormatNumber(s.ci_low, 2),
                   stats::FormatNumber(s.ci_high, 2), stats::FormatNumber(s.stddev, 2)});
       g.values.push_back(s.mean);
@@ -174,7 +274,11 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
     groups.push_back(ga);
   }
   csv.WriteCsv(prefix + ".csv");
-  const std::string md = std::string(kMdLead) + "; the average row averages over tasks per seed.\n\n" + table.ToMarkdown();
+  std::string md = std::string(kMdLead) +
+                   "; with one seed, the Wilson interval over its episodes; the average row averages over tasks per "
+                   "seed.\n\n" +
+                   table.ToMarkdown();
+  if (!o.paired.empty()) md += SeedPairedSection(rows, o, tasks, prefix + "_paired.csv");
   WriteFileAtomic(prefix + ".md", md);
   if (!groups.empty()) {
     plot::ChartOptions co;
@@ -251,10 +355,10 @@ std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsO
 std::vector<ResultRow> ReadResultRows(const std::string& path) {
   const auto records = stats::ParseCsvRows(ReadFile(path));
   if (records.empty()) throw UserError(path + ": empty results file");
-  // files written before the demos column existed have the first 7 columns
+  // files written before the demos (outcomes) column existed have the first 7 (8) columns
   const size_t ncols = records[0].size();
   const size_t all = std::size(kRunColumns);
-  if (ncols != all && ncols != all - 1)
+  if (ncols < all - 2 || ncols > all)
     throw UserError(path + ": header has " + std::to_string(ncols) + " fields, expected " + std::to_string(all));
   std::vector<ResultRow> rows;
   for (size_t n = 2; n <= records.size(); ++n) {  // record 1 is the header
@@ -265,7 +369,7 @@ std::vector<ResultRow> ReadResultRows(const std::string& path) {
                       std::to_string(f.size()));
     try {
       rows.push_back({f[0], f[1], std::stoull(f[2]), std::stod(f[3]), std::stoi(f[4]), std::stoi(f[5]), f[6],
-                      ncols == all ? std::stoi(f[7]) : 0});
+                      ncols >= all - 1 ? std::stoi(f[7]) : 0, ncols == all ? f[8] : ""});
     } catch (const std::exception&) {
       throw UserError(path + ": record " + std::to_string(n) + ": not a number where one is expected");
     }

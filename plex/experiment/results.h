@@ -20,7 +20,13 @@ struct ResultRow {
   int best_iteration = 0; // 0: no iterations (zero-shot)
   std::string detail;     // e.g. success per iteration "0.10 0.30 0.25"
   int demos = 0;          // training demos per task (the ablation's |TTD|); 0: not recorded
+  std::string outcomes;   // per evaluation episode, in episode order, '1' success / '0' not
+                          // (the reported iteration's); "" when not recorded
 };
+
+// The outcomes string of an evaluation's episodes CSV (eval::WriteEpisodesCsv: the `success`
+// column, in file order). UserError naming the file when it is not such a CSV.
+std::string ReadOutcomes(const std::string& episodes_csv);
 
 struct ResultsOptions {
   std::string title;
@@ -33,8 +39,13 @@ struct ResultsOptions {
 };
 
 // Writes <prefix>_runs.csv (every row), <prefix>.csv and <prefix>.md (per task and condition:
-// mean success % over seeds with a 95% t interval, plus the average over tasks) and
-// <prefix>.png (the bar chart). Returns the Markdown table.
+// mean success % over seeds with a 95% t interval, or with one seed the 95% Wilson interval
+// over its episodes, plus the average over tasks) and <prefix>.png (the bar chart). With
+// `options.paired`, <prefix>.md also gets the paired comparisons (also <prefix>_paired.csv):
+// per pair (a, b), the per-seed difference of the task averages with its t interval over
+// seeds, wins / ties / losses over seeds, the per-episode difference over the episodes both
+// ran (same task, seed and episode: the same initial state and goal) with its interval, and
+// the ratio of the averages. Returns the Markdown.
 std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& options,
                          const std::string& prefix);
 

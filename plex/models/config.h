@@ -120,12 +120,18 @@ struct TuneConfig {
   std::string embeddings = "all";     // all | none (combiners, low-dim encoders, placeholders)
   std::string planner = "all";        // all | last_block | linear_probe | none
   std::string executor = "all";       // all | last_block | linear_probe | none
+  // The action head and the missing-modality placeholders (missing_proprio / _action /
+  // _return) train in every stage, whatever the styles above say, as in the authors' code
+  // (their trajectory model marks predict_action and every missing_* embedding trainable on
+  // top of the stage's styles). false: only what the styles name (plex-cpp's earlier rule).
+  bool reference_always_trainable = true;
   template <class A>
   void Serialize(A* a) {
     a->Visit("image_encoder", &image_encoder, {"all", "fc", "none"});
     a->Visit("embeddings", &embeddings, {"all", "none"});
     a->Visit("planner", &planner, {"all", "last_block", "linear_probe", "none"});
     a->Visit("executor", &executor, {"all", "last_block", "linear_probe", "none"});
+    a->Visit("reference_always_trainable", &reference_always_trainable);
   }
 };
 

@@ -125,6 +125,8 @@ void DecisionTransformerImpl::ApplyTune(const TuneConfig& t) {
                         "missing_return", "timestep_table.", "embed_ln."})
     rules.Group(p, t.embeddings == "all");
   rules.Transformer("transformer.", "transformer.", config_.planner.layers, {}, {"action_head."}, t.executor);
+  if (t.reference_always_trainable)  // the same trajectory-model rule as PLEX's (config.h)
+    for (const char* p : {"action_head.", "missing_action", "missing_return"}) rules.Group(p, true);
   rules.Apply(*this);
 }
 

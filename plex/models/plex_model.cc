@@ -138,6 +138,7 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
     // stop-gradient pass: detached goal and observation embeddings
     auto pred_sg = planner(e.goal.detach(), ret, img.detach(), mask, steps);  // [B,K,h]
     out.outputs["pred_obs_emb_sg"] = pred_sg;
+    out.outputs["current_obs_emb"] = img;  // the copy-the-current-frame baseline of the future loss
     auto l = MaskedMean((pred_sg - target.detach()).pow(2).mean(-1), mask);
     out.losses["future"] = l;
     total = total + w.future * l;
@@ -180,6 +181,9 @@ void PlexModelImpl::ApplyTune(const TuneConfig& t) {
                     {}, t.planner);
   rules.Transformer("executor.", "executor.gpt.", config_.executor.layers, {"executor.positions."},
                     {"executor.action_head."}, t.executor);
+  if (t.reference_always_trainable)
+    for (const char* p : {"executor.action_head.", "missing_proprio", "missing_action", "missing_return"})
+      rules.Group(p, true);
   rules.Apply(*this);
 }
 

@@ -17,6 +17,7 @@
 #include "plex/core/files.h"
 #include "plex/core/plot.h"
 #include "plex/core/runtime.h"
+#include "plex/core/stats.h"
 #include "plex/models/freezing.h"
 #include "plex/models/image_encoder.h"
 #include "plex/models/plex_model.h"
@@ -88,6 +89,18 @@ void TrainMode(models::PolicyImpl& p) {
   }
 }
 
+// Diagnostics as JSON (an undefined R^2 is null: JSON has no NaN) and back.
+json DiagnosticsJson(const std::map<std::string, double>& d) {
+  json j = json::object();
+  for (const auto& [k, v] : d) j[k] = std::isfinite(v) ? json(v) : json(nullptr);
+  return j;
+}
+std::map<std::string, double> Diagnostics(const json& j) {
+  std::map<std::string, double> d;
+  for (const auto& [k, v] : j.items()) d[k] = v.is_number() ? v.get<double>() : NAN;
+  return d;
+}
+
 bool EncoderFrozen(models::PlexModelImpl& m) {
   for (const auto& p : m.obs_encoder->parameters())
     if (p.requires_grad()) return false;
@@ -126,7 +139,8 @@ struct Trainer::State {
     return w > 0 ? cfg.train.lr * std::min(1.0, double(s + 1) / w) : cfg.train.lr;
   }
   models::Batch Prepare(const datasets::SampledBatch& sb, models::LossWeights* w) const;
-  std::map<std::string, double> Validate();
+  // mean validation losses; `diagnostics` gets IterationReport::diagnostics
+  std::map<std::string, double> Validate(std::map<std::string, double>* diagnostics);
   void SaveLatest() const;
   void WriteMetrics() const;
 };
@@ -268,6 +282,7 @@ void Trainer::State::Resume() {
     rep.train_loss = r.at("train_loss");
     rep.valid_loss = r.at("valid_loss").is_number() ? r.at("valid_loss").get<double>() : NAN;
     rep.valid_terms = r.at("valid_terms").get<std::map<std::string, double>>();
+    if (r.contains("diagnostics")) rep.diagnostics = Diagnostics(r.at("diagnostics"));
     rep.checkpoint = r.at("checkpoint");
     if (r.at("score").is_number()) rep.score = r.at("score").get<double>();
     reports.push_back(rep);
@@ -294,14 +309,42 @@ models::Batch Trainer::State::Prepare(const datasets::SampledBatch& sb, models::
   return b;
 }
 
-std::map<std::string, double> Trainer::State::Validate() {
+namespace {
+
+// Adds the steps of `pred` / `target` [B,K,D] where `mask` [B,K] is set to `fit`.
+void AddMasked(const torch::Tensor& pred, const torch::Tensor& target, const torch::Tensor& mask,
+               stats::RegressionFit* fit) {
+  const auto p = pred.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  const auto y = target.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  const auto m = mask.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  const int64_t D = p.size(-1), steps = m.numel();
+  const float *pp = p.data_ptr<float>(), *yp = y.data_ptr<float>(), *mp = m.data_ptr<float>();
+  for (int64_t i = 0; i < steps; ++i)
+    if (mp[i] > 0.5f) fit->Add(pp + i * D, yp + i * D, static_cast<int>(D));
+}
+
+// The action path a diagnostic reads: the grounded one (EX's inverse dynamics) when it ran.
+const torch::Tensor* ActionOutput(const models::PolicyOutput& out) {
+  for (const char* k : {"actions_grounded_path", "actions_predicted_path", "actions"}) {
+    auto it = out.outputs.find(k);
+    if (it != out.outputs.end()) return &it->second;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::map<std::string, double> Trainer::State::Validate(std::map<std::string, double>* diagnostics) {
+  using torch::indexing::Slice;
   std::map<std::string, double> sums;
+  diagnostics->clear();
   bool any = false;
   for (size_t d = 0; d < cfg.data.datasets.size(); ++d) any = any || !sampler->Indices(datasets::Split::kValid, d).empty();
   if (cfg.train.valid_batches == 0 || !any) return sums;
   policy->eval();
   torch::NoGradGuard no_grad;
   std::map<std::string, int> counts;
+  stats::RegressionFit actions(cfg.model.action_dim), future(cfg.model.hidden), copy(cfg.model.hidden);
   for (int i = 0; i < cfg.train.valid_batches; ++i) {
     models::LossWeights w;
     auto b = Prepare(sampler->Sample(datasets::Split::kValid, i), &w);
@@ -310,8 +353,35 @@ std::map<std::string, double> Trainer::State::Validate() {
       sums[k] += v.item<double>();
       counts[k] += 1;
     }
+    const torch::Tensor* act = ActionOutput(out);
+    if (act && b.actions.defined() && act->size(-1) == cfg.model.action_dim) {
+      const auto now = Slice(0, act->size(1));  // the steps the actions were read at
+      AddMasked(*act, b.actions.index({Slice(), now}), b.ActionLossMask().index({Slice(), now}), &actions);
+    }
+    auto pred = out.outputs.find("pred_obs_emb_sg"), target = out.outputs.find("target_obs_emb"),
+         current = out.outputs.find("current_obs_emb");
+    if (pred != out.outputs.end() && target != out.outputs.end() && current != out.outputs.end() &&
+        pred->second.size(-1) == cfg.model.hidden) {
+      const auto m = b.mask.index({Slice(), Slice(0, pred->second.size(1))});
+      AddMasked(pred->second, target->second, m, &future);
+      AddMasked(current->second, target->second, m, &copy);
+    }
   }
   for (auto& [k, v] : sums) v /= counts[k];
+  auto& diag = *diagnostics;
+  if (actions.count() > 1) {
+    diag["action_mse"] = actions.mse();
+    diag["action_const_mse"] = actions.constant_mse();
+    diag["action_r2"] = actions.mean_r2();
+    const auto r2 = actions.r2();
+    for (size_t d = 0; d < r2.size(); ++d) diag["action_r2_" + std::to_string(d)] = r2[d];
+    diag["action_steps"] = static_cast<double>(actions.count());
+  }
+  if (future.count() > 0) {
+    diag["future_mse"] = future.mse();
+    diag["future_copy_mse"] = copy.mse();
+    diag["future_steps"] = static_cast<double>(future.count());
+  }
   TrainMode(*policy);
   return sums;
 }
@@ -332,6 +402,7 @@ void Trainer::State::SaveLatest() const {
                       {"train_loss", r.train_loss},
                       {"valid_loss", std::isfinite(r.valid_loss) ? json(r.valid_loss) : json(nullptr)},
                       {"valid_terms", r.valid_terms},
+                      {"diagnostics", DiagnosticsJson(r.diagnostics)},
                       {"checkpoint", r.checkpoint},
                       {"score", r.score ? json(*r.score) : json(nullptr)}});
     json j = {{"step", step},
@@ -349,7 +420,7 @@ void Trainer::State::WriteMetrics() const {
   std::set<std::string> terms;
   for (const auto& r : rows)
     for (const auto& [k, v] : r.items())
-      if (k.rfind("loss_", 0) == 0) terms.insert(k);
+      if (k.rfind("loss_", 0) == 0 || k.rfind("diag_", 0) == 0) terms.insert(k);
   std::vector<std::string> cols{"step", "iteration", "split", "lr", "loss"};
   cols.insert(cols.end(), terms.begin(), terms.end());
   cols.push_back("steps_per_s");
@@ -467,13 +538,21 @@ TrainResult Trainer::Run() {
     rep.iteration = it;
     rep.step = s.step;
     rep.train_loss = loss_n ? loss_sum / loss_n : NAN;
-    rep.valid_terms = s.Validate();
+    rep.valid_terms = s.Validate(&rep.diagnostics);
     rep.valid_loss = rep.valid_terms.count("total") ? rep.valid_terms["total"] : NAN;
     if (!rep.valid_terms.empty()) {
       json row = {{"step", s.step}, {"iteration", it}, {"split", "valid"}, {"loss", rep.valid_loss}};
       for (const auto& [k, v] : rep.valid_terms)
         if (k != "total") row["loss_" + k] = v;
+      const json diag = DiagnosticsJson(rep.diagnostics);  // named: items() must not outlive it
+      for (const auto& [k, v] : diag.items()) row["diag_" + k] = v;
       s.rows.push_back(row);
+    }
+    if (!rep.diagnostics.empty()) {
+      json d = DiagnosticsJson(rep.diagnostics);
+      d["iteration"] = it;
+      d["step"] = s.step;
+      WriteFileAtomic((fs::path(s.dir) / "diagnostics.json").string(), d.dump(2) + "\n");
     }
     CheckpointMeta meta{t.stage, it, s.step, rep.valid_loss, s.dir};
     char name[32];
@@ -502,6 +581,12 @@ TrainResult Trainer::Run() {
       std::printf("[%s] iteration %d/%d: train loss %.4f", t.stage.c_str(), it, t.iterations, rep.train_loss);
       if (std::isfinite(rep.valid_loss)) std::printf(", valid loss %.4f", rep.valid_loss);
       if (rep.score) std::printf(", score %.3f", *rep.score);
+      const auto& d = rep.diagnostics;
+      if (d.count("action_r2"))
+        std::printf(", action MSE %.4f (constant %.4f, R2 %.3f)", d.at("action_mse"), d.at("action_const_mse"),
+                    d.at("action_r2"));
+      if (d.count("future_mse"))
+        std::printf(", future MSE %.4f (copy %.4f)", d.at("future_mse"), d.at("future_copy_mse"));
       std::printf("%s\n", s.best_iteration == it ? " (best)" : "");
       std::fflush(stdout);
     }

@@ -12,6 +12,9 @@
 //   checkpoints/best       lowest validation loss, or highest evaluation score when the
 //                          iteration callback returns one
 //   checkpoints/iter_NNN   every iteration (train.save_iterations)
+//   diagnostics.json       the last validation's diagnostics (IterationReport::diagnostics):
+//                          whether the executor infers actions better than a constant and the
+//                          planner predicts better than copying the current embedding
 //
 // Determinism: batch i is a function of (data.seed, i) whatever the loader's thread count;
 // dropout draws from torch's default generator, the crops from the encoder's own generators;
@@ -41,6 +44,13 @@ struct IterationReport {
   double train_loss = 0;    // mean total loss over the iteration's steps
   double valid_loss = NAN;  // NaN without validation
   std::map<std::string, double> valid_terms;
+  // What the validation windows say about each link (empty without validation):
+  //   action_mse, action_const_mse (the best constant predictor: the held-out actions' mean),
+  //   action_r2 (mean over dims), action_r2_<d> per action dim, action_steps   (any action path;
+  //   the grounded one when both ran: EX's inverse dynamics)
+  //   future_mse, future_copy_mse (predicting "the next frame looks like this one"),
+  //   future_steps                                                              (planner stages)
+  std::map<std::string, double> diagnostics;
   std::string checkpoint;   // checkpoints/iter_NNN (or latest when iterations are not kept)
   std::optional<double> score;  // from the callback (e.g. evaluation success rate)
 };

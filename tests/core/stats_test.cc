@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
+#include <random>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -36,6 +38,55 @@ TEST(Stats, StudentTQuantilesMatchTables) {
   EXPECT_NEAR(NormalQuantile(0.975), 1.959964, 1e-6);
   EXPECT_THROW(StudentTQuantile(1.0, 3), UserError);
   EXPECT_THROW(StudentTQuantile(0.9, 0), UserError);
+}
+
+// R^2 is the diagnostic that says whether an executor learned anything: a predictor that
+// outputs the targets' mean must score about 0, a perfect one 1, a noisy one 1 - var(noise) /
+// var(target), and a constant that misses the mean below 0.
+TEST(Stats, RegressionFitScoresConstantPerfectAndNoisyPredictors) {
+  std::mt19937 gen(7);
+  std::normal_distribution<float> target(0.3f, 2.0f), noise(0.0f, 1.0f);
+  const int n = 20000;
+  std::vector<std::array<float, 2>> ys(n);
+  double m0 = 0, m1 = 0;
+  for (auto& y : ys) {
+    y = {target(gen), 5.0f * target(gen)};
+    m0 += y[0] / n;
+    m1 += y[1] / n;
+  }
+  RegressionFit mean_fit(2), perfect(2), noisy(2), off(2);
+  for (const auto& y : ys) {
+    const float mean[2] = {float(m0), float(m1)};
+    mean_fit.Add(mean, y.data(), 2);
+    perfect.Add(y.data(), y.data(), 2);
+    const float p[2] = {y[0] + noise(gen), y[1] + noise(gen)};
+    noisy.Add(p, y.data(), 2);
+    const float c[2] = {float(m0) + 2, float(m1)};
+    off.Add(c, y.data(), 2);
+  }
+  EXPECT_EQ(mean_fit.count(), n);
+  for (double r : mean_fit.r2()) EXPECT_NEAR(r, 0.0, 1e-6);
+  EXPECT_NEAR(mean_fit.mse(), mean_fit.constant_mse(), 1e-6 * mean_fit.mse());
+  EXPECT_NEAR(mean_fit.constant_mse(), (4.0 + 100.0) / 2, 3.0);  // the targets' variances, averaged
+  for (double r : perfect.r2()) EXPECT_DOUBLE_EQ(r, 1.0);
+  EXPECT_DOUBLE_EQ(perfect.mse(), 0.0);
+  const auto r = noisy.r2();
+  EXPECT_NEAR(r[0], 1.0 - 1.0 / 4.0, 0.02);
+  EXPECT_NEAR(r[1], 1.0 - 1.0 / 100.0, 0.002);
+  EXPECT_NEAR(noisy.mse(), 1.0, 0.03);
+  EXPECT_NEAR(noisy.mean_r2(), (r[0] + r[1]) / 2, 1e-12);
+  EXPECT_NEAR(off.r2()[0], -1.0, 0.05);  // a bias of one standard deviation: 1 - (4 + 4) / 4
+  // constant targets leave R^2 undefined; no samples leave everything undefined
+  RegressionFit flat(1), empty(3);
+  for (int i = 0; i < 10; ++i) {
+    const float p = 0.1f * i, y = 1.0f;
+    flat.Add(&p, &y, 1);
+  }
+  EXPECT_TRUE(std::isnan(flat.r2()[0]));
+  EXPECT_TRUE(std::isnan(flat.mean_r2()));
+  EXPECT_TRUE(std::isnan(empty.mse()));
+  const float one[1] = {0};
+  EXPECT_THROW(empty.Add(one, one, 1), UserError);
 }
 
 TEST(Stats, IncompleteBetaKnownValues) {

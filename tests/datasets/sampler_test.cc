@@ -227,6 +227,35 @@ TEST(Sampler, SeededSplitCapsAndDeterminism) {
   }
 }
 
+// split: train puts every trajectory of a dataset in training whatever valid_fraction says
+// (FT on all target demos), split: valid holds a whole dataset out (separate validation
+// episodes); a training batch never draws from a validation-only dataset and vice versa.
+TEST(Sampler, TrainAndValidSplitsUseWholeDatasets) {
+  std::vector<Episode> a, b;
+  for (int i = 0; i < 10; ++i) a.push_back(TinyEpisode("demo_" + std::to_string(i), 5 + i, 6, 8, 2, i));
+  for (int i = 0; i < 3; ++i) b.push_back(TinyEpisode("demo_" + std::to_string(i), 6, 6, 8, 2, 100 + i));
+  DatasetConfig train_dc, valid_dc;
+  train_dc.path = "train";
+  train_dc.split = "train";
+  valid_dc.path = "valid";
+  valid_dc.split = "valid";
+  SamplerConfig c = Config(2, 1, 16);
+  c.valid_fraction = 0.5;  // ignored by both splits
+  WindowSampler s(c, {TrajectoryStore::FromEpisodes(a, train_dc, "reach"), TrajectoryStore::FromEpisodes(b, valid_dc, "reach")});
+  EXPECT_EQ(s.Indices(Split::kTrain, 0).size(), 10u);
+  EXPECT_TRUE(s.Indices(Split::kValid, 0).empty());
+  EXPECT_TRUE(s.Indices(Split::kTrain, 1).empty());
+  EXPECT_EQ(s.Indices(Split::kValid, 1).size(), 3u);
+  for (uint64_t i = 0; i < 4; ++i) {
+    for (const auto& r : s.Draw(Split::kTrain, i)) EXPECT_EQ(r.dataset, 0);
+    for (const auto& r : s.Draw(Split::kValid, i)) EXPECT_EQ(r.dataset, 1);
+  }
+  // the same dataset with the seeded split would have held half of it out
+  train_dc.split = "seeded";
+  WindowSampler seeded(c, {TrajectoryStore::FromEpisodes(a, train_dc, "reach")});
+  EXPECT_EQ(seeded.Indices(Split::kTrain, 0).size(), 5u);
+}
+
 TEST(Sampler, LazyHdf5ReadsMatchInMemoryAndUseLessMemory) {
   TempDir dir;
   {

@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
+#include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/stats.h"
 #include "tests/temp_dir.h"
@@ -75,6 +77,74 @@ TEST(CurveResults, PairedComparisonsMatchRunsOnTaskDemosAndSeed) {
   const std::string md2 = WriteCurveResults(rows, o, d2 / "results");
   EXPECT_EQ(md2.find("Paired"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(d2 / "results_paired.csv"));
+}
+
+}  // namespace
+}  // namespace plex::experiment
+
+namespace plex::experiment {
+namespace {
+
+// The generalisation table's paired comparisons: per seed the difference of the task
+// averages (only seeds with every task of both conditions), per episode the difference of the
+// same episodes' outcomes, and the ratio of the averages; one seed gets Wilson intervals.
+TEST(Results, SeedPairedComparisonsAndOneSeedIntervals) {
+  plex::testing::TempDir d;
+  auto row = [](const std::string& task, const std::string& cond, uint64_t seed, const std::string& outcomes) {
+    ResultRow r;
+    r.task = task;
+    r.condition = cond;
+    r.seed = seed;
+    r.episodes = static_cast<int>(outcomes.size());
+    r.outcomes = outcomes;
+    r.success = double(std::count(outcomes.begin(), outcomes.end(), '1')) / outcomes.size();
+    return r;
+  };
+  std::vector<ResultRow> rows = {
+      // seed 0: plex - ex = (+50 + 0) / 2 = +25; episodes: +1 +1 0 0 | 0 0 0 0
+      row("a", "plex", 0, "1110"), row("a", "ex", 0, "0010"), row("b", "plex", 0, "0000"), row("b", "ex", 0, "0000"),
+      // seed 1: (+25 + 25) / 2 = +25; episodes +1 0 0 0 | 0 +1 0 0
+      row("a", "plex", 1, "1000"), row("a", "ex", 1, "0000"), row("b", "plex", 1, "0101"), row("b", "ex", 1, "0001"),
+      // seed 2 lacks task b for ex: left out of the by-seed mean
+      row("a", "plex", 2, "1111"), row("a", "ex", 2, "0000"), row("b", "plex", 2, "1111")};
+  ResultsOptions o;
+  o.task_order = {"a", "b"};
+  o.condition_order = {"ex", "plex"};
+  o.condition_labels = {"EX", "PLEX"};
+  o.paired = {{"plex", "ex"}};
+  const std::string md = WriteResults(rows, o, d / "r");
+  const auto csv = stats::ParseCsvRows(ReadFile(d / "r_paired.csv"));
+  ASSERT_EQ(csv.size(), 2u) << md;
+  const auto& f = csv[1];
+  EXPECT_EQ(f[0], "plex");
+  EXPECT_EQ(f[2], "2");                        // seeds 0 and 1
+  EXPECT_DOUBLE_EQ(std::stod(f[3]), 25.0);     // by seed
+  EXPECT_EQ(f[6] + f[7] + f[8], "200");        // both seeds favour plex
+  EXPECT_EQ(f[9], "20");                       // 5 pairs of 4 matched episodes
+  // by episode: +1 +1 0 0, 0 0 0 0, +1 0 0 0, 0 +1 0 0, +1 +1 +1 +1 -> 8 of 20
+  EXPECT_DOUBLE_EQ(std::stod(f[10]), 100.0 * 8 / 20);
+  EXPECT_NEAR(std::stod(f[15]), (75 + 0 + 25 + 50 + 100) / 5.0 / ((25 + 0 + 0 + 25 + 0) / 5.0), 1e-3);  // ratio
+  EXPECT_NE(md.find("PLEX vs EX"), std::string::npos) << md;
+
+  // one seed: the cell's interval is Wilson's over its episodes
+  const std::string one = WriteResults({row("a", "plex", 0, "1110000000")}, o, d / "one");
+  const auto w = stats::Scaled(stats::SummarizeProportion(3, 10), 100);
+  EXPECT_NE(one.find(stats::FormatSummary(w) + " (1 seed, 10 ep.)"), std::string::npos) << one;
+  // outcomes survive the runs file
+  const auto back = ReadResultRows(d / "r_runs.csv");
+  ASSERT_EQ(back.size(), rows.size());
+  EXPECT_EQ(back[5].outcomes, "0000");
+  EXPECT_EQ(back[6].outcomes, "0101");
+}
+
+TEST(Results, ReadOutcomesNamesABadFile) {
+  plex::testing::TempDir d;
+  WriteFileAtomic(d / "e.csv", "episode,seed,success,length\n0,5,1,10\n1,6,0,500\n");
+  EXPECT_EQ(ReadOutcomes(d / "e.csv"), "10");
+  WriteFileAtomic(d / "bad.csv", "episode,seed,length\n0,5,10\n");
+  EXPECT_THROW(ReadOutcomes(d / "bad.csv"), UserError);
+  WriteFileAtomic(d / "bad2.csv", "episode,success\n0,yes\n");
+  EXPECT_THROW(ReadOutcomes(d / "bad2.csv"), UserError);
 }
 
 }  // namespace

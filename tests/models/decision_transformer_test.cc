@@ -309,6 +309,12 @@ TEST(DecisionTransformer, ApplyTuneStyles) {
   EXPECT_TRUE(trainable("state_encoder.weight"));
   EXPECT_TRUE(trainable("timestep_table.table.weight"));
   t.executor = "none";
+  t.embeddings = "none";
+  dt->ApplyTune(t);
+  // the reference's rule: the head (and any placeholder) trains whatever the styles say
+  EXPECT_TRUE(trainable("action_head.out.weight"));
+  EXPECT_FALSE(trainable("state_encoder.weight"));
+  t.reference_always_trainable = false;
   dt->ApplyTune(t);
   EXPECT_FALSE(trainable("action_head.out.weight"));
   t.embeddings = "some";

@@ -168,7 +168,7 @@ TEST(PlexBehaviour, LookaheadSetsWhichFrameThePlannerPredicts) {
 
 TEST(PlexBehaviour, FreezingChangesOnlyTunedParametersAfterAnOptimiserStep) {
   auto c = TinyImage();
-  c.tune = {"none", "none", "last_block", "none"};  // the paper's finetuning
+  c.tune = {"none", "none", "last_block", "none", false};  // the paper's finetuning, styles only
   auto m = Make(c);
   std::map<std::string, torch::Tensor> before;
   for (const auto& p : m->named_parameters(true)) before[p.key()] = p.value().detach().clone();
@@ -192,7 +192,7 @@ TEST(PlexBehaviour, FreezingChangesOnlyTunedParametersAfterAnOptimiserStep) {
 
 TEST(PlexBehaviour, TuneStylesSelectTheDocumentedParameters) {
   auto c = TinyImage();
-  c.tune = {"fc", "none", "linear_probe", "last_block"};
+  c.tune = {"fc", "none", "linear_probe", "last_block", false};
   auto m = Make(c);
   for (const auto& p : m->named_parameters(true)) {
     const auto& n = p.key();
@@ -203,14 +203,49 @@ TEST(PlexBehaviour, TuneStylesSelectTheDocumentedParameters) {
   }
 }
 
+// The authors' rule on top of the styles: the action head and the missing_* placeholders
+// train in every stage; with it off, only what the styles name.
+TEST(PlexBehaviour, ReferenceRuleTrainsTheActionHeadAndPlaceholdersInEveryStage) {
+  auto c = TinyImage();
+  auto extra = [](const std::string& n) {
+    return n.rfind("executor.action_head.", 0) == 0 || n == "missing_proprio" || n == "missing_action" ||
+           n == "missing_return";
+  };
+  for (bool rule : {true, false}) {
+    c.tune = {"none", "none", "none", "none", rule};
+    auto m = Make(c);
+    int on = 0;
+    for (const auto& p : m->named_parameters(true)) {
+      EXPECT_EQ(p.value().requires_grad(), rule && extra(p.key())) << p.key() << " rule " << rule;
+      on += p.value().requires_grad();
+    }
+    EXPECT_EQ(on, rule ? 3 + 2 * (c.action_head.hidden_layers + 1) : 0);
+  }
+  // finetuning (planner last block) with the rule: a predicted-loss step moves the head too
+  c.tune = {"none", "none", "last_block", "none", true};
+  auto m = Make(c);
+  const auto head = m->executor->action_head->parameters()[0].detach().clone();
+  torch::optim::AdamW opt(TrainableParameters(*m), torch::optim::AdamWOptions(1e-2));
+  m->train();
+  auto out = m->Forward(SyntheticBatch(c, 2, 3), LossWeights{0, 1, 1, 0});
+  opt.zero_grad();
+  out.losses.at("total").backward();
+  opt.step();
+  EXPECT_FALSE(torch::equal(head, m->executor->action_head->parameters()[0]));
+}
+
 TEST(PlexBehaviour, PaperFinetuningTrainsAboutFivePercent) {
   auto c = LoadModelConfig(std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_paper_finetune.yaml");
+  c.tune.reference_always_trainable = false;
   auto m = MakePolicy(c);
   auto r = ReportParameters(*m);
   EXPECT_EQ(r.trainable, 855808 + 512);  // last block + final LayerNorm of the planner
   const double frac = double(r.trainable) / r.total;
   EXPECT_GT(frac, 0.045);
   EXPECT_LT(frac, 0.055);
+  // the reference's rule adds the action head (66,820) and the three placeholders
+  c.tune.reference_always_trainable = true;
+  EXPECT_EQ(ReportParameters(*MakePolicy(c)).trainable, 855808 + 512 + 66820 + 3 * 256);
 }
 
 TEST(PlexBehaviour, PaperMetaWorldCountsMatchTheReferenceBreakdown) {

@@ -2,7 +2,11 @@
 // embedding cache in PL and masked action losses in mixed batches.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
 #include <filesystem>
+#include <random>
 #include <fstream>
 #include <sstream>
 
@@ -142,7 +146,9 @@ TEST(Trainer, WritesCheckpointsMetricsAndRunRecord) {
     EXPECT_TRUE(fs::exists(d / ("run/" + std::string(f)))) << f;
   EXPECT_NE(ReadFile(d / "run/run.json").find(FileHash(data)), std::string::npos);
   const std::string csv = ReadFile(d / "run/metrics.csv");
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "step,iteration,split,lr,loss,loss_grounded,steps_per_s");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "step,iteration,split,lr,loss,diag_action_const_mse,diag_action_mse,diag_action_r2,diag_action_r2_0,"
+            "diag_action_r2_1,diag_action_steps,loss_grounded,steps_per_s");
   EXPECT_NE(csv.find(",valid,"), std::string::npos);
   // warmup: the LR of step 2 is 2/3 of the base LR
   EXPECT_NE(csv.find("2,1,train,0.000333"), std::string::npos) << csv;
@@ -158,6 +164,67 @@ TEST(Trainer, WritesCheckpointsMetricsAndRunRecord) {
   }
   EXPECT_TRUE(encoder_moved);
   EXPECT_EQ(LoadCheckpointMeta(r.latest_checkpoint).step, 12);
+}
+
+// Episodes whose frames show where a bright square is and whose actions say where it goes
+// next: the action is exactly what the next frame tells.
+std::string WriteMovingSquare(const TempDir& dir, const std::string& name, int episodes, uint64_t seed) {
+  datasets::RobomimicWriter w(dir / name, datasets::WriterOptions{});
+  std::mt19937_64 gen(seed);
+  std::uniform_int_distribution<int> step(-2, 2), start(3, 10);
+  for (int i = 0; i < episodes; ++i) {
+    datasets::Episode e = TinyEpisode("demo_" + std::to_string(i), 24, 16, 16, 20, i);
+    auto& im = e.images["corner_image"].data;
+    std::fill(im.begin(), im.end(), 0);
+    int x = start(gen), y = start(gen);
+    e.actions.data.clear();
+    for (int64_t t = 0; t < e.length; ++t) {
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          for (int c = 0; c < 3; ++c) im[((t * 16 + y + dy) * 16 + x + dx) * 3 + c] = 255;
+      const int nx = std::clamp(x + step(gen), 1, 14), ny = std::clamp(y + step(gen), 1, 14);
+      // the action says where the square goes: the next frame shows it
+      e.actions.data.push_back((nx - 7.5f) / 6.5f);
+      e.actions.data.push_back((ny - 7.5f) / 6.5f);
+      x = nx, y = ny;
+    }
+    w.Add(e);
+  }
+  w.Finish({});
+  return dir / name;
+}
+
+// The diagnostics say whether the executor learned inverse dynamics: after EX training on
+// informative frames its held-out R^2 is high; the same model before training (near-constant
+// outputs) scores about 0 or below; the constant baseline is the held-out actions' variance.
+TEST(Trainer, DiagnosticsSeparateAnExecutorThatLearnedFromOneThatDidNot) {
+  TempDir d;
+  const std::string data = WriteMovingSquare(d, "square.hdf5", 12, 5);
+  auto run = [&](const std::string& dir, int steps) {
+    TrainerOptions quiet;
+    quiet.progress = false;
+    Trainer t(ParseRunConfig(RunYaml(data, "ex", "visuomotor"), "run.yaml",
+                             {"model.obs.image.crop_size=16", "data.batch_size=16", "data.valid_fraction=0.25",
+                              "train.iterations=1", "train.steps_per_iteration=" + std::to_string(steps), "train.lr=2e-3",
+                              "train.warmup_steps=20", "train.valid_batches=4", "model.executor.resid_dropout=0",
+                              "model.executor.attn_dropout=0", "model.executor.embd_dropout=0"}),
+              d / dir, quiet);
+    return t.Run().iterations.back().diagnostics;
+  };
+  const auto learned = run("learned", 300);
+  const auto untrained = run("untrained", 1);
+  for (const auto* diag : {&learned, &untrained}) {
+    ASSERT_TRUE(diag->count("action_r2")) << "no diagnostics";
+    EXPECT_GT(diag->at("action_steps"), 100);
+    EXPECT_NEAR(diag->at("action_const_mse"), learned.at("action_const_mse"), 1e-6);  // the same held-out actions
+  }
+  EXPECT_GT(learned.at("action_r2_0"), 0.5);  // about 0.87 here
+  EXPECT_GT(learned.at("action_r2_1"), 0.5);  // about 0.96
+  EXPECT_LT(learned.at("action_mse"), 0.5 * learned.at("action_const_mse"));
+  EXPECT_LT(untrained.at("action_r2"), 0.1);
+  EXPECT_GT(untrained.at("action_mse"), 0.9 * untrained.at("action_const_mse"));
+  const auto j = nlohmann::json::parse(ReadFile(d / "learned/diagnostics.json"));
+  EXPECT_NEAR(j.at("action_r2").get<double>(), learned.at("action_r2"), 1e-9);
 }
 
 TEST(Trainer, PlannerStageReadsTheEmbeddingCacheAndMatchesImages) {
