@@ -10,6 +10,7 @@ plex_add_library(datasets_io
     robomimic.cc
     mw_layout.cc
     gen_data.cc
+    returns.cc
   DEPS plex::core plex::envs ${HDF5_LIBRARIES})
 target_include_directories(plex_datasets_io PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(plex_datasets_io PUBLIC ${HDF5_DEFINITIONS})

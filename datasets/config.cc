@@ -17,6 +17,10 @@ void SamplerConfig::Validate(const std::string& where) const {
   if (goal_n < 1) throw UserError(where + ": goal_n must be >= 1");
   if (valid_fraction < 0 || valid_fraction >= 1) throw UserError(where + ": valid_fraction must be in [0, 1)");
   if (!(return_scale > 0)) throw UserError(where + ": return_scale must be > 0, not " + std::to_string(return_scale));
+  if (reward_type != "native" && reward_type != "sparse")
+    throw UserError(where + ": key 'reward_type': must be native or sparse, got '" + reward_type + "'");
+  if (!(return_discount > 0 && return_discount <= 1))
+    throw UserError(where + ": key 'return_discount': must be in (0, 1], got " + std::to_string(return_discount));
   if (threads < 0 || prefetch < 1) throw UserError(where + ": threads must be >= 0 and prefetch >= 1");
   for (size_t i = 0; i < datasets.size(); ++i) datasets[i].Validate(where + ": datasets[" + std::to_string(i) + "]");
 }

@@ -13,6 +13,10 @@
 //     threads: 2             # background batch-assembly threads (0: assemble on the caller)
 //     return_scale: 1        # returns-to-go are divided by this (the DT's `scale`); used only when
 //                            # the model has condition_on_returns
+//     reward_type: native    # rewards the returns sum: native (the data's) | sparse (0 on success
+//                            # steps, -1 otherwise; the reference's), see datasets/returns.h
+//     return_discount: 1     # g in (0, 1]: R_t = r_t + g R_{t+1}; g < 1 adds the reference's
+//                            # absorbing tail (its Robosuite runs: sparse, 0.999)
 //     prefetch: 4            # batches ready ahead
 //     datasets:
 //       - {path: data/video, modality: video, weight: 1}
@@ -70,7 +74,11 @@ struct SamplerConfig {
   uint64_t seed = 0;
   int threads = 2;
   int prefetch = 4;
-  double return_scale = 1.0;  // Batch::returns = (undiscounted reward sum from t to the end) / return_scale
+  double return_scale = 1.0;  // Batch::returns = (return-to-go at t) / return_scale
+  // the returns-to-go (datasets/returns.h); deployment must use the same pair (eval.reward_type,
+  // eval.return_discount)
+  std::string reward_type = "native";  // native | sparse
+  double return_discount = 1.0;        // (0, 1]; 1: undiscounted suffix sums
   std::vector<DatasetConfig> datasets;
 
   template <class A>
@@ -86,6 +94,8 @@ struct SamplerConfig {
     a->Visit("threads", &threads);
     a->Visit("prefetch", &prefetch);
     a->Visit("return_scale", &return_scale);
+    a->Visit("reward_type", &reward_type, {"native", "sparse"});
+    a->Visit("return_discount", &return_discount);
     a->Visit("datasets", &datasets);
   }
   void Validate(const std::string& where) const;

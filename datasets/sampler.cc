@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "datasets/embedding_cache.h"
+#include "datasets/returns.h"
 #include "envs/core/rng.h"
 #include "plex/core/error.h"
 
@@ -191,12 +192,38 @@ std::vector<WindowRef> WindowSampler::Draw(Split split, uint64_t batch_index) co
 }
 
 void WindowSampler::FillReturns() {
+  // one set over every dataset: the tail's reward bounds are the loaded data's (the reference's)
+  std::vector<RewardTrace> traces;
   for (const auto& s : stores_)
-    for (size_t i = 0; i < s->size(); ++i)
-      if (s->traj(i).returns_to_go.empty())
-        throw plex::UserError("data: dataset '" + s->config().path + "': " + s->traj(i).source + ": " + s->traj(i).name +
-                              " has no rewards; condition_on_returns needs returns-to-go");
+    for (size_t i = 0; i < s->size(); ++i) {
+      const StoredTrajectory& t = s->traj(i);
+      RewardTrace r;
+      r.name = "data: dataset '" + s->config().path + "': " + t.source + ": " + t.name;
+      r.rewards = t.rewards;
+      if (t.has_success_flags) {
+        r.successes.assign(static_cast<size_t>(t.length), 0);
+        for (int64_t k : t.success_steps) r.successes[k] = 1;
+      }
+      traces.push_back(std::move(r));
+    }
+  std::vector<std::vector<double>> all;
+  try {
+    all = datasets::ReturnsToGo(traces, config_.reward_type, config_.return_discount);
+  } catch (const plex::UserError& e) {
+    throw plex::UserError(std::string(e.what()) + "; condition_on_returns needs returns-to-go (data.reward_type " +
+                          config_.reward_type + ", data.return_discount " + std::to_string(config_.return_discount) + ")");
+  }
+  returns_.assign(stores_.size(), {});
+  size_t k = 0;
+  for (size_t d = 0; d < stores_.size(); ++d)
+    for (size_t i = 0; i < stores_[d]->size(); ++i) returns_[d].push_back(std::move(all[k++]));
   fill_returns_ = true;
+}
+
+const std::vector<double>& WindowSampler::ReturnsToGo(int dataset, int traj) const {
+  static const std::vector<double> kNone;
+  if (!fill_returns_) return kNone;
+  return returns_.at(dataset).at(traj);
 }
 
 void WindowSampler::UseEmbeddings(std::vector<std::shared_ptr<const EmbeddingTable>> tables) {
@@ -234,7 +261,7 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
   torch::Tensor proprio = P ? Zeros({B, T, P}, torch::kFloat32) : torch::Tensor();
   torch::Tensor actions = A ? Zeros({B, T, A}, torch::kFloat32) : torch::Tensor();
   torch::Tensor returns = fill_returns_ ? Zeros({B, T, 1}, torch::kFloat32) : torch::Tensor();  // 0 on padding
-  const float inv_scale = static_cast<float>(1.0 / config_.return_scale);
+  const double inv_scale = 1.0 / config_.return_scale;
   bool any_actions = false, any_proprio = false;
   const bool emb = !tables_.empty();
   const int64_t F = emb ? tables_[0]->dim : 0;
@@ -307,7 +334,8 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
     }
     if (fill_returns_) {
       float* dst = returns.data_ptr<float>() + i * T + pad;  // [count] of [B,T,1]
-      for (int64_t k = 0; k < count; ++k) dst[k] = t.returns_to_go[first + k] * inv_scale;
+      const double* rtg = returns_[r.dataset][r.traj].data() + first;
+      for (int64_t k = 0; k < count; ++k) dst[k] = static_cast<float>(rtg[k] * inv_scale);
     }
   }
   if (emb) {

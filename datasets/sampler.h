@@ -19,8 +19,10 @@
 // the per-sample flags has_actions / has_proprio / has_goal say what is real.
 //
 // Returns-to-go (FillReturns(), for models with condition_on_returns): Batch::returns
-// [B,T,1] = the undiscounted sum of the trajectory's rewards from step t to its end, divided
-// by return_scale (the Decision Transformer's convention); padding steps hold 0.
+// [B,T,1] = the trajectory's return-to-go at step t under (reward_type, return_discount)
+// (datasets/returns.h: by default the undiscounted sum of its rewards from t to its end, the
+// Decision Transformer's convention), divided by return_scale; padding steps hold 0. The
+// absorbing tail's bounds are taken over every trajectory of every dataset.
 //
 // Determinism: batch i of a split is drawn from a generator seeded by (seed, split, i), so
 // BatchLoader gives the same batches whatever its thread count.
@@ -78,9 +80,13 @@ class WindowSampler {
   SampledBatch Assemble(const std::vector<WindowRef>& windows) const;
   SampledBatch Sample(Split split, uint64_t batch_index) const { return Assemble(Draw(split, batch_index)); }
 
-  // Fill Batch::returns from now on; every trajectory must have rewards (UserError naming
-  // the dataset and trajectory otherwise). Call before batches are drawn.
+  // Fill Batch::returns from now on; every trajectory must have what the convention reads
+  // (rewards; success flags for sparse or a discount < 1: UserError naming the dataset and
+  // trajectory otherwise). Call before batches are drawn.
   void FillReturns();
+  // Trajectory `traj` of dataset `dataset`: its returns-to-go [N], in reward units (before
+  // return_scale); empty before FillReturns.
+  const std::vector<double>& ReturnsToGo(int dataset, int traj) const;
 
   // Planner batches from cached features instead of images (one table per dataset, in order).
   void UseEmbeddings(std::vector<std::shared_ptr<const EmbeddingTable>> tables);
@@ -107,6 +113,7 @@ class WindowSampler {
   std::vector<std::shared_ptr<const EmbeddingTable>> tables_;
   int64_t proprio_dim_ = 0, action_dim_ = 0, H_ = 0, W_ = 0;
   bool fill_returns_ = false;
+  std::vector<std::vector<std::vector<double>>> returns_;  // [dataset][traj][step], by FillReturns
   std::vector<std::string> cameras_;
 };
 

@@ -215,12 +215,9 @@ void TrajectoryStore::AddEpisode(Episode&& e, const std::string& task, const std
   else if (action_dim_ != A)
     throw plex::UserError(where + ": actions have " + std::to_string(A) + " dims, earlier trajectories " + std::to_string(action_dim_));
   t.actions.assign(e.actions.data.begin(), e.actions.data.end());
-  if (static_cast<int64_t>(e.rewards.size()) == e.length && e.length > 0) {
-    // undiscounted suffix sums (the Decision Transformer's returns-to-go), summed in double
-    t.returns_to_go.resize(static_cast<size_t>(e.length));
-    double sum = 0;
-    for (int64_t s = e.length - 1; s >= 0; --s) t.returns_to_go[s] = static_cast<float>(sum += e.rewards[s]);
-  }
+  // rewards as stored: the sampler's return convention (datasets/returns.h) is applied there
+  if (static_cast<int64_t>(e.rewards.size()) == e.length && e.length > 0) t.rewards = std::move(e.rewards);
+  t.has_success_flags = static_cast<int64_t>(e.successes.size()) == e.length && e.length > 0;
   for (int64_t s = 0; s < static_cast<int64_t>(e.successes.size()); ++s)
     if (e.successes[s]) t.success_steps.push_back(s);
   total_frames_ += t.length;
@@ -247,8 +244,8 @@ int64_t TrajectoryStore::ResidentBytes() const {
   int64_t b = 0;
   for (const auto& t : trajs_) {
     for (const auto& f : t.frames) b += static_cast<int64_t>(f.capacity());
-    b += static_cast<int64_t>((t.proprio.capacity() + t.actions.capacity() + t.returns_to_go.capacity()) * sizeof(float) +
-                              t.success_steps.capacity() * sizeof(int64_t));
+    b += static_cast<int64_t>((t.proprio.capacity() + t.actions.capacity()) * sizeof(float) +
+                              t.rewards.capacity() * sizeof(double) + t.success_steps.capacity() * sizeof(int64_t));
   }
   return b;
 }

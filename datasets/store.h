@@ -25,8 +25,9 @@ struct StoredTrajectory {
   std::vector<std::vector<uint8_t>> frames;  // per camera [N,H,W,3]; empty when lazy
   std::vector<float> proprio;                // [N,P]; empty when the dataset has none
   std::vector<float> actions;                // [N,A]; empty for video-only data
-  std::vector<float> returns_to_go;          // [N] sum of rewards from step t to the end; empty without rewards
+  std::vector<double> rewards;               // [N]; empty without rewards (the sampler makes returns-to-go)
   std::vector<int64_t> success_steps;        // steps whose success flag is set, ascending
+  bool has_success_flags = false;            // the data has per-step success flags
   bool file_train = false, file_valid = false;  // robomimic mask/train, mask/valid membership
   int reader = -1;                           // lazy: which open file
   size_t reader_index = 0;                   //   and which demo in it

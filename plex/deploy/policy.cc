@@ -5,6 +5,7 @@
 #include <set>
 #include <sstream>
 
+#include "datasets/returns.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
 #include "plex/training/checkpoint.h"
@@ -35,7 +36,7 @@ struct Policy::Impl {
   struct History {
     bool reset = false;
     int64_t t = 0;                      // steps since Reset
-    double return_to_go = 0;            // target_return minus the rewards so far
+    double return_to_go = 0;            // the target, updated by every step's reward
     TensorMap goal;                     // raw goal: camera -> [3,H,W] uint8, or "state" [F]
     torch::Tensor goal_token;           // [h] (incremental PLEX)
     torch::Tensor goal_image;           // [h] (ex_only)
@@ -119,6 +120,10 @@ Policy::Policy(std::shared_ptr<models::PolicyImpl> model, PolicyOptions options)
   if (!model) throw UserError("deploy policy: no model");
   if (!(options.return_scale > 0))
     throw UserError("deploy policy: return_scale must be > 0, got " + std::to_string(options.return_scale));
+  if (options.reward_type != "native" && options.reward_type != "sparse")
+    throw UserError("deploy policy: reward_type must be native or sparse, got '" + options.reward_type + "'");
+  if (!(options.return_discount > 0 && options.return_discount <= 1))
+    throw UserError("deploy policy: return_discount must be in (0, 1], got " + std::to_string(options.return_discount));
   if (options.num_envs < 1) throw UserError("deploy policy: num_envs must be >= 1, got " + std::to_string(options.num_envs));
   if (options.mode != "plex" && options.mode != "ex_only")
     throw UserError("deploy policy: mode must be plex or ex_only, got '" + options.mode + "'");
@@ -200,12 +205,31 @@ void Policy::Reset(int env, const envs::Observation& goal) {
   s.histories[env] = std::move(hist);
 }
 
-void Policy::AddReward(int env, double reward) {
+void Policy::AddReward(int env, double reward, bool success) {
   auto& s = *impl_;
   if (env < 0 || env >= static_cast<int>(s.histories.size()))
     throw UserError("deploy policy: AddReward: env " + std::to_string(env) + " is out of range [0, " +
                     std::to_string(s.histories.size()) + ")");
-  s.histories[env].return_to_go -= reward;
+  // the inverse of the training recursion R_t = r_t + g R_{t+1} (the reference's evaluator)
+  auto& rtg = s.histories[env].return_to_go;
+  rtg = (rtg - datasets::ConventionReward(s.options.reward_type, reward, success)) / s.options.return_discount;
+}
+
+void Policy::AddReward(int env, double reward) {
+  if (impl_->options.reward_type != "native")
+    throw UserError("deploy policy: AddReward without a success flag, but reward_type is '" +
+                    impl_->options.reward_type + "' (its rewards come from the flags)");
+  AddReward(env, reward, false);
+}
+
+void Policy::SetTargetReturn(int env, double target_return) {
+  auto& s = *impl_;
+  if (env < 0 || env >= static_cast<int>(s.histories.size()) || !s.histories[env].reset)
+    throw UserError("deploy policy: SetTargetReturn: env " + std::to_string(env) + " is out of range [0, " +
+                    std::to_string(s.histories.size()) + ") or not Reset");
+  if (s.histories[env].t > 0)
+    throw UserError("deploy policy: SetTargetReturn: env " + std::to_string(env) + " has already acted since Reset");
+  s.histories[env].return_to_go = target_return;
 }
 
 std::vector<std::vector<double>> Policy::ActBatch(const std::vector<int>& envs,

@@ -48,11 +48,15 @@ struct PolicyOptions {
   bool incremental = true;   // reuse the history's embeddings (PLEX only)
   std::string device = "cpu";   // torch::Device string: cpu, cuda, cuda:1, ...
   // Models with condition_on_returns: the return-to-go at an episode's first step, in reward
-  // units. It drops by each reward passed to AddReward (the Decision Transformer's
-  // convention); without AddReward calls it stays constant. The model sees it divided by
-  // return_scale, which must be the training data's data.return_scale.
+  // units (per env: SetTargetReturn). After each step it becomes (R - r) / return_discount,
+  // r the step's reward under reward_type (datasets/returns.h), the inverse of the training
+  // recursion R_t = r_t + g R_{t+1} (with g = 1: the DT's R - r); without AddReward calls it
+  // stays constant. The model sees it divided by return_scale. All three must be the
+  // training data's (data.return_scale, data.reward_type, data.return_discount).
   double target_return = 0.0;
   double return_scale = 1.0;
+  std::string reward_type = "native";  // native | sparse (0 on success steps, -1 otherwise)
+  double return_discount = 1.0;        // (0, 1]
 };
 
 class Policy {
@@ -74,9 +78,13 @@ class Policy {
                                             const std::vector<const envs::Observation*>& observations);
   std::vector<double> Act(const envs::Observation& obs) { return ActBatch({0}, {&obs})[0]; }
 
-  // The reward the env gave for the action last returned for `env`: that history's
-  // return-to-go drops by it before the next step (no effect on models without returns).
+  // The env step's reward and success flag for the action last returned for `env`: that
+  // history's return-to-go is updated before the next step (no effect on models without
+  // returns). The two-argument form has no flag and is only for reward_type native.
+  void AddReward(int env, double reward, bool success);
   void AddReward(int env, double reward);
+  // The return-to-go of history `env`'s next first step (call after Reset; per-episode targets).
+  void SetTargetReturn(int env, double target_return);
 
   const PolicyOptions& options() const;
   int context() const;  // K

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "datasets/robomimic.h"
+#include "envs/core/rng.h"
 #include "envs/registry.h"
 #include "envs/rollout.h"
 #include "envs/video.h"
@@ -246,7 +247,23 @@ void EvalConfig::Validate(const std::string& w) const {
       Bad(w, "video_episodes", "episode " + std::to_string(e) + " is not in [0, episodes=" + std::to_string(episodes) + ")");
   if (!video_episodes.empty() && video_dir.empty()) Bad(w, "video_dir", "is required when video_episodes is set");
   if (!(return_scale > 0)) Bad(w, "return_scale", "must be > 0, got " + std::to_string(return_scale));
+  if (target_return_draw != "fixed" && target_return_draw != "uniform")
+    Bad(w, "target_return_draw", "must be fixed or uniform, got '" + target_return_draw + "'");
+  if (target_return_draw == "uniform" && !(target_return_low <= target_return_high))
+    Bad(w, "target_return_high", "must be >= target_return_low (" + std::to_string(target_return_low) + "), got " +
+                                     std::to_string(target_return_high));
+  if (reward_type != "native" && reward_type != "sparse")
+    Bad(w, "reward_type", "must be native or sparse, got '" + reward_type + "'");
+  if (!(return_discount > 0 && return_discount <= 1))
+    Bad(w, "return_discount", "must be in (0, 1], got " + std::to_string(return_discount));
   if (video_size < 16 || video_size > 1024) Bad(w, "video_size", "must be in [16, 1024], got " + std::to_string(video_size));
+}
+
+double EpisodeTargetReturn(const EvalConfig& c, uint64_t episode_seed) {
+  if (c.target_return_draw != "uniform") return c.target_return;
+  // its own stream (not the env's, which the same seed starts): one draw per episode
+  envs::Rng rng(episode_seed ^ 0x7A26E7E7ull);
+  return c.target_return_low + rng.Uniform() * (c.target_return_high - c.target_return_low);
 }
 
 EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& c) {
@@ -289,8 +306,10 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
   deploy::PolicyOptions po;
   po.num_envs = E;
   po.mode = c.mode;
-  po.target_return = c.target_return;
+  po.target_return = c.target_return;  // each episode's is set after its Reset
   po.return_scale = c.return_scale;
+  po.reward_type = c.reward_type;
+  po.return_discount = c.return_discount;
   auto params = model->parameters();
   if (!params.empty()) po.device = params.front().device().str();  // stay where the model is
   deploy::Policy policy(model, po);
@@ -326,6 +345,7 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     s.episode = ep;
     s.result.episode = ep;
     s.result.seed = c.seed + ep;
+    s.result.target_return = EpisodeTargetReturn(c, s.result.seed);
     s.record = is_video(ep);
     s.obs = envs[i]->Reset(s.result.seed);
     if (s.record) grab(s);
@@ -353,7 +373,10 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     std::vector<int> first;
     for (int i = 0; i < E; ++i) first.push_back(next++);
     ForOwned(team, all_slots, [&](int i) { start(i, first[i]); });
-    for (int i = 0; i < E; ++i) policy.Reset(i, goals.obs[first[i] % goals.obs.size()]);
+    for (int i = 0; i < E; ++i) {
+      policy.Reset(i, goals.obs[first[i] % goals.obs.size()]);
+      policy.SetTargetReturn(i, slots[i].result.target_return);
+    }
   }
   for (;;) {
     std::vector<int> active;
@@ -367,11 +390,13 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     const auto actions = policy.ActBatch(active, obs);  // one model call for every running env
     std::vector<int> done(E, 0), index_of(E, -1);
     std::vector<double> reward(E, 0);
+    std::vector<int> success(E, 0);
     for (size_t k = 0; k < active.size(); ++k) index_of[active[k]] = static_cast<int>(k);
     ForOwned(team, active, [&](int i) {
       Slot& s = slots[i];
       envs::StepResult r = envs[i]->Step(actions[index_of[i]]);
       reward[i] = r.reward;
+      success[i] = r.success;
       ++s.result.length;
       s.run = r.success ? s.run + 1 : 0;
       if (r.success && s.result.first_success < 0) s.result.first_success = s.result.length;
@@ -385,7 +410,7 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
       if (done[i]) finish(s);  // writes its video here, on the owning thread
     });
     for (int i : active)
-      if (!done[i]) policy.AddReward(i, reward[i]);  // the return-to-go of the next step
+      if (!done[i]) policy.AddReward(i, reward[i], success[i]);  // the return-to-go of the next step
     // refill finished slots in episode order
     std::vector<int> refill, episode_of(E, -1);
     for (int i : active)
@@ -395,7 +420,10 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
       }
     if (refill.empty()) continue;
     ForOwned(team, refill, [&](int i) { start(i, episode_of[i]); });
-    for (int i : refill) policy.Reset(i, goals.obs[episode_of[i] % goals.obs.size()]);
+    for (int i : refill) {
+      policy.Reset(i, goals.obs[episode_of[i] % goals.obs.size()]);
+      policy.SetTargetReturn(i, slots[i].result.target_return);
+    }
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   int successes = 0;

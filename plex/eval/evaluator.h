@@ -6,7 +6,10 @@
 // in one batched call per step and they are stepped on `threads` threads.
 //
 // Episode i uses env seed `seed + i` and the goal of demo i mod n (n = the goal demos), so a
-// result depends only on (model, config), not on num_envs or threads.
+// result depends only on (model, config), not on num_envs or threads. Models with
+// condition_on_returns start episode i from target_return, or (target_return_draw: uniform)
+// from a draw in [target_return_low, target_return_high] by a generator seeded with the
+// episode's env seed: the same episodes get the same targets whatever model is evaluated.
 #pragma once
 
 #include <cstdint>
@@ -40,10 +43,17 @@ struct EvalConfig {
   std::vector<int> video_episodes; // episodes to record as MP4 (labelled success / failure)
   std::string video_dir;           // where videos go (required when video_episodes is set)
   int video_size = 168;            // rendered size of video frames
-  // models with condition_on_returns: the episode's initial return-to-go (reward units); it
-  // drops by every reward received (DT convention). return_scale = the training data's.
-  double target_return = 0;
+  // models with condition_on_returns: the episode's initial return-to-go (reward units), then
+  // (R - r) / return_discount after each step's reward r under reward_type (DT convention at
+  // the defaults: it drops by every reward received; plex/deploy/policy.h). return_scale,
+  // reward_type and return_discount = the training data's.
+  std::string target_return_draw = "fixed";  // fixed: target_return | uniform: per episode in
+  double target_return = 0;                  //   [target_return_low, target_return_high]
+  double target_return_low = 0;
+  double target_return_high = 0;
   double return_scale = 1;
+  std::string reward_type = "native";        // native | sparse
+  double return_discount = 1;                // (0, 1]
 
   template <class A>
   void Serialize(A* a) {
@@ -63,8 +73,13 @@ struct EvalConfig {
     a->Visit("video_episodes", &video_episodes);
     a->Visit("video_dir", &video_dir);
     a->Visit("video_size", &video_size);
+    a->Visit("target_return_draw", &target_return_draw, {"fixed", "uniform"});
     a->Visit("target_return", &target_return);
+    a->Visit("target_return_low", &target_return_low);
+    a->Visit("target_return_high", &target_return_high);
     a->Visit("return_scale", &return_scale);
+    a->Visit("reward_type", &reward_type, {"native", "sparse"});
+    a->Visit("return_discount", &return_discount);
   }
   void Validate(const std::string& where) const;
 };
@@ -76,6 +91,7 @@ struct EpisodeResult {
   int length = 0;          // steps taken (an episode ends once success has held)
   int first_success = -1;  // first step (1-based) with the flag set, -1 if never
   std::string video;       // path if recorded
+  double target_return = 0;  // its initial return-to-go (models with condition_on_returns)
 };
 
 struct EvalResult {
@@ -98,6 +114,9 @@ struct EvalResult {
 // <video_dir>/<task>-epNNN-<success|failure>.mp4. Batched inference makes results equal across
 // num_envs and threads up to floating-point differences of batch composition.
 EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& config);
+
+// The initial return-to-go of the episode with env seed `episode_seed` (see EvalConfig).
+double EpisodeTargetReturn(const EvalConfig& config, uint64_t episode_seed);
 
 // One CSV row per episode (episode, seed, success, length, first_success, video), atomically.
 void WriteEpisodesCsv(const EvalResult& result, const std::string& path);

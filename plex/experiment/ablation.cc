@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "datasets/returns.h"
 #include "datasets/robomimic.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
@@ -24,22 +25,17 @@ std::string DataFile(const std::string& out, const std::string& task) {
   return JoinPath(JoinPath(out, "data"), task + ".hdf5");
 }
 
-// The undiscounted return of the best of demos 0 .. n-1 (the returns-conditioned variant's
-// default evaluation target).
-double BestReturn(const std::string& file, int n) {
-  datasets::RobomimicReader reader(file);
-  datasets::ReadOptions ro;
-  ro.require_actions = false;
-  ro.read_images = false;
-  double best = 0;
-  for (int i = 0; i < n && i < static_cast<int>(reader.size()); ++i) {
-    const auto e = reader.Read(i, ro);
-    if (e.rewards.empty()) throw UserError(file + ": " + e.name + " has no rewards (needed by dt_global_returns)");
-    double sum = 0;
-    for (double r : e.rewards) sum += r;
-    best = i == 0 ? sum : std::max(best, sum);
+// The sampler of a variant's runs: lookahead per model; the returns keys only where returns are
+// read, so the other runs (and their finished run directories) do not depend on them.
+datasets::SamplerConfig VariantSampler(const AblationConfig& c, const std::string& variant) {
+  const models::ModelConfig m = AblationModel(c, variant);
+  datasets::SamplerConfig s = c.sampler;
+  s.lookahead = IsPlex(variant) ? m.lookahead : 0;
+  if (!m.condition_on_returns) {
+    s.reward_type = datasets::SamplerConfig().reward_type;
+    s.return_discount = datasets::SamplerConfig().return_discount;
   }
-  return best;
+  return s;
 }
 
 }  // namespace
@@ -59,6 +55,8 @@ AblationConfig::AblationConfig() {
   dt_model.planner.layers = 4;  // the paper's Robosuite DT
   dt_model.action_head.hidden_layers = 0;
   eval.goal_source = "demos";
+  sampler.reward_type = "sparse";
+  sampler.return_discount = 0.999;
 }
 
 int AblationConfig::max_ttd() const {
@@ -111,7 +109,10 @@ void AblationConfig::Validate(const std::string& where) const {
   if (train.stage != "bc") bad("train.stage", "must be 'bc' (training from scratch), got '" + train.stage + "'");
   if (!train.init.empty()) bad("train.init", "must be empty: every variant trains from scratch");
   if (eval_every < 1) bad("eval_every", "must be >= 1");
-  if (target_return < 0) bad("target_return", "must be >= 0 (0: the best training demo's return)");
+  if (target_return_mode != "demo_range" && target_return_mode != "best_demo" && target_return_mode != "fixed")
+    bad("target_return_mode", "must be demo_range, best_demo or fixed, got '" + target_return_mode + "'");
+  if (target_return_mode != "fixed" && target_return != 0)
+    bad("target_return", "is read only with target_return_mode: fixed (the mode is '" + target_return_mode + "')");
   const int goals = eval.goal_source == "demos" && eval.goal_demos.empty() ? eval.goal_demos_count : 0;
   if (data.demos < max_ttd() + goals)
     bad("data.demos", std::to_string(data.demos) + " demos per task, but the largest ttd size (" +
@@ -127,13 +128,66 @@ void AblationConfig::Validate(const std::string& where) const {
     // the run this variant trains, with a placeholder file: the sections must agree
     training::RunConfig run;
     run.model = m;
-    run.data = sampler;
-    run.data.lookahead = IsPlex(v) ? m.lookahead : 0;
+    run.data = VariantSampler(*this, v);
     run.data.datasets = {AblationDataset(*this, "out", tasks.front(), ttd_sizes.front())};
     run.train = train;
     run.Validate(where + " (variant " + v + ")");
   }
   train.Validate(where);
+}
+
+std::vector<double> AblationDemoReturns(const AblationConfig& c, const std::string& file, int n) {
+  datasets::RobomimicReader reader(file);
+  datasets::ReadOptions ro;
+  ro.require_actions = false;
+  ro.read_images = false;
+  // every demo of the file, as the run's store loads them: the tail's bounds are the set's
+  std::vector<datasets::RewardTrace> traces;
+  for (size_t i = 0; i < reader.size(); ++i) {
+    auto e = reader.Read(i, ro);
+    traces.push_back({file + ": " + e.name, std::move(e.rewards), std::move(e.successes)});
+  }
+  if (static_cast<int>(traces.size()) < n)
+    throw UserError(file + ": " + std::to_string(traces.size()) + " demos, the run trains on " + std::to_string(n));
+  const auto rtg = datasets::ReturnsToGo(traces, c.sampler.reward_type, c.sampler.return_discount);
+  std::vector<double> out;
+  for (int i = 0; i < n; ++i) {
+    if (rtg[i].empty()) throw UserError(traces[i].name + " is empty");
+    out.push_back(rtg[i].front());
+  }
+  return out;
+}
+
+eval::EvalConfig AblationEval(const AblationConfig& cfg, const std::string& out, const std::string& task, int n,
+                              const std::string& variant, uint64_t seed) {
+  eval::EvalConfig e = cfg.eval;
+  e.task = task;
+  e.mode = "plex";
+  e.seed = EvalSeed(cfg.eval.seed, seed);
+  if (e.goal_source == "demos" && e.goal_demos.empty()) {
+    e.goal_demos = DataFile(out, task);  // the demos after the training pool
+    e.goal_demos_first = cfg.max_ttd();
+  }
+  e.return_scale = cfg.sampler.return_scale;
+  if (!AblationModel(cfg, variant).condition_on_returns) return e;
+  // deployment continues the training returns' convention
+  e.reward_type = cfg.sampler.reward_type;
+  e.return_discount = cfg.sampler.return_discount;
+  e.target_return_draw = "fixed";
+  if (cfg.target_return_mode == "fixed") {
+    e.target_return = cfg.target_return;
+    return e;
+  }
+  const auto returns = AblationDemoReturns(cfg, DataFile(out, task), n);
+  const auto [lo, hi] = std::minmax_element(returns.begin(), returns.end());
+  if (cfg.target_return_mode == "best_demo") {
+    e.target_return = *hi;
+  } else {  // demo_range: the reference's draw (util/evaluators.py, top_return_fraction 1)
+    e.target_return_draw = "uniform";
+    e.target_return_low = *lo;
+    e.target_return_high = *hi;
+  }
+  return e;
 }
 
 AblationConfig LoadAblationConfig(const std::string& file, const std::vector<std::string>& overrides) {
@@ -191,26 +245,15 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
         for (const auto& variant : ro.condition_order) {
           StageSpec s;
           s.model = AblationModel(cfg, variant);
-          s.sampler = cfg.sampler;
-          s.sampler.lookahead = IsPlex(variant) ? s.model.lookahead : 0;
+          s.sampler = VariantSampler(cfg, variant);
           s.datasets = {AblationDataset(cfg, out, task, n)};
           s.train = cfg.train;
           s.seed = seed;
           s.dir = JoinPath(JoinPath(JoinPath(sd, task), "n" + std::to_string(n)), variant);
           s.cache_dir = JoinPath(sd, "cache");
-          eval::EvalConfig e = cfg.eval;
-          e.task = task;
-          e.mode = "plex";
-          e.seed = EvalSeed(cfg.eval.seed, seed);
-          if (e.goal_source == "demos" && e.goal_demos.empty()) {
-            e.goal_demos = DataFile(out, task);  // the demos after the training pool
-            e.goal_demos_first = cfg.max_ttd();
-          }
-          e.return_scale = cfg.sampler.return_scale;
-          if (s.model.condition_on_returns)
-            e.target_return = cfg.target_return > 0 ? cfg.target_return : BestReturn(DataFile(out, task), n);
           ++visited;
           if (finished_only && !fs::exists(JoinPath(s.dir, "done.json"))) continue;
+          const eval::EvalConfig e = AblationEval(cfg, out, task, n, variant, seed);
           Say("run " + std::to_string(visited) + "/" + std::to_string(total) + ": " + variant + " on " + task + ", " +
               std::to_string(n) + " demos, seed " + std::to_string(seed));
           rows.push_back(TrainEvaluated(s, e, cfg.eval_every, task, variant));

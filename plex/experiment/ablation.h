@@ -15,10 +15,15 @@
 //           and the same for every seed and variant), evaluated in closed loop after every
 //           eval_every iterations; the best evaluated iteration is the run's success (the
 //           paper's protocol). Goal images: first-success frames of the goal demos.
-//   returns dt_global_returns trains on returns-to-go (data rewards, divided by
-//           sampler.return_scale) and is evaluated from target_return (reward units), which
-//           drops by every reward received; target_return 0 = the highest return among the
-//           run's training demos.
+//   returns dt_global_returns trains on returns-to-go under sampler.reward_type and
+//           sampler.return_discount (datasets/returns.h; default the reference's: sparse -1/0
+//           rewards from the success flags, discount 0.999 with its absorbing tail), divided by
+//           sampler.return_scale. At evaluation each episode starts from its own target
+//           (target_return_mode demo_range, the reference's: uniform in [min, max] of the
+//           returns of the run's n training demos, drawn from the episode's seed; best_demo:
+//           the highest of them; fixed: target_return), updated after every step by the same
+//           convention. The other variants do not read returns: their sampler keeps the
+//           returns defaults, so their runs do not depend on these keys.
 //
 // Outputs in <out>: data/<task>.hdf5, seed_<s>/<task>/n<n>/<variant>/ (the trainer's run
 // directory, eval_iter_NNN.csv, done.json), results_runs.csv (every run), results.csv and
@@ -78,11 +83,16 @@ struct AblationConfig {
   models::ModelConfig dt_model;
   datasets::SamplerConfig sampler;  // lookahead is set per variant (plex: model.lookahead, dt: 0)
   training::TrainConfig train;      // stage bc
-  eval::EvalConfig eval;            // task, goal_demos, seed, return_scale filled per run
+  eval::EvalConfig eval;            // task, goal_demos, seed and the return keys filled per run
   int eval_every = 1;
-  double target_return = 0;         // dt_global_returns; 0 = the best training demo's return
+  // dt_global_returns' evaluation targets: demo_range (uniform in [min, max] of the n training
+  // demos' returns, per episode) | best_demo (their max, every episode) | fixed (target_return)
+  std::string target_return_mode = "demo_range";
+  double target_return = 0;         // reward units, under sampler.reward_type; only with fixed
 
-  AblationConfig();  // stage preset, DT defaults (kind dt, global positions, 4 layers)
+  // stage preset, DT defaults (kind dt, global positions, 4 layers), the reference's returns
+  // (sampler.reward_type sparse, sampler.return_discount 0.999: its scripts/exps_on_RR.py)
+  AblationConfig();
   template <class A>
   void Serialize(A* a) {
     a->Visit("seeds", &seeds);
@@ -96,6 +106,7 @@ struct AblationConfig {
     a->Visit("train", &train);
     a->Visit("eval", &eval);
     a->Visit("eval_every", &eval_every);
+    a->Visit("target_return_mode", &target_return_mode, {"demo_range", "best_demo", "fixed"});
     a->Visit("target_return", &target_return);
   }
   void Validate(const std::string& where) const;
@@ -110,6 +121,16 @@ models::ModelConfig AblationModel(const AblationConfig& config, const std::strin
 // The training data of a run: the first n demos of <out>/data/<task>.hdf5.
 datasets::DatasetConfig AblationDataset(const AblationConfig& config, const std::string& out, const std::string& task,
                                         int n);
+
+// The returns of demos 0 .. n-1 of a task's data file (their returns-to-go at step 0, reward
+// units) under sampler.reward_type / return_discount, the tail's bounds over every demo of the
+// file, as the run's sampler computes them.
+std::vector<double> AblationDemoReturns(const AblationConfig& config, const std::string& file, int n);
+
+// The evaluation config of a run: cfg.eval with the task, seeds, goal demos and, for a
+// returns-conditioned variant, the return convention and target of target_return_mode.
+eval::EvalConfig AblationEval(const AblationConfig& config, const std::string& out, const std::string& task, int n,
+                              const std::string& variant, uint64_t seed);
 
 // Runs (or resumes) the whole ablation in `out`; returns one row per (seed, task, n, variant)
 // with ResultRow::demos = n and condition = the variant. With `finished_only` nothing is

@@ -30,9 +30,17 @@ std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationC
   run.train.cache_dir = s.cache_dir;
   run.Validate(s.dir);
   if (fs::exists(done)) {
-    // a finished run is reused only if it was made with this very config
-    if (ReadFile(JoinPath(s.dir, "config.yaml")) != ToYaml(run))
-      throw UserError(s.dir + ": finished with a different config than this experiment's; use another --out");
+    // a finished run is reused only if it was made with this very config; read back, so keys
+    // added since it was written count as their defaults
+    const std::string file = JoinPath(s.dir, "config.yaml");
+    training::RunConfig made;
+    bool same = false;
+    try {
+      LoadYamlString(ReadFile(file), file, &made);
+      same = ToYaml(made) == ToYaml(run);
+    } catch (const UserError&) {  // a key that no longer exists: not this config
+    }
+    if (!same) throw UserError(s.dir + ": finished with a different config than this experiment's; use another --out");
     return json::parse(ReadFile(done)).at("checkpoint").get<std::string>();
   }
   training::TrainerOptions opt;

@@ -196,6 +196,62 @@ TEST(Sampler, ReturnsToGoAreRewardSuffixSumsOverTheScale) {
   EXPECT_THROW(c.Validate("data"), UserError);
 }
 
+// The reference's convention (util/data.py discount_cumsum with reward_type sparse): rewards
+// 0 on success steps and -1 before, R_t = r_t + g R_{t+1}, and the absorbing tail
+// (success at the end ? max : min) / (1 - g) added at the last step; by hand with g = 0.9
+TEST(Sampler, DiscountedSparseReturnsToGoMatchAHandComputation) {
+  // demo_0 succeeds from step 2 on, demo_1 never (its tail is -1 / 0.1 = -10)
+  std::vector<Episode> eps{TinyEpisode("demo_0", 4, 6, 8, 2, 0), TinyEpisode("demo_1", 3, 6, 8, -1, 1)};
+  auto store = Store(eps);
+  SamplerConfig c = Config(2, 0, 16);
+  c.reward_type = "sparse";
+  c.return_discount = 0.9;
+  c.return_scale = 2;
+  WindowSampler s(c, {store});
+  s.FillReturns();
+  const std::vector<std::vector<double>> want{{-1.9, -1, 0, 0}, {-10.81, -10.9, -11}};
+  for (int t = 0; t < 2; ++t) {
+    const auto& got = s.ReturnsToGo(0, t);
+    ASSERT_EQ(got.size(), want[t].size());
+    for (size_t k = 0; k < got.size(); ++k) EXPECT_NEAR(got[k], want[t][k], 1e-12) << t << " " << k;
+  }
+  // the batches carry them over return_scale
+  const SampledBatch sb = s.Sample(Split::kTrain, 0);
+  for (int i = 0; i < 16; ++i) {
+    const WindowRef& r = sb.windows[i];
+    EXPECT_NEAR(sb.batch.returns[i][1][0].item<float>(), want[r.traj][r.end] / 2, 1e-6) << i;
+    if (r.end >= 1) EXPECT_NEAR(sb.batch.returns[i][0][0].item<float>(), want[r.traj][r.end - 1] / 2, 1e-6) << i;
+  }
+  // native rewards (1 on success steps) with g = 0.5: the tail's bounds are the set's, 0 and 1
+  c.reward_type = "native";
+  c.return_discount = 0.5;
+  WindowSampler n(c, {store});
+  n.FillReturns();
+  const std::vector<double> want0{0.625, 1.25, 2.5, 3};  // R_3 = 1 + 1 / 0.5
+  for (size_t k = 0; k < 4; ++k) EXPECT_NEAR(n.ReturnsToGo(0, 0)[k], want0[k], 1e-12) << k;
+  for (double v : n.ReturnsToGo(0, 1)) EXPECT_EQ(v, 0.0);  // failed: tail 0 / 0.5
+  // the default stays the DT's undiscounted suffix sum
+  c.return_discount = 1;
+  WindowSampler u(c, {store});
+  u.FillReturns();
+  EXPECT_EQ(u.ReturnsToGo(0, 0), (std::vector<double>{2, 2, 2, 1}));
+  // sparse reads the success flags: data without them is an error naming the trajectory
+  for (auto& e : eps) e.successes.clear();
+  c.reward_type = "sparse";
+  WindowSampler no_flags(c, {Store(eps)});
+  try {
+    no_flags.FillReturns();
+    ADD_FAILURE() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("demo_0 has no per-step 'successes' flags"), std::string::npos) << e.what();
+  }
+  c.return_discount = 0;
+  EXPECT_THROW(c.Validate("data"), UserError);
+  c.return_discount = 1;
+  c.reward_type = "dense";
+  EXPECT_THROW(c.Validate("data"), UserError);
+}
+
 TEST(Sampler, SeededSplitCapsAndDeterminism) {
   std::vector<Episode> eps;
   for (int i = 0; i < 10; ++i) eps.push_back(TinyEpisode("demo_" + std::to_string(i), 5 + i, 6, 8, 2, i));

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <random>
 
+#include "datasets/returns.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
 #include "plex/models/registry.h"
@@ -264,6 +265,57 @@ TEST(DeployPolicy, ReturnToGoDropsByTheRewardsReceived) {
   o.return_scale = 0;
   EXPECT_THROW(Policy(probe, o), UserError);
   EXPECT_THROW(p.AddReward(2, 1.0), UserError);
+}
+
+// The reference's convention (sparse -1/0 rewards from the success flags, discount g): the
+// deployment update R <- (R - r) / g inverts the training recursion, so a history fed a demo's
+// flags from that demo's return sees exactly the returns-to-go it was trained on
+TEST(DeployPolicy, DiscountedSparseReturnToGoRetracesTheTrainingReturns) {
+  ModelConfig c = TinyPlex("global", /*mask_actions=*/true);
+  c.kind = "dt";
+  c.condition_on_returns = true;
+  c.planner.context = c.executor.context = 6;
+  auto probe = std::make_shared<ReturnsProbe>(c);
+  datasets::RewardTrace demo{"demo", {}, {0, 0, 0, 1, 1}};
+  datasets::RewardTrace failed{"failed", {}, {0, 0}};  // puts min -1 into the set, as data would
+  const double g = 0.9;
+  const auto rtg = datasets::ReturnsToGo({demo, failed}, "sparse", g)[0];  // [5]
+  PolicyOptions o;
+  o.num_envs = 2;
+  o.return_scale = 4;
+  o.reward_type = "sparse";
+  o.return_discount = g;
+  Policy p(probe, o);
+  std::mt19937 rng(4);
+  const auto goal = RandomObs(&rng);
+  const auto obs = RandomObs(&rng);
+  p.Reset(0, goal);
+  p.Reset(1, goal);
+  p.SetTargetReturn(0, rtg[0]);  // env 1 keeps target_return (0)
+  for (size_t t = 0; t < demo.successes.size(); ++t) {
+    p.ActBatch({0, 1}, {&obs, &obs});
+    p.AddReward(0, /*reward=*/7.0, demo.successes[t]);  // sparse ignores the env's reward
+    p.AddReward(1, 7.0, false);
+  }
+  const auto seen0 = probe->seen.back()[0].squeeze(-1);  // env 0's last window [6]
+  std::vector<float> want{0.0f};                         // padding
+  for (double v : rtg) want.push_back(static_cast<float>(v / 4));
+  EXPECT_TRUE(AllClose(seen0, torch::tensor(want), 1e-6)) << seen0 << "\n" << torch::tensor(want);
+  // env 1: 0, then (0 + 1) / g, ((0 + 1) / g + 1) / g, ...
+  double r = 0;
+  for (int t = 0; t < 5; ++t) {
+    EXPECT_NEAR(probe->seen.back()[1][1 + t][0].item<float>(), r / 4, 1e-5) << t;
+    r = (r + 1) / g;
+  }
+  EXPECT_NEAR(rtg[0], -1 - g - g * g, 1e-12);  // success from step 3: the tail adds 0
+  // sparse rewards come from the flags: the flagless form is refused; targets only before acting
+  EXPECT_THROW(p.AddReward(0, 1.0), UserError);
+  EXPECT_THROW(p.SetTargetReturn(0, 1.0), UserError);
+  o.return_discount = 0;
+  EXPECT_THROW(Policy(probe, o), UserError);
+  o.return_discount = 1;
+  o.reward_type = "dense";
+  EXPECT_THROW(Policy(probe, o), UserError);
 }
 
 // BC-RNN takes the raw path too: the left-padded K-step window acts as the unpadded history

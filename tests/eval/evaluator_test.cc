@@ -88,6 +88,26 @@ std::shared_ptr<models::PolicyImpl> Oracle(bool move) {
   return std::make_shared<ReachOracle>(c, move);
 }
 
+// The oracle conditioned on returns, recording the newest (timestep, return-to-go) of every
+// window it acts on.
+class ReturnsOracle : public ReachOracle {
+ public:
+  using ReachOracle::ReachOracle;
+  torch::Tensor Act(const models::Batch& w) override {
+    const int64_t K = w.length();
+    for (int64_t b = 0; b < w.mask.size(0); ++b)
+      seen.emplace_back(w.timesteps[b][K - 1].item<int64_t>(), w.returns[b][K - 1][0].item<double>());
+    return ReachOracle::Act(w);
+  }
+  std::vector<std::pair<int64_t, double>> seen;
+};
+
+std::shared_ptr<ReturnsOracle> ReturnsModel(bool move) {
+  auto c = Oracle(move)->config();
+  c.condition_on_returns = true;
+  return std::make_shared<ReturnsOracle>(c, move);
+}
+
 EvalConfig Small(int episodes, int num_envs, int threads) {
   EvalConfig c;
   c.task = "reach";
@@ -168,6 +188,55 @@ TEST(Evaluator, DetectsSuccessAndEndsTheEpisode) {
     EXPECT_EQ(e.first_success, -1);
     EXPECT_EQ(e.length, c.max_steps);
   }
+}
+
+// target_return_draw uniform: episode i's target is drawn from its env seed, within the range,
+// different between episodes, the same for any model and batch layout; the model sees it over
+// return_scale, then (R - r) / g with the sparse reward (-1: the still oracle never succeeds)
+TEST(Evaluator, UniformTargetReturnsPerEpisodeSeed) {
+  auto c = Small(4, 1, 1);
+  c.max_steps = 6;
+  c.target_return_draw = "uniform";
+  c.target_return_low = -50;
+  c.target_return_high = -10;
+  c.return_scale = 2;
+  c.reward_type = "sparse";
+  c.return_discount = 0.9;
+  auto model = ReturnsModel(false);
+  const auto r = Evaluate(model, c);
+  std::set<double> targets;
+  for (const auto& e : r.episodes) {
+    EXPECT_EQ(e.target_return, EpisodeTargetReturn(c, e.seed));
+    EXPECT_GE(e.target_return, -50);
+    EXPECT_LE(e.target_return, -10);
+    targets.insert(e.target_return);
+  }
+  EXPECT_EQ(targets.size(), 4u) << "one draw per episode";
+  // one env: the model's calls are the episodes' steps in order
+  ASSERT_EQ(model->seen.size(), 4u * 6);
+  for (int ep = 0; ep < 4; ++ep) {
+    double want = r.episodes[ep].target_return;
+    for (int t = 0; t < 6; ++t) {
+      const auto& [step, seen] = model->seen[ep * 6 + t];
+      EXPECT_EQ(step, t);
+      EXPECT_NEAR(seen * 2, want, 1e-4) << ep << " " << t;
+      want = (want + 1) / 0.9;
+    }
+  }
+  // deterministic per episode seed: another model, three envs side by side, the same targets
+  auto side = c;
+  side.num_envs = 3;
+  side.threads = 2;
+  const auto again = Evaluate(Oracle(true), side);
+  for (size_t i = 0; i < again.episodes.size(); ++i)
+    EXPECT_EQ(again.episodes[i].target_return, r.episodes[i].target_return) << i;
+  // another episode seed range draws other targets; fixed gives target_return to every episode
+  auto shifted = c;
+  shifted.seed += 100;
+  EXPECT_NE(EpisodeTargetReturn(shifted, shifted.seed), r.episodes[0].target_return);
+  c.target_return_draw = "fixed";
+  c.target_return = 7;
+  EXPECT_EQ(EpisodeTargetReturn(c, 1234), 7);
 }
 
 TEST(Evaluator, WritesVideosAndCsv) {
@@ -262,6 +331,14 @@ TEST(Evaluator, BadConfigsAreUserErrors) {
   expect_error(c, "goal_demos");
   c = Small(0, 1, 1);
   expect_error(c, "episodes");
+  c = Small(2, 1, 1);
+  c.target_return_draw = "uniform";
+  c.target_return_low = 1;
+  c.target_return_high = 0;
+  expect_error(c, "key 'target_return_high'");
+  c = Small(2, 1, 1);
+  c.return_discount = 1.5;
+  expect_error(c, "key 'return_discount'");
 }
 
 }  // namespace

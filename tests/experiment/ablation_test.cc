@@ -103,6 +103,65 @@ TEST(Ablation, RunsEveryCombinationWritesResultsAndResumes) {
     previous = names;
   }
 
+  // dt_global_returns: the reference's returns (sparse -1/0, discount 0.999) in training; the
+  // variants without returns keep the defaults
+  EXPECT_NE(dt_yaml.find("reward_type: sparse"), std::string::npos) << dt_yaml;
+  EXPECT_NE(dt_yaml.find("return_discount: 0.999"), std::string::npos) << dt_yaml;
+  EXPECT_NE(plex_yaml.find("reward_type: native"), std::string::npos) << plex_yaml;
+  // its evaluation targets: uniform in [min, max] of the returns of the n training demos, which
+  // are the training returns-to-go at step 0 (the sampler's, on the run's data)
+  for (int n : cfg.ttd_sizes) {
+    const auto returns = AblationDemoReturns(cfg, out + "/data/door-lock.hdf5", n);
+    ASSERT_EQ(returns.size(), static_cast<size_t>(n));
+    datasets::SamplerConfig sc = cfg.sampler;
+    datasets::WindowSampler s(sc, {datasets::TrajectoryStore::Load(AblationDataset(cfg, out, "door-lock", n))});
+    s.FillReturns();
+    for (int i = 0; i < n; ++i) {
+      EXPECT_DOUBLE_EQ(returns[i], s.ReturnsToGo(0, i).front()) << i;
+      EXPECT_LT(returns[i], 0) << "sparse returns are <= 0, and demos start unsuccessful";
+    }
+    const auto e = AblationEval(cfg, out, "door-lock", n, "dt_global_returns", 5);
+    EXPECT_EQ(e.target_return_draw, "uniform");
+    EXPECT_EQ(e.target_return_low, *std::min_element(returns.begin(), returns.end()));
+    EXPECT_EQ(e.target_return_high, *std::max_element(returns.begin(), returns.end()));
+    EXPECT_EQ(e.reward_type, "sparse");
+    EXPECT_EQ(e.return_discount, 0.999);
+    EXPECT_EQ(e.return_scale, 10);
+    for (uint64_t seed = e.seed; seed < e.seed + 20; ++seed) {
+      EXPECT_GE(eval::EpisodeTargetReturn(e, seed), e.target_return_low);
+      EXPECT_LE(eval::EpisodeTargetReturn(e, seed), e.target_return_high);
+    }
+    // the other modes: the best demo's return, or target_return, for every episode
+    auto best = cfg;
+    best.target_return_mode = "best_demo";
+    const auto eb = AblationEval(best, out, "door-lock", n, "dt_global_returns", 5);
+    EXPECT_EQ(eb.target_return_draw, "fixed");
+    EXPECT_EQ(eb.target_return, e.target_return_high);
+    auto fixed = cfg;
+    fixed.target_return_mode = "fixed";
+    fixed.target_return = -42;
+    EXPECT_EQ(AblationEval(fixed, out, "door-lock", n, "dt_global_returns", 5).target_return, -42);
+    // without returns: the defaults (the DT's convention), a fixed target nobody reads
+    const auto ep = AblationEval(cfg, out, "door-lock", n, "plex_rel", 5);
+    EXPECT_EQ(ep.target_return_draw, "fixed");
+    EXPECT_EQ(ep.reward_type, "native");
+  }
+
+  // a run finished before the returns keys existed (its config.yaml lacks them) is reused
+  {
+    const std::string file = out + "/seed_5/door-lock/n2/plex_rel/config.yaml";
+    std::string text = ReadFile(file), kept;
+    size_t at = 0;
+    while (at < text.size()) {
+      const size_t end = text.find('\n', at);
+      const std::string line = text.substr(at, end == std::string::npos ? std::string::npos : end - at + 1);
+      if (line.find("reward_type:") == std::string::npos && line.find("return_discount:") == std::string::npos) kept += line;
+      at = end == std::string::npos ? text.size() : end + 1;
+    }
+    ASSERT_NE(kept, text);
+    WriteFileAtomic(file, kept);
+  }
+
   // a rerun trains nothing and gives the same table
   const std::string ckpt = out + "/seed_5/door-lock/n3/dt_global_returns/checkpoints/best/model.pt";
   const auto stamp = fs::last_write_time(ckpt);
@@ -136,6 +195,10 @@ TEST(Ablation, ShippedConfigsLoad) {
     EXPECT_EQ(c.plex_model.action_dim, 7) << name;
     EXPECT_EQ(AblationModel(c, "plex_abs").executor.position, "absolute") << name;
     EXPECT_TRUE(AblationModel(c, "dt_global_returns").condition_on_returns) << name;
+    // the reference's returns and targets by default
+    EXPECT_EQ(c.sampler.reward_type, "sparse") << name;
+    EXPECT_EQ(c.sampler.return_discount, 0.999) << name;
+    EXPECT_EQ(c.target_return_mode, "demo_range") << name;
   }
   const auto paper = LoadAblationConfig(dir + "paper.yaml");
   EXPECT_EQ(paper.tasks.size(), 9u);
@@ -171,6 +234,13 @@ TEST(Ablation, ConfigErrorsNameTheKey) {
   c = Tiny();
   c.dt_model.kind = "plex";
   EXPECT_NE(message(c).find("key 'dt_model.kind'"), std::string::npos) << message(c);
+  c = Tiny();
+  c.target_return = 5;  // read only with target_return_mode: fixed
+  EXPECT_NE(message(c).find("key 'target_return'"), std::string::npos) << message(c);
+  c.target_return_mode = "fixed";
+  EXPECT_EQ(message(c), "no error");
+  c.sampler.return_discount = 2;
+  EXPECT_NE(message(c).find("return_discount"), std::string::npos) << message(c);
 }
 
 }  // namespace
