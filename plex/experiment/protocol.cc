@@ -45,7 +45,9 @@ std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationC
   run.train.cache_dir = s.cache_dir;
   run.Validate(s.dir);
   if (fs::exists(done)) {
-    // a finished run is reused only if it was made with this very config
+    // a finished run is reused only if it was made with this very config, compared as text: a
+    // key added since then may have changed what its default does (model.tune's reference rule
+    // did), so an old run is never taken for a new one
     if (ReadFile(JoinPath(s.dir, "config.yaml")) != ToYaml(run))
       throw UserError(s.dir + ": finished with a different config than this experiment's; use another --out");
     return HandedOn(json::parse(ReadFile(done)), s.dir, s.handoff);
