@@ -122,8 +122,14 @@ std::string DiagnosticsLine(const std::string& run_dir) {
   const std::string path = JoinPath(run_dir, "diagnostics.json");
   if (!fs::exists(path)) return "no validation diagnostics (no held-out data)";
   const json d = json::parse(ReadFile(path));
+  // `decimals` < 0: three significant digits (embedding MSEs span decades)
   auto num = [&](const char* k, int decimals) {
-    return d.contains(k) && d.at(k).is_number() ? stats::FormatNumber(d.at(k).get<double>(), decimals) : std::string("-");
+    if (!d.contains(k) || !d.at(k).is_number()) return std::string("-");
+    const double v = d.at(k).get<double>();
+    if (decimals >= 0) return stats::FormatNumber(v, decimals);
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g", v);
+    return std::string(b);
   };
   std::string line;
   if (d.contains("action_mse")) {
@@ -136,8 +142,8 @@ std::string DiagnosticsLine(const std::string& run_dir) {
     line += "]";
   }
   if (d.contains("future_mse"))
-    line += std::string(line.empty() ? "" : "; ") + "held-out future MSE " + num("future_mse", 4) +
-            " (copy the current embedding " + num("future_copy_mse", 4) + ")";
+    line += std::string(line.empty() ? "" : "; ") + "held-out future MSE " + num("future_mse", -1) +
+            " (copy the current embedding " + num("future_copy_mse", -1) + ")";
   return line + " at iteration " + num("iteration", 0);
 }
 

@@ -586,7 +586,7 @@ TrainResult Trainer::Run() {
         std::printf(", action MSE %.4f (constant %.4f, R2 %.3f)", d.at("action_mse"), d.at("action_const_mse"),
                     d.at("action_r2"));
       if (d.count("future_mse"))
-        std::printf(", future MSE %.4f (copy %.4f)", d.at("future_mse"), d.at("future_copy_mse"));
+        std::printf(", future MSE %.3g (copy %.3g)", d.at("future_mse"), d.at("future_copy_mse"));
       std::printf("%s\n", s.best_iteration == it ? " (best)" : "");
       std::fflush(stdout);
     }
