@@ -3,7 +3,8 @@
 # evaluation episodes per cell so the table's intervals mean something. The CPU choices of
 # cpu.yaml's study (docs/experiments.md): play noise std 0.5 (the paper's text; the
 # reference code uses 1.0) and no random crop (crop_size = image_size), under which the
-# executor learns inverse dynamics within this budget.
+# executor learns inverse dynamics within this budget. PL runs 3000 steps (cheap with the
+# embedding cache): at 1000 its held-out future loss was still falling fast on both dev seeds.
 seeds: [0, 1]
 conditions: [ex_zero_shot, plex_zero_shot, plex_ft_video]
 data:
@@ -31,7 +32,7 @@ model:
   executor: {layers: 2, heads: 2, context: 10, position: relative}
 sampler: {context: 10, lookahead: 1, batch_size: 32, threads: 1}
 ex: {iterations: 5, steps_per_iteration: 200, warmup_steps: 100, valid_batches: 4, threads: 1}
-pl: {iterations: 5, steps_per_iteration: 200, warmup_steps: 100, valid_batches: 4, threads: 1}
+pl: {iterations: 5, steps_per_iteration: 600, warmup_steps: 100, valid_batches: 4, threads: 1}
 ft: {iterations: 4, steps_per_iteration: 60, warmup_steps: 20, valid_batches: 0, threads: 1}
 eval: {episodes: 30, num_envs: 10, threads: 2, goal_source: demos, video_episodes: [0]}
 eval_every: 2
