@@ -26,7 +26,8 @@ struct GenDataOptions {
   std::string tasks = "reach";          // names (comma-separated), ml45-train, ml45-test, all
   std::string kind = "video";           // video | play | target
   int episodes = 100;
-  double noise_std = -1;                // < 0: the kind's default (play 1.0, otherwise 0)
+  double noise_std = -1;                // < 0: the kind's default (play 1.0 as the reference code;
+                                        //   the paper's text says 0.5; otherwise 0)
   uint64_t seed = 0;
   std::string out_dir;
   int threads = 0;                      // 0: every core

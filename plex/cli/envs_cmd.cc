@@ -218,7 +218,7 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
   auto* check = envs->add_subcommand("check", "expert success rate and episode length per task");
   check->add_option("--tasks", check_args->tasks, "task names (comma-separated), ml45-train, ml45-test, sawyer, panda or all");
   check->add_option("--episodes", check_args->episodes, "episodes per task (seeds seed..seed+N-1)")->check(CLI::PositiveNumber);
-  check->add_option("--noise-std", check_args->noise_std, "Gaussian action noise std (the paper's play data: 1.0)")
+  check->add_option("--noise-std", check_args->noise_std, "Gaussian action noise std (play data: 1.0 in the reference code, 0.5 in the paper's text)")
       ->check(CLI::NonNegativeNumber);
   check->add_option("--seed", check_args->seed, "first episode seed");
   check->add_option("--threads", check_args->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);

@@ -224,7 +224,12 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
     Say(stage + " diagnostics (seed " + std::to_string(seed) + "): " + DiagnosticsLine(dir));
     const std::string f = P(dir, "diagnostics.json");
     json j = fs::exists(f) ? json::parse(ReadFile(f)) : json::object();
-    auto cell = [&](const char* k) { return j.contains(k) && j[k].is_number() ? stats::FormatNumber(j[k].get<double>(), 5) : ""; };
+    auto cell = [&](const char* k) {  // 4 significant digits: embedding MSEs can be 1e-5
+      if (!j.contains(k) || !j[k].is_number()) return std::string();
+      char b[32];
+      std::snprintf(b, sizeof b, "%.4g", j[k].get<double>());
+      return std::string(b);
+    };
     diag.AddRow({std::to_string(seed), stage, cell("action_mse"), cell("action_const_mse"), cell("action_r2"),
                  cell("future_mse"), cell("future_copy_mse")});
     diag.WriteCsv(P(out, "diagnostics.csv"));
