@@ -216,8 +216,10 @@ Summary SummarizeProportion(int successes, int trials, double confidence) {
   s.n = trials;
   s.mean = p;
   s.stddev = std::sqrt(p * (1 - p));
-  s.ci_low = std::max(0.0, centre - half);
-  s.ci_high = std::min(1.0, centre + half);
+  // the interval always holds p: at 0/n (n/n) rounding can leave the lower (upper) end a hair
+  // past it, and a chart or a reader that checks containment would then reject it
+  s.ci_low = std::min(p, std::max(0.0, centre - half));
+  s.ci_high = std::max(p, std::min(1.0, centre + half));
   return s;
 }
 

@@ -89,6 +89,16 @@ TEST(Stats, RegressionFitScoresConstantPerfectAndNoisyPredictors) {
   EXPECT_THROW(empty.Add(one, one, 1), UserError);
 }
 
+TEST(Stats, WilsonIntervalHoldsTheRateAtTheEdges) {
+  for (int n : {1, 7, 10, 30, 50, 1000}) {
+    const auto none = SummarizeProportion(0, n), all = SummarizeProportion(n, n);
+    EXPECT_EQ(none.ci_low, 0.0) << n;
+    EXPECT_GT(none.ci_high, 0.0) << n;
+    EXPECT_EQ(all.ci_high, 1.0) << n;
+    EXPECT_LT(all.ci_low, 1.0) << n;
+  }
+}
+
 TEST(Stats, IncompleteBetaKnownValues) {
   EXPECT_NEAR(RegularizedIncompleteBeta(2, 3, 0.5), 11.0 / 16.0, 1e-12);  // binomial sum
   EXPECT_NEAR(RegularizedIncompleteBeta(1, 1, 0.3), 0.3, 1e-12);          // uniform

@@ -130,6 +130,12 @@ TEST(Results, SeedPairedComparisonsAndOneSeedIntervals) {
   const std::string one = WriteResults({row("a", "plex", 0, "1110000000")}, o, d / "one");
   const auto w = stats::Scaled(stats::SummarizeProportion(3, 10), 100);
   EXPECT_NE(one.find(stats::FormatSummary(w) + " (1 seed, 10 ep.)"), std::string::npos) << one;
+  // 0 of n and n of n: the interval starts (ends) exactly at the rate, so the chart accepts it
+  for (const char* all : {"0000000000", "1111111111"}) {
+    const std::string edge = WriteResults({row("a", "plex", 0, all)}, o, d / "edge");
+    EXPECT_NE(edge.find("(1 seed, 10 ep.)"), std::string::npos) << edge;
+    EXPECT_TRUE(std::filesystem::exists(d / "edge.png"));
+  }
   // outcomes survive the runs file
   const auto back = ReadResultRows(d / "r_runs.csv");
   ASSERT_EQ(back.size(), rows.size());
