@@ -1,5 +1,5 @@
 // `plex gen-data`: the paper's three data categories from our task suites, one Robomimic file
-// per task (../shared/notes/metaworld-facts.md, "How PLEX made its Meta-World data").
+// per task (docs/datasets.md: how the authors made their Meta-World data).
 //
 //   video   noise-free expert episodes (MTVD; the paper: 100 per ML45 train task)
 //   play    noisy visuomotor episodes, noise std 1.0 per action dim (VMT; 75 per target task)

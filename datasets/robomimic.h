@@ -1,4 +1,4 @@
-// Robomimic-format HDF5 files (../shared/notes/robomimic-format.md): reading files other
+// Robomimic-format HDF5 files (docs/datasets.md): reading files other
 // tools wrote, and writing our generated data so Robomimic's own loader accepts it. No torch.
 //
 //   data                 attrs total (int), env_args (JSON string), anything else kept

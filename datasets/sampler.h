@@ -1,5 +1,5 @@
 // Training windows for every PLEX stage, as plex::models::Batch tensors
-// (../shared/notes/plex-reference.md, "Sampling").
+// (docs/datasets.md, "Sampling").
 //
 // A window holds T = K + L consecutive frames ending at a step drawn uniformly from the
 // trajectory; trajectories are drawn in proportion to their length, datasets by mixture

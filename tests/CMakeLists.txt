@@ -19,9 +19,9 @@ add_executable(plex_tests
 plex_use_torch_pch(plex_tests)
 target_link_libraries(plex_tests PRIVATE plex::models GTest::gtest)
 target_include_directories(plex_tests PRIVATE ${PROJECT_SOURCE_DIR})
-# Where the golden tensors live; tests skip loudly (not silently pass) when missing.
+# The golden tensors live in the repository (tests/data/golden, PROVENANCE.md); a missing file fails its test.
 target_compile_definitions(plex_tests PRIVATE
-  PLEX_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/../shared/golden"
+  PLEX_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/data/golden"
   PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(datasets)
 add_subdirectory(training)

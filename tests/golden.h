@@ -1,4 +1,5 @@
-// Access to ../shared/golden (tensors written by the authors' Python code) for parity tests.
+// Access to tests/data/golden (tensors written by the authors' Python code; PROVENANCE.md) for
+// parity tests.
 #pragma once
 
 #include <gtest/gtest.h>

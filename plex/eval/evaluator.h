@@ -1,4 +1,4 @@
-// Closed-loop evaluation by the paper's protocol (../shared/notes/plex-reference.md,
+// Closed-loop evaluation by the paper's protocol (docs/evaluation.md,
 // "Evaluation protocol"): per episode a goal image (the first-success frame of a demo of the
 // task), the last K steps as context (left padded), planner then executor at every step,
 // success = the env's success flag held for `success_hold` consecutive steps, N episodes over

@@ -120,12 +120,12 @@ std::string SeedPairedSection(const std::vector<ResultRow>& rows, const ResultsO
   stats::ResultsTable csv({"a", "b", "seeds", "seed_mean_diff", "seed_ci_low", "seed_ci_high", "a_better", "ties",
                            "b_better", "episodes", "episode_mean_diff", "episode_ci_low", "episode_ci_high", "mean_a",
                            "mean_b", "ratio"});
+  std::set<uint64_t> seeds;
+  for (const auto& r : rows) seeds.insert(r.seed);
   for (const auto& [a, b] : o.paired) {
     std::vector<double> by_seed, by_episode;
     double sum_a = 0, sum_b = 0;
     int n_ab = 0;
-    std::set<uint64_t> seeds;
-    for (const auto& r : rows) seeds.insert(r.seed);
     for (uint64_t seed : seeds) {
       double d = 0;
       int k = 0;

@@ -1,5 +1,5 @@
-// The trainer every stage and baseline goes through (../shared/notes/plex-reference.md,
-// "Training stages"): AdamW over the trainable parameters, linear warmup then constant LR,
+// The trainer every stage and baseline goes through (docs/training.md, after the
+// paper's training stages): AdamW over the trainable parameters, linear warmup then constant LR,
 // gradient-norm clipping, `iterations x steps_per_iteration` optimiser steps with a
 // validation loss after each iteration, checkpoints and metrics.
 //

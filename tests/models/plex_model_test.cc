@@ -1,5 +1,5 @@
 // Golden parity of the whole PLEX model against the authors' implementation
-// (../shared/golden, README sections 3, 3b and 4), plus the behaviour the paper relies on.
+// (tests/data/golden, README sections 3, 3b and 4), plus the behaviour the paper relies on.
 #include "plex/models/plex_model.h"
 
 #include <gtest/gtest.h>
