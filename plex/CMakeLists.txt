@@ -1,4 +1,4 @@
-plex_add_library(core SOURCES core/config.cc core/files.cc core/runtime.cc DEPS yaml-cpp ${CMAKE_DL_LIBS})
+plex_add_library(core SOURCES core/config.cc core/files.cc core/pickle.cc core/runtime.cc DEPS yaml-cpp ${CMAKE_DL_LIBS})
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 # plots and results tables: torch-free, OpenCV stays out of the headers
@@ -22,6 +22,7 @@ plex_add_library(models TORCH
     models/plex_model.cc
     models/position.cc
     models/reference_interop.cc
+    models/torch_save.cc
     models/registry.cc
     models/summary.cc
     models/synthetic.cc
@@ -35,7 +36,7 @@ plex_add_library(training TORCH
     training/trainer.cc
   DEPS plex::models plex::datasets plex::report nlohmann_json::nlohmann_json)
 
-plex_add_library(export TORCH SOURCES export/torchscript.cc DEPS plex::models plex::training)
+plex_add_library(export TORCH SOURCES export/reference_checkpoint.cc export/torchscript.cc DEPS plex::models plex::training)
 
 plex_add_library(deploy TORCH SOURCES deploy/policy.cc DEPS plex::models plex::training plex::envs)
 plex_add_library(eval TORCH SOURCES eval/evaluator.cc DEPS plex::deploy plex::datasets_io plex::envs_video)
@@ -60,7 +61,7 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(plex_cli_envs PUBLIC CLI11::CLI11)
 endif()
 
-add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc cli/export_cmd.cc cli/eval_cmd.cc)
+add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc cli/export_cmd.cc cli/eval_cmd.cc cli/reference_cmd.cc)
 plex_use_torch_pch(plex)
 target_link_libraries(plex PRIVATE plex::models plex::datasets plex::training plex::export plex::eval plex_cli_envs)
 add_executable(plex-envs cli/envs_main.cc)

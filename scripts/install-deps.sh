@@ -13,6 +13,7 @@ PACKAGES=(
   nlohmann-json3-dev                # metrics, run records and checkpoint metadata (JSON)
   libosmesa6-dev libegl-dev         # headless rendering (OSMesa default, EGL optional)
   python3-torch python3-h5py        # interop tests: read our exports the way Python users do
+  clang libclang-rt-14-dev          # libFuzzer and the sanitizers (scripts/check-fuzz.sh)
 )
 
 SUDO=""

@@ -15,6 +15,7 @@ add_executable(plex_tests
   models/plex_behaviour_test.cc
   models/plex_model_test.cc
   models/shipped_configs_test.cc
+  models/torch_save_test.cc
 )
 plex_use_torch_pch(plex_tests)
 target_link_libraries(plex_tests PRIVATE plex::models GTest::gtest)
@@ -38,7 +39,7 @@ gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
 
 # Plots, statistics and results tables: torch-free, so their own quick binary too.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_executable(plex_core_tests core/plot_test.cc core/stats_test.cc)
+add_executable(plex_core_tests core/pickle_test.cc core/plot_test.cc core/stats_test.cc)
 target_link_libraries(plex_core_tests PRIVATE plex::report ${OpenCV_LIBS} GTest::gtest_main)
 target_include_directories(plex_core_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
 gtest_discover_tests(plex_core_tests DISCOVERY_TIMEOUT 60)

@@ -25,6 +25,9 @@ void AddDataCommands(CLI::App& app, std::vector<Command>* out);
 // export_cmd.cc: `plex export CHECKPOINT_DIR --out policy.pt` (plex/export/torchscript.h).
 void AddExportCommands(CLI::App& app, std::vector<Command>* out);
 
+// reference_cmd.cc: `plex import-reference` / `plex export-reference` (plex/export/reference_checkpoint.h).
+void AddReferenceCommands(CLI::App& app, std::vector<Command>* out);
+
 // train_cmd.cc: `plex train` (plex/training).
 void AddTrainCommands(CLI::App& app, std::vector<Command>* out);
 // eval_cmd.cc: `plex eval CHECKPOINT_DIR --task T ...` (plex/eval/evaluator.h).

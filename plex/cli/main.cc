@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
   plex::cli::AddDataCommands(app, &commands);
   plex::cli::AddTrainCommands(app, &commands);
   plex::cli::AddExportCommands(app, &commands);
+  plex::cli::AddReferenceCommands(app, &commands);
   plex::cli::AddEvalCommands(app, &commands);
 
   try {

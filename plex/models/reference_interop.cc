@@ -1,14 +1,13 @@
 #include "plex/models/reference_interop.h"
 
-#include <cstdio>
-#include <fstream>
-#include <iterator>
 #include <regex>
+#include <sstream>
 #include <set>
 
 #include "plex/core/error.h"
 #include "plex/models/gpt2.h"
 #include "plex/models/image_encoder.h"
+#include "plex/models/plex_model.h"
 
 namespace plex::models {
 
@@ -16,7 +15,6 @@ bool IsIgnorableReferenceKey(const std::string& key) {
   static const std::regex ignorable(
       R"((^|.*\.)attn\.(bias|masked_bias)$)"           // causal-mask buffers (recomputed)
       R"(|.*position_encoder\.inv_freq$)"              // sinusoid frequencies (recomputed)
-      R"(|^context_encoder\..*)"                       // alias of image_encoder / state_encoder
       R"(|.*\.wte\.weight$)"                           // unused GPT-2 token table
       R"(|^predict_(proprio|return)\..*)"              // heads the reference never trains
       R"(|^embed_inv_d_ln\..*)"                        // executor input LN, never applied
@@ -25,18 +23,91 @@ bool IsIgnorableReferenceKey(const std::string& key) {
   return std::regex_match(key, ignorable);
 }
 
-void ImportReference(torch::nn::Module& module, const std::vector<ReferenceName>& names,
-                     const TensorMap& reference, const std::string& origin) {
+namespace {
+
+// The originals an alias may stand for, in order of preference; empty if `key` is no alias.
+std::vector<std::string> AliasOriginals(const std::string& key) {
+  static const std::regex visual_core(R"(^(.*\.obs_nets\.[^.]+)\.(backbone|pool)\.(.*)$)");
+  static const std::string context = "context_encoder.";
+  if (key.compare(0, context.size(), context) == 0) {
+    const std::string rest = key.substr(context.size());
+    return {"image_encoder." + rest, "state_encoder." + rest};
+  }
+  std::smatch m;
+  if (std::regex_match(key, m, visual_core))
+    return {m[1].str() + (m[2] == "backbone" ? ".nets.0." : ".nets.1.") + m[3].str()};
+  return {};
+}
+
+bool SameTensor(const torch::Tensor& a, const torch::Tensor& b) {
+  return a.scalar_type() == b.scalar_type() && a.sizes() == b.sizes() && torch::equal(a, b);
+}
+
+}  // namespace
+
+TensorMap ResolveReferenceAliases(const TensorMap& reference, const std::string& origin) {
+  TensorMap out = reference;
+  // two passes: context_encoder.…backbone.X -> image_encoder.…backbone.X -> image_encoder.…nets.0.X
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<std::string> aliases;
+    for (const auto& [key, value] : out)
+      if (!AliasOriginals(key).empty()) aliases.push_back(key);
+    for (const auto& alias : aliases) {
+      const std::vector<std::string> originals = AliasOriginals(alias);
+      const std::string* original = &originals.front();
+      for (const auto& o : originals)
+        if (out.count(o)) { original = &o; break; }
+      auto it = out.find(*original);
+      if (it == out.end()) {
+        out[*original] = out.at(alias);
+      } else if (!SameTensor(it->second, out.at(alias))) {
+        const torch::Tensor& a = out.at(alias);
+        const torch::Tensor& o = it->second;
+        std::ostringstream m;
+        m << origin << ": '" << alias << "' is an alias of '" << *original << "' (one module saved twice) but differs from it: ";
+        if (a.scalar_type() != o.scalar_type() || a.sizes() != o.sizes())
+          m << a.scalar_type() << " " << a.sizes() << " vs " << o.scalar_type() << " " << o.sizes();
+        else
+          m << torch::ne(a, o).sum().item<int64_t>() << " of " << a.numel() << " values differ";
+        throw UserError(m.str());
+      }
+      out.erase(alias);
+    }
+  }
+  return out;
+}
+
+TensorMap ReferenceAliases(const TensorMap& canonical) {
+  static const std::regex visual_core(R"(^(.*\.obs_nets\.[^.]+)\.nets\.([01])\.(.*)$)");
+  TensorMap out;
+  auto add_visual_core = [&](const std::string& key, const torch::Tensor& t) {
+    std::smatch m;
+    if (std::regex_match(key, m, visual_core))
+      out[m[1].str() + (m[2] == "0" ? ".backbone." : ".pool.") + m[3].str()] = t;
+  };
+  for (const auto& [key, t] : canonical) {
+    add_visual_core(key, t);
+    for (const char* encoder : {"image_encoder.", "state_encoder."}) {
+      const std::string prefix = encoder;
+      if (key.compare(0, prefix.size(), prefix) != 0) continue;
+      const std::string alias = "context_encoder." + key.substr(prefix.size());
+      out[alias] = t;
+      add_visual_core(alias, t);
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> ImportReference(torch::nn::Module& module, const std::vector<ReferenceName>& names,
+                                         const TensorMap& with_aliases, const std::string& origin) {
+  const TensorMap reference = ResolveReferenceAliases(with_aliases, origin);
   auto params = module.named_parameters(/*recurse=*/true);
   auto buffers = module.named_buffers(/*recurse=*/true);
   std::set<std::string> used;
   torch::NoGradGuard no_grad;
   for (const auto& n : names) {
     auto it = reference.find(n.reference);
-    if (n.ours.empty()) {  // known and unused here: accept it when present
-      used.insert(n.reference);
-      continue;
-    }
+    if (n.ours.empty()) continue;  // known and unused here: accepted when present
     if (it == reference.end())
       throw UserError(origin + ": reference key '" + n.reference + "' (for " + n.ours + ") is missing");
     torch::Tensor* dst = params.find(n.ours);
@@ -52,10 +123,18 @@ void ImportReference(torch::nn::Module& module, const std::vector<ReferenceName>
     dst->copy_(src);
     used.insert(n.reference);
   }
-  for (const auto& [key, value] : reference)
-    if (!used.count(key) && !IsIgnorableReferenceKey(key))
+  std::set<std::string> known_unused;
+  for (const auto& n : names)
+    if (n.ours.empty()) known_unused.insert(n.reference);
+  std::vector<std::string> unused;
+  for (const auto& [key, value] : reference) {
+    if (used.count(key)) continue;
+    if (!known_unused.count(key) && !IsIgnorableReferenceKey(key))
       throw UserError(origin + ": reference key '" + key + "' has no counterpart in this model "
                       "(check the model config: position encoding, dims, cameras)");
+    unused.push_back(key);
+  }
+  return unused;
 }
 
 TensorMap ExportReference(const torch::nn::Module& module, const std::vector<ReferenceName>& names) {
@@ -139,6 +218,52 @@ void AppendObsEncoderNames(const ObsEncoderImpl& enc, const std::string& o, cons
   }
 }
 
+TensorMap PlexReferenceOnlyTensors(const PlexModelImpl& model) {
+  const ModelConfig& c = model.config();
+  const int64_t h = c.hidden, p = c.proprio_dim;
+  TensorMap out;
+  auto zeros = [&](const std::string& key, std::vector<int64_t> shape) { out[key] = torch::zeros(shape); };
+  for (const char* m : {"context", "state", "image"}) zeros(std::string("missing_") + m + "_embedding", {h});
+  zeros("predict_proprio.weight", {p, h});
+  zeros("predict_proprio.bias", {p});
+  zeros("predict_return.weight", {1, h});
+  zeros("predict_return.bias", {1});
+  out["embed_inv_d_ln.weight"] = torch::ones({h});
+  zeros("embed_inv_d_ln.bias", {h});
+  if (!model.return_encoder) {
+    zeros("return_encoder.weight", {h, 1});
+    zeros("return_encoder.bias", {h});
+  }
+  if (!model.proprio_encoder) {
+    zeros("proprio_encoder.weight", {h, p});
+    zeros("proprio_encoder.bias", {h});
+  }
+  auto transformer = [&](const std::string& ref, const TransformerConfig& t, int64_t positions) {
+    zeros(ref + ".wte.weight", {1, h});
+    const torch::Tensor mask = torch::tril(torch::ones({positions, positions}, torch::kUInt8)).view({1, 1, positions, positions});
+    for (int l = 0; l < t.layers; ++l) {
+      const std::string block = ref + ".h." + std::to_string(l) + ".attn.";
+      out[block + "bias"] = mask.clone();
+      out[block + "masked_bias"] = torch::tensor(-1e4);
+    }
+    if (t.position == "relative")  // omega_k = 1 / 10000^(2k/h), on the transformer
+      out[ref + ".position_encoder.inv_freq"] =
+          1.0 / torch::pow(10000.0, torch::arange(0, h, 2, torch::kFloat32) / static_cast<double>(h));
+  };
+  transformer("obs_transformer", c.planner, 2 * static_cast<int64_t>(c.planner.context) + 1);
+  transformer("inv_d_transformer", c.executor, 3 * static_cast<int64_t>(c.executor.context));
+  if (model.obs_encoder->cameras) {
+    for (const auto& cam : c.obs.image.cameras)
+      for (const auto& b : model.obs_encoder->camera(cam)->named_buffers(true)) {
+        const std::string& name = b.key();
+        if (name.size() < 19 || name.compare(name.size() - 19, 19, "num_batches_tracked") != 0) continue;
+        const std::string ref = RobomimicCameraName(name);
+        if (!ref.empty()) out["image_encoder.obs_nets." + cam + "_image." + ref] = b.value().clone();
+      }
+  }
+  return out;
+}
+
 void ImportReferenceBlock(BlockImpl& block, const TensorMap& reference, const std::string& ref_prefix) {
   std::vector<ReferenceName> names;
   AppendBlockNames(block, "", ref_prefix, &names);
@@ -147,41 +272,7 @@ void ImportReferenceBlock(BlockImpl& block, const TensorMap& reference, const st
     auto it = reference.find(n.reference);
     if (it != reference.end()) subset[n.reference] = it->second;
   }
-  ImportReference(block, names, subset, "reference block");
-}
-
-TensorMap LoadTensorDict(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw UserError(path + ": cannot open");
-  std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  c10::IValue iv;
-  try {
-    iv = torch::pickle_load(bytes);
-  } catch (const c10::Error& e) {
-    throw UserError(path + ": not a torch.save() file: " + e.what_without_backtrace());
-  }
-  if (!iv.isGenericDict()) throw UserError(path + ": expected a dict[str, Tensor]");
-  TensorMap out;
-  for (const auto& kv : iv.toGenericDict()) {
-    if (!kv.key().isString() || !kv.value().isTensor())
-      throw UserError(path + ": expected a dict[str, Tensor], found another entry type");
-    out[kv.key().toStringRef()] = kv.value().toTensor();
-  }
-  return out;
-}
-
-void SaveTensorDict(const TensorMap& tensors, const std::string& path) {
-  c10::Dict<std::string, torch::Tensor> dict;
-  for (const auto& [k, v] : tensors) dict.insert(k, v.cpu().contiguous());
-  std::vector<char> bytes = torch::pickle_save(c10::IValue(dict));
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) throw UserError(tmp + ": cannot open for writing");
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!f) throw UserError(tmp + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw UserError(path + ": rename from " + tmp + " failed");
+  (void)ImportReference(block, names, subset, "reference block");
 }
 
 }  // namespace plex::models

@@ -11,10 +11,12 @@
 #include <vector>
 
 #include "plex/models/batch.h"
+#include "plex/models/torch_save.h"  // LoadTensorDict / SaveTensorDict
 
 namespace plex::models {
 
 class GPT2Impl;
+class PlexModelImpl;
 class BlockImpl;
 class ObsEncoderImpl;
 
@@ -25,21 +27,43 @@ struct ReferenceName {
   bool transpose = false; // reference stores the transpose (GPT-2 Conv1D)
 };
 
-// Reference keys a loader accepts and skips: buffers we recompute (causal masks, inv_freq),
-// aliases (context_encoder.* duplicates image_encoder.*), and parameters the reference
-// creates but never uses (wte, predict_proprio, ...).
+// Reference keys a loader accepts and skips: buffers we recompute (causal masks, inv_freq)
+// and parameters the reference creates but never uses (wte, predict_proprio, ...).
 bool IsIgnorableReferenceKey(const std::string& key);
 
-// Copies reference tensors into `module`. Throws UserError naming the key when a mapped
-// reference key is missing or a shape differs; unmapped reference keys that are not
-// ignorable are an error too (a silently dropped weight would be a silent bug).
+// The reference's state_dicts hold some tensors twice, under two names of one module:
+//   context_encoder.X                          = image_encoder.X (PLEX) or state_encoder.X (DT)
+//   <enc>.obs_nets.<cam>.backbone.X            = <enc>.obs_nets.<cam>.nets.0.X  (VisualCore)
+//   <enc>.obs_nets.<cam>.pool.X                = <enc>.obs_nets.<cam>.nets.1.X
+// ResolveReferenceAliases checks every alias equal (dtype, shape and every value) to the key
+// it aliases and drops it; an alias that differs is a UserError naming both keys (the file
+// was edited, or is not what it claims to be). An alias whose original is absent takes its place.
+TensorMap ResolveReferenceAliases(const TensorMap& reference, const std::string& origin);
+// The alias entries the reference would hold for these canonical tensors (the inverse).
+TensorMap ReferenceAliases(const TensorMap& canonical);
+
+// Copies reference tensors into `module`, after ResolveReferenceAliases. Throws UserError
+// naming the key when a mapped reference key is missing or a shape differs; unmapped
+// reference keys that are not ignorable are an error too (a silently dropped weight would be
+// a silent bug). Returns the reference keys accepted but not copied (ignorable, or known
+// and unused by this configuration), so a caller can keep them (plex import-reference).
 // `origin` (a file name) is used in messages.
-void ImportReference(torch::nn::Module& module, const std::vector<ReferenceName>& names,
-                     const TensorMap& reference, const std::string& origin);
+std::vector<std::string> ImportReference(torch::nn::Module& module, const std::vector<ReferenceName>& names,
+                                         const TensorMap& reference, const std::string& origin);
 
 // Our parameters under reference names (transposed back where needed), ready for
 // torch.save / load_state_dict(strict=False) in Python.
 TensorMap ExportReference(const torch::nn::Module& module, const std::vector<ReferenceName>& names);
+
+// The tensors a reference PLEX model holds that have no counterpart in `model`, made as the
+// reference's constructor makes them: the parameters it never uses (wte, predict_proprio,
+// predict_return, embed_inv_d_ln, missing_{context,state,image}_embedding, and
+// return_encoder / proprio_encoder when this config has none) as zeros (LayerNorm weights
+// one), the causal masks attn.bias (uint8 lower triangle, 2K+1 positions in the planner, 3K
+// in the executor) and attn.masked_bias (-1e4), position_encoder.inv_freq, and BatchNorm's
+// num_batches_tracked from our buffers. Aliases are not included (ReferenceAliases).
+// The layout was read off two reference state_dicts (K = 5 low-dim, K = 30 paper instance).
+TensorMap PlexReferenceOnlyTensors(const PlexModelImpl& model);
 
 // Mapping of one GPT-2 (ours at `ours_prefix`, the reference at `ref_prefix`, prefixes
 // end with '.' or are empty).
@@ -53,9 +77,5 @@ void AppendObsEncoderNames(const ObsEncoderImpl& enc, const std::string& ours_pr
                            const std::string& ref_prefix, std::vector<ReferenceName>* out);
 // Convenience for a lone block (used by the relattn_block parity test).
 void ImportReferenceBlock(BlockImpl& block, const TensorMap& reference, const std::string& ref_prefix);
-
-// Reads / writes a torch.save()'d dict[str, Tensor] (the format of torch.save(state_dict)).
-TensorMap LoadTensorDict(const std::string& path);
-void SaveTensorDict(const TensorMap& tensors, const std::string& path);  // atomic (tmp + rename)
 
 }  // namespace plex::models

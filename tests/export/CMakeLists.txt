@@ -1,5 +1,6 @@
 # TorchScript export tests: compiled into the single plex_tests binary.
-target_sources(plex_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/torchscript_test.cc)
+target_sources(plex_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/reference_checkpoint_test.cc
+                                  ${CMAKE_CURRENT_SOURCE_DIR}/torchscript_test.cc)
 target_link_libraries(plex_tests PRIVATE plex::export)
 
 # `plex export` end to end: a gtest writes a checkpoint and the actions Act returns for some
@@ -20,3 +21,14 @@ set_tests_properties(export.python_parity PROPERTIES FIXTURES_REQUIRED "export_c
 add_test(NAME export.cli_bad_checkpoint
          COMMAND sh -c "$<TARGET_FILE:plex> export ${CMAKE_CURRENT_BINARY_DIR}/no_such_ckpt --out ${CMAKE_CURRENT_BINARY_DIR}/x.pt 2>&1; test $? -eq 2")
 set_tests_properties(export.cli_bad_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "no_such_ckpt: not a checkpoint directory")
+
+# `plex import-reference` / `export-reference` on a state_dict with every key and shape of a
+# real checkpoint of the authors' code (random values), in both torch.save formats: each
+# tensor comes back bit-identical, a changed alias is refused, --strict makes every key.
+# The script exits non-zero on any failure (no output pattern: the exit status decides).
+add_test(NAME export.reference_roundtrip
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference_roundtrip.py $<TARGET_FILE:plex>
+                 ${PROJECT_SOURCE_DIR}/tests/data/golden/reference_paper_mw_state_dict_shapes.json
+                 ${PROJECT_SOURCE_DIR}/experiments/configs/metaworld_paper.yaml
+                 ${CMAKE_CURRENT_BINARY_DIR}/reference_roundtrip)
+set_tests_properties(export.reference_roundtrip PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
