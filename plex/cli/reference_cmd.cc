@@ -9,6 +9,7 @@
 #include "plex/core/error.h"
 #include "plex/export/reference_checkpoint.h"
 #include "plex/models/config.h"
+#include "plex/models/reference_interop.h"
 
 namespace fs = std::filesystem;
 
@@ -17,6 +18,7 @@ namespace {
 
 struct ImportOptions {
   std::string state_dict, config, out;
+  std::vector<std::string> sets;
   bool overwrite = false;
 };
 
@@ -37,8 +39,34 @@ void CheckOutput(const std::string& out, const std::string& input, bool may_repl
     throw UserError(out + ": exists and is not a checkpoint directory; refusing to replace it");
 }
 
+// `--set key=value` on a model config, through the same strict reader as a file.
+models::ModelConfig WithOverrides(const models::ModelConfig& c, const std::vector<std::string>& sets,
+                                  const std::string& origin) {
+  if (sets.empty()) return c;
+  YAML::Node root = YAML::Load(ToYaml(c));
+  for (const auto& spec : sets) ApplyYamlOverride(root, spec);
+  models::ModelConfig out;
+  LoadYamlString(YAML::Dump(root), origin + " with --set", &out);
+  out.Validate(origin + " with --set");
+  return out;
+}
+
 int Import(const ImportOptions& o) {
-  const models::ModelConfig config = models::LoadModelConfig(o.config);
+  models::ModelConfig config;
+  if (!o.config.empty()) {
+    config = WithOverrides(models::LoadModelConfig(o.config), o.sets, o.config);
+  } else {
+    const models::TensorDictFile file = models::ReadTensorDictFile(o.state_dict);
+    std::vector<std::string> notes;
+    config = models::DeriveReferenceConfig(models::ResolveReferenceAliases(file.tensors, o.state_dict), file.order,
+                                           models::ModelConfig{}, o.state_dict, &notes);
+    std::printf("model config derived from %s (saved as %s/config.yaml; --set key=value changes a setting):\n",
+                o.state_dict.c_str(), o.out.c_str());
+    for (const auto& n : notes) std::printf("  %s\n", n.c_str());
+    for (const auto& set : o.sets) std::printf("  --set %s\n", set.c_str());
+    config = WithOverrides(config, o.sets, o.state_dict + " (derived config)");
+    config.Validate(o.state_dict + " (derived config)");
+  }
   CheckOutput(o.out, o.state_dict, /*may_replace_dir=*/true);
   std::error_code ec;
   if (fs::exists(o.out, ec) && !o.overwrite)
@@ -68,7 +96,10 @@ void AddReferenceCommands(CLI::App& app, std::vector<Command>* out) {
   auto* imp = app.add_subcommand("import-reference",
                                  "a state_dict saved by the authors' Python code as a plex checkpoint directory");
   imp->add_option("state_dict", im->state_dict, "torch.save(model.state_dict()) file (zip or legacy format)")->required();
-  imp->add_option("--config", im->config, "model YAML (a `model:` section or a bare model config)")->required();
+  imp->add_option("--config", im->config,
+                  "model YAML (a `model:` section or a bare model config); without it the config is derived from the "
+                  "file's shapes, the rest from --set and the paper's Meta-World defaults");
+  imp->add_option("--set", im->sets, "override a model key, e.g. --set 'masked=[action]' (repeatable)");
   imp->add_option("--out", im->out, "checkpoint directory to write (config.yaml, model.pt, meta.json, reference_extra.pt)")
       ->required();
   imp->add_flag("--overwrite", im->overwrite, "replace an existing checkpoint directory at --out");

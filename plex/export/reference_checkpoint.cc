@@ -98,7 +98,9 @@ ReferenceExportReport ExportReferenceStateDict(const std::string& checkpoint_dir
   r.aliases = aliases.size();
   sd.insert(aliases.begin(), aliases.end());
   r.keys = sd.size();
-  models::SaveTensorDict(sd, out);
+  std::vector<std::string> order;  // the mapping's order: cameras in config order, as the reference's obs_nets
+  for (const auto& n : names) order.push_back(n.reference);
+  models::SaveTensorDict(sd, out, order);
   return r;
 }
 

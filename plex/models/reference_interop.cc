@@ -1,5 +1,6 @@
 #include "plex/models/reference_interop.h"
 
+#include <algorithm>
 #include <regex>
 #include <sstream>
 #include <set>
@@ -262,6 +263,113 @@ TensorMap PlexReferenceOnlyTensors(const PlexModelImpl& model) {
       }
   }
   return out;
+}
+
+ModelConfig DeriveReferenceConfig(const TensorMap& ref, const std::vector<std::string>& order, const ModelConfig& base,
+                                  const std::string& origin, std::vector<std::string>* notes) {
+  auto shape = [&](const std::string& key) -> std::vector<int64_t> {
+    auto it = ref.find(key);
+    if (it == ref.end()) return {};
+    return it->second.sizes().vec();
+  };
+  auto need = [&](const std::string& key, size_t dims) {
+    std::vector<int64_t> s = shape(key);
+    if (s.size() != dims)
+      throw UserError(origin + ": cannot derive the model config: '" + key + "' " +
+                      (s.empty() ? "is missing" : "has " + std::to_string(s.size()) + " dims, expected " + std::to_string(dims)) +
+                      " (not a state_dict of the authors' PLEX; pass --config)");
+    return s;
+  };
+  auto note = [&](const std::string& setting, const std::string& from) { notes->push_back(setting + "  (" + from + ")"); };
+  ModelConfig c = base;
+  c.kind = "plex";
+  c.hidden = static_cast<int>(need("embed_obs_tr_ln.weight", 1)[0]);
+  note("hidden: " + std::to_string(c.hidden), "embed_obs_tr_ln.weight");
+
+  auto transformer = [&](const std::string& name, const std::string& table, int positions_per_step, int extra,
+                         TransformerConfig* t) {
+    int layers = 0;
+    while (ref.count(name + ".h." + std::to_string(layers) + ".ln_1.weight")) ++layers;
+    if (layers == 0) need(name + ".h.0.ln_1.weight", 1);
+    t->layers = layers;
+    const std::string mask = name + ".h.0.attn.bias";
+    const std::vector<int64_t> m = shape(mask);
+    if (m.size() == 4 && (m[3] - extra) > 0 && (m[3] - extra) % positions_per_step == 0) {
+      t->context = static_cast<int>((m[3] - extra) / positions_per_step);
+      note(name + ": context (K) " + std::to_string(t->context), mask + " " + std::to_string(m[3]) + " positions");
+    } else {
+      note(name + ": context (K) " + std::to_string(t->context), "no causal mask in the file: kept");
+    }
+    const std::vector<int64_t> r = shape(name + ".h.0.attn.r_w_bias");
+    const std::vector<int64_t> tab = shape(table + ".weight");
+    if (!r.empty()) {
+      t->position = "relative";
+      t->heads = static_cast<int>(r.at(0));
+      note(name + ": position relative, heads " + std::to_string(t->heads), name + ".h.0.attn.r_w_bias [heads, h/heads]");
+    } else {
+      if (tab.size() != 2)
+        throw UserError(origin + ": cannot derive " + name + "'s position encoding: neither r_w_bias nor " + table +
+                        " is in the file");
+      t->position = tab[0] == t->context ? "absolute" : "global";
+      if (t->position == "global") t->max_timestep = static_cast<int>(tab[0]);
+      note(name + ": position " + t->position + (t->position == "global" ? " (max_timestep " + std::to_string(tab[0]) + ")" : ""),
+           table + " rows vs K");
+      note(name + ": heads " + std::to_string(t->heads), "not in the shapes without relative attention: kept");
+    }
+    note(name + ": layers " + std::to_string(layers), name + ".h.N");
+  };
+  transformer("obs_transformer", "embed_obs_tr_timestep", 2, 1, &c.planner);       // goal + 2 tokens per step
+  transformer("inv_d_transformer", "embed_inv_d_tr_timestep", 3, 0, &c.executor);  // 3 tokens per step
+
+  // cameras in the file's order (the reference's obs_nets order = its feature order)
+  static const std::regex camera_key(R"(^image_encoder\.obs_nets\.(.+)_image\.nets\.3\.weight$)");
+  std::vector<std::string> cameras;
+  for (const auto& key : order) {
+    std::smatch mt;
+    const std::string canonical = std::regex_replace(key, std::regex(R"(^context_encoder\.)"), "image_encoder.");
+    if (std::regex_match(canonical, mt, camera_key) && std::find(cameras.begin(), cameras.end(), mt[1].str()) == cameras.end())
+      cameras.push_back(mt[1].str());
+  }
+  if (cameras.empty()) {
+    c.obs.kind = "lowdim";
+    c.obs.lowdim_encoder = "identity";
+    c.obs.lowdim_dim = static_cast<int>(need("image_obs_combiner.weight", 2)[1]);
+    note("obs: lowdim, lowdim_dim " + std::to_string(c.obs.lowdim_dim), "no obs_nets; image_obs_combiner.weight [h, F]");
+  } else {
+    c.obs.kind = "image";
+    c.obs.image.cameras = cameras;
+    std::string list;
+    for (const auto& cam : cameras) list += (list.empty() ? "" : ", ") + cam;
+    note("obs: image, cameras [" + list + "]", "image_encoder.obs_nets.<camera>_image, in file order");
+    const std::string base_key = "image_encoder.obs_nets." + cameras.front() + "_image.";
+    if (!ref.count(base_key + "nets.0.nets.4.0.conv1.weight"))
+      throw UserError(origin + ": cannot derive the trunk: '" + base_key + "nets.0' is not a ResNet-18 layout; pass --config");
+    c.obs.image.trunk = "resnet18";
+    c.obs.image.keypoints = static_cast<int>(need(base_key + "nets.1.nets.weight", 4)[0]);
+    c.obs.image.feature_dim = static_cast<int>(need(base_key + "nets.3.weight", 2)[0]);
+    note("obs.image: trunk resnet18, keypoints " + std::to_string(c.obs.image.keypoints) + ", feature_dim " +
+             std::to_string(c.obs.image.feature_dim),
+         "nets.0 layout, nets.1.nets.weight, nets.3.weight");
+    note("obs.image: image_size " + std::to_string(c.obs.image.image_size) + ", crop_size " +
+             std::to_string(c.obs.image.crop_size),
+         "not in the shapes: kept");
+  }
+  c.proprio_dim = static_cast<int>(need("proprio_encoder.weight", 2)[1]);
+  note("proprio_dim: " + std::to_string(c.proprio_dim), "proprio_encoder.weight [h, p]");
+  int linears = 0;
+  while (ref.count("predict_action." + std::to_string(2 * linears) + ".weight")) ++linears;
+  const std::vector<int64_t> out = need("predict_action." + std::to_string(2 * std::max(linears - 1, 0)) + ".weight", 2);
+  c.action_dim = static_cast<int>(out[0]);
+  c.action_head.kind = "deterministic";
+  c.action_head.hidden_layers = linears - 1;
+  note("action_dim: " + std::to_string(c.action_dim) + ", action_head: deterministic, hidden_layers " +
+           std::to_string(c.action_head.hidden_layers),
+       "predict_action.N");
+  std::string masked;
+  for (const auto& m : c.masked) masked += (masked.empty() ? "" : ", ") + m;
+  note("masked: [" + masked + "], condition_on_returns: " + (c.condition_on_returns ? "true" : "false"),
+       "not in the shapes: kept (the reference creates every encoder whatever it uses)");
+  return c;
 }
 
 void ImportReferenceBlock(BlockImpl& block, const TensorMap& reference, const std::string& ref_prefix) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "plex/models/batch.h"
+#include "plex/models/config.h"
 #include "plex/models/torch_save.h"  // LoadTensorDict / SaveTensorDict
 
 namespace plex::models {
@@ -64,6 +65,18 @@ TensorMap ExportReference(const torch::nn::Module& module, const std::vector<Ref
 // num_batches_tracked from our buffers. Aliases are not included (ReferenceAliases).
 // The layout was read off two reference state_dicts (K = 5 low-dim, K = 30 paper instance).
 TensorMap PlexReferenceOnlyTensors(const PlexModelImpl& model);
+
+// A PLEX model config read off a reference state_dict (aliases resolved; `order` is the
+// file's key order, which gives the camera order). From the shapes: hidden size, layers of
+// both transformers, the position encoding, heads (relative attention only: r_w_bias is
+// [heads, h / heads]), K (from the causal masks), cameras, ResNet-18 trunk, keypoints,
+// feature size, low-dim input size, proprio and action sizes, action-head depth. What the
+// shapes cannot tell (image and crop size, masked modalities, returns, heads without relative
+// attention, dropout) keeps `base`'s value. `notes` gets one line per setting: its value and
+// where it came from. UserError for a file that is not a reference PLEX state_dict.
+ModelConfig DeriveReferenceConfig(const TensorMap& reference, const std::vector<std::string>& order,
+                                  const ModelConfig& base, const std::string& origin,
+                                  std::vector<std::string>* notes);
 
 // Mapping of one GPT-2 (ours at `ours_prefix`, the reference at `ref_prefix`, prefixes
 // end with '.' or are empty).

@@ -318,9 +318,13 @@ TensorDictFile ReadTensorDictFile(const std::string& path) {
 
 TensorMap LoadTensorDict(const std::string& path) { return ReadTensorDictFile(path).tensors; }
 
-void SaveTensorDict(const TensorMap& tensors, const std::string& path) {
-  c10::Dict<std::string, torch::Tensor> dict;
-  for (const auto& [k, v] : tensors) dict.insert(k, v.cpu().contiguous());
+void SaveTensorDict(const TensorMap& tensors, const std::string& path, const std::vector<std::string>& order) {
+  c10::Dict<std::string, torch::Tensor> dict;  // keeps insertion order
+  for (const auto& k : order) {
+    auto it = tensors.find(k);
+    if (it != tensors.end()) dict.insert(k, it->second.cpu().contiguous());
+  }
+  for (const auto& [k, v] : tensors) dict.insert(k, v.cpu().contiguous());  // no-op for keys already in
   const std::vector<char> bytes = torch::pickle_save(c10::IValue(dict));
   WriteFileAtomic(path, std::string(bytes.begin(), bytes.end()));
 }

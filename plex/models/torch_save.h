@@ -28,6 +28,8 @@ TensorDictFile ReadTensorDictFile(const std::string& path);
 TensorMap LoadTensorDict(const std::string& path);  // ReadTensorDictFile(path).tensors
 
 // Writes a plain dict[str, Tensor] that Python's torch.load reads (zip format), atomically.
-void SaveTensorDict(const TensorMap& tensors, const std::string& path);
+// Keys listed in `order` come first, in that order (a state_dict's order carries meaning:
+// the reference's camera order is its obs_nets order); the rest follow sorted.
+void SaveTensorDict(const TensorMap& tensors, const std::string& path, const std::vector<std::string>& order = {});
 
 }  // namespace plex::models

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 
+#include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/models/reference_interop.h"
 #include "plex/models/registry.h"
@@ -105,6 +106,38 @@ TEST(ReferenceCheckpoint, LayoutsTheReferenceLacksAreRefused) {
   bc.kind = "mlp_bc";
   bc.mlp_hidden = {8};
   EXPECT_NE(ExportError(bc, false).find("has no counterpart"), std::string::npos);
+}
+
+// The config read off an exported file equals the one that made it, in every setting the
+// shapes decide; the camera order (not alphabetical here) comes from the file's key order.
+TEST(ReferenceCheckpoint, ConfigDerivedFromShapes) {
+  ModelConfig c = Tiny("plex", "relative", {"robot0_eye_in_hand", "agentview"});
+  c.obs.image.trunk = "resnet18";  // the only trunk the reference has
+  c.obs.image.image_size = 44;
+  c.obs.image.crop_size = 40;
+  c.executor.layers = 2;
+  c.executor.heads = 4;
+  c.Validate("test");
+  plex::testing::TempDir dir;
+  training::SavePolicyCheckpoint(*models::MakePolicy(c), {}, dir / "ck");
+  ExportReferenceStateDict(dir / "ck", dir / "sd.pt", /*strict=*/true);  // with the causal masks (K)
+  const models::TensorDictFile file = models::ReadTensorDictFile(dir / "sd.pt");
+  ModelConfig base;  // what the shapes cannot tell
+  base.obs.image.image_size = 44;
+  base.obs.image.crop_size = 40;
+  base.obs.image.light_channels = c.obs.image.light_channels;
+  base.masked = c.masked;
+  std::vector<std::string> notes;
+  const ModelConfig derived =
+      models::DeriveReferenceConfig(models::ResolveReferenceAliases(file.tensors, "sd.pt"), file.order, base, "sd.pt", &notes);
+  EXPECT_EQ(ToYaml(derived), ToYaml(c));
+  EXPECT_FALSE(notes.empty());
+  // a light trunk has no reference layout: refused by name
+  const ModelConfig light = Tiny("plex", "relative", {"corner"});
+  training::SavePolicyCheckpoint(*models::MakePolicy(light), {}, dir / "light");
+  ExportReferenceStateDict(dir / "light", dir / "light.pt", false);
+  const models::TensorDictFile lf = models::ReadTensorDictFile(dir / "light.pt");
+  EXPECT_THROW(models::DeriveReferenceConfig(lf.tensors, lf.order, base, "light.pt", &notes), UserError);
 }
 
 TEST(ReferenceCheckpoint, WrongModelConfigIsNamedAndWritesNothing) {

@@ -85,6 +85,27 @@ for name, src in (("zip", zip_file), ("legacy", legacy_file)):
     run("export-reference", ck, "--out", exported)
     check_roundtrip(exported, name)
 
+# without --config the model config is derived from the shapes; for the paper's instance it
+# is the same config as experiments/configs/metaworld_paper.yaml, so the same checkpoint
+derived = os.path.join(work, "ck_derived")
+out = run("import-reference", zip_file, "--out", derived)
+for line in ("hidden: 256", "cameras [corner]", "obs_transformer: context (K) 30", "inv_d_transformer: context (K) 30",
+             "position relative, heads 4", "layers 3", "keypoints 32, feature_dim 64", "proprio_dim: 8", "action_dim: 4"):
+    if line not in out:
+        sys.exit(f"FAIL: derived config lacks '{line}'")
+derived_yaml = open(os.path.join(derived, "config.yaml")).read()
+given_yaml = open(os.path.join(work, "ck_zip", "config.yaml")).read()
+if derived_yaml != given_yaml:
+    sys.exit("FAIL: the derived config differs from metaworld_paper.yaml:\n" + derived_yaml + "\nvs\n" + given_yaml)
+exported = os.path.join(work, "back_derived.pt")
+run("export-reference", derived, "--out", exported)
+check_roundtrip(exported, "derived config")
+# a setting the shapes cannot decide comes from --set; one they decide must agree with them
+run("import-reference", zip_file, "--out", os.path.join(work, "ck_set"), "--set", "masked=[action]")
+if "masked: [action]\n" not in open(os.path.join(work, "ck_set", "config.yaml")).read():
+    sys.exit("FAIL: --set masked did not reach the config")
+run("import-reference", zip_file, "--out", os.path.join(work, "ck_wrong"), "--set", "hidden=128", expect=2)
+
 # the imported checkpoint is a normal one: the TorchScript export takes it
 run("export", os.path.join(work, "ck_zip"), "--out", os.path.join(work, "policy.ts"))
 
