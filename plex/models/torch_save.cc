@@ -119,6 +119,7 @@ class Interpreter {
       if (size[d] < 0 || stride[d] < 0) throw UserError(path_ + ": " + where + ": negative size or stride");
       if (size[d] == 0) empty = true;
       last += static_cast<__int128>(size[d] > 0 ? size[d] - 1 : 0) * stride[d];
+      if (last > ref.numel) last = static_cast<__int128>(ref.numel) + 1;  // keeps the sum from overflowing
     }
     if (offset < 0 || (!empty && last >= ref.numel))
       throw UserError(path_ + ": " + where + ": size/stride/offset reach past its storage of " +
