@@ -10,6 +10,7 @@
 #include "plex/export/reference_checkpoint.h"
 #include "plex/models/config.h"
 #include "plex/models/reference_interop.h"
+#include "plex/models/torch_save.h"
 
 namespace fs = std::filesystem;
 
@@ -53,10 +54,10 @@ models::ModelConfig WithOverrides(const models::ModelConfig& c, const std::vecto
 
 int Import(const ImportOptions& o) {
   models::ModelConfig config;
+  const models::TensorDictFile file = models::ReadTensorDictFile(o.state_dict);  // read once
   if (!o.config.empty()) {
     config = WithOverrides(models::LoadModelConfig(o.config), o.sets, o.config);
   } else {
-    const models::TensorDictFile file = models::ReadTensorDictFile(o.state_dict);
     std::vector<std::string> notes;
     config = models::DeriveReferenceConfig(models::ResolveReferenceAliases(file.tensors, o.state_dict), file.order,
                                            models::ModelConfig{}, o.state_dict, &notes);
@@ -71,7 +72,7 @@ int Import(const ImportOptions& o) {
   std::error_code ec;
   if (fs::exists(o.out, ec) && !o.overwrite)
     throw UserError(o.out + ": exists; pass --overwrite to replace it");
-  const auto r = exporting::ImportReferenceCheckpoint(o.state_dict, config, o.out);
+  const auto r = exporting::ImportReferenceCheckpoint(file, o.state_dict, config, o.out);
   std::printf("imported %s (%s format, %zu entries: %zu mapped, %zu aliases checked equal, %zu reference-only kept "
               "in %s) into %s: %lld parameter values, model %s\n",
               o.state_dict.c_str(), r.format.c_str(), r.file_keys, r.mapped, r.aliases, r.kept,

@@ -36,7 +36,11 @@ std::vector<models::ReferenceName> CoveringNames(const models::PolicyImpl& polic
 
 ReferenceImportReport ImportReferenceCheckpoint(const std::string& state_dict_path, const models::ModelConfig& config,
                                                 const std::string& out_dir) {
-  const models::TensorDictFile file = models::ReadTensorDictFile(state_dict_path);
+  return ImportReferenceCheckpoint(models::ReadTensorDictFile(state_dict_path), state_dict_path, config, out_dir);
+}
+
+ReferenceImportReport ImportReferenceCheckpoint(const models::TensorDictFile& file, const std::string& state_dict_path,
+                                                const models::ModelConfig& config, const std::string& out_dir) {
   models::Policy policy = models::MakePolicy(config);
   const auto names = CoveringNames(*policy, state_dict_path);
   const models::TensorMap resolved = models::ResolveReferenceAliases(file.tensors, state_dict_path);

@@ -19,6 +19,7 @@
 
 namespace plex::models {
 struct ModelConfig;
+struct TensorDictFile;
 }  // namespace plex::models
 
 namespace plex::exporting {
@@ -40,6 +41,9 @@ struct ReferenceImportReport {
 // not fit: a missing or extra key, a shape, an alias that differs from its original.
 ReferenceImportReport ImportReferenceCheckpoint(const std::string& state_dict_path, const models::ModelConfig& config,
                                                 const std::string& out_dir);
+// The same for a file already read (models::ReadTensorDictFile); `origin` names it in messages.
+ReferenceImportReport ImportReferenceCheckpoint(const models::TensorDictFile& file, const std::string& origin,
+                                                const models::ModelConfig& config, const std::string& out_dir);
 
 struct ReferenceExportReport {
   size_t keys = 0;          // entries written

@@ -26,6 +26,11 @@ bool IsIgnorableReferenceKey(const std::string& key) {
 
 namespace {
 
+bool IsBatchCounter(const std::string& name) {  // BatchNorm's num_batches_tracked buffer
+  static const std::string suffix = "num_batches_tracked";
+  return name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
 // The originals an alias may stand for, in order of preference; empty if `key` is no alias.
 std::vector<std::string> AliasOriginals(const std::string& key) {
   static const std::regex visual_core(R"(^(.*\.obs_nets\.[^.]+)\.(backbone|pool)\.(.*)$)");
@@ -209,7 +214,7 @@ void AppendObsEncoderNames(const ObsEncoderImpl& enc, const std::string& o, cons
   for (const auto& cam : enc.config().image.cameras) {
     auto camera = enc.camera(cam);
     auto add = [&](const std::string& name) {
-      if (name.size() >= 19 && name.compare(name.size() - 19, 19, "num_batches_tracked") == 0) return;
+      if (IsBatchCounter(name)) return;
       const std::string ref = RobomimicCameraName(name);
       if (ref.empty()) return;
       out->push_back({o + "cameras." + cam + "." + name, r + "obs_nets." + cam + "_image." + ref});
@@ -257,7 +262,7 @@ TensorMap PlexReferenceOnlyTensors(const PlexModelImpl& model) {
     for (const auto& cam : c.obs.image.cameras)
       for (const auto& b : model.obs_encoder->camera(cam)->named_buffers(true)) {
         const std::string& name = b.key();
-        if (name.size() < 19 || name.compare(name.size() - 19, 19, "num_batches_tracked") != 0) continue;
+        if (!IsBatchCounter(name)) continue;
         const std::string ref = RobomimicCameraName(name);
         if (!ref.empty()) out["image_encoder.obs_nets." + cam + "_image." + ref] = b.value().clone();
       }
@@ -326,7 +331,9 @@ ModelConfig DeriveReferenceConfig(const TensorMap& ref, const std::vector<std::s
   std::vector<std::string> cameras;
   for (const auto& key : order) {
     std::smatch mt;
-    const std::string canonical = std::regex_replace(key, std::regex(R"(^context_encoder\.)"), "image_encoder.");
+    static const std::string context = "context_encoder.";
+    const std::string canonical =
+        key.compare(0, context.size(), context) == 0 ? "image_encoder." + key.substr(context.size()) : key;
     if (std::regex_match(canonical, mt, camera_key) && std::find(cameras.begin(), cameras.end(), mt[1].str()) == cameras.end())
       cameras.push_back(mt[1].str());
   }

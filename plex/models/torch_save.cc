@@ -4,6 +4,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "plex/core/error.h"
@@ -187,6 +188,8 @@ class ZipSource : public StorageSource {
       std::tie(data, size) = reader_.getRecord(record);
     } catch (const c10::Error& e) {
       throw UserError(path_ + ": record '" + record + "' cannot be read: " + e.what_without_backtrace());
+    } catch (const std::bad_alloc&) {
+      throw UserError(path_ + ": record '" + record + "' claims more memory than there is (a corrupt zip directory)");
     }
     if (size != static_cast<size_t>(bytes))
       throw UserError(path_ + ": record '" + record + "' has " + std::to_string(size) + " bytes, its tensors need " +
@@ -290,8 +293,10 @@ TensorDictFile ReadLegacy(const std::string& path, const std::string& data) {
 TensorDictFile ReadTensorDictFile(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw UserError(path + ": is a directory, expected a torch.save() file");
-  const std::string data = ReadFile(path);
-  if (data.size() >= 4 && data.compare(0, 4, "PK\x03\x04", 4) == 0) {
+  char magic[4] = {};
+  std::ifstream(path, std::ios::binary).read(magic, 4);
+  if (std::memcmp(magic, "PK\x03\x04", 4) == 0) {  // zip: the archive reader reads the file itself
+    const uint64_t file_size = std::filesystem::file_size(path, ec);
     std::unique_ptr<caffe2::serialize::PyTorchStreamReader> reader;
     at::DataPtr pkl;
     size_t size = 0;
@@ -301,15 +306,18 @@ TensorDictFile ReadTensorDictFile(const std::string& path) {
       std::tie(pkl, size) = reader->getRecord("data.pkl");
     } catch (const c10::Error& e) {
       throw UserError(path + ": not a readable torch.save() archive: " + e.what_without_backtrace());
+    } catch (const std::bad_alloc&) {  // the zip directory's claimed size is allocated before it is read
+      throw UserError(path + ": data.pkl claims more memory than there is (a corrupt zip directory)");
     }
     const pickle::Pickle p = pickle::Parse(std::string_view(static_cast<const char*>(pkl.get()), size), 0, path + " (data.pkl)");
-    ZipSource source(*reader, path, data.size());
+    ZipSource source(*reader, path, file_size);
     try {
       return Interpreter(p, path).Dict(source, "zip");
     } catch (const c10::Error& e) {
       throw UserError(path + ": " + e.what_without_backtrace());
     }
   }
+  const std::string data = ReadFile(path);  // legacy: one stream of pickles and raw storages
   try {
     return ReadLegacy(path, data);
   } catch (const c10::Error& e) {
