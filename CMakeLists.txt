@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(plex VERSION 0.1.0 LANGUAGES CXX)
+project(plex VERSION 0.5.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -30,6 +30,7 @@ find_package(yaml-cpp REQUIRED)
 
 include(GNUInstallDirs)
 include(cmake/PlexTargets.cmake)
+include(cmake/PlexSanitize.cmake)
 
 add_subdirectory(envs)
 add_subdirectory(datasets)
@@ -40,6 +41,9 @@ add_subdirectory(experiments/robosuite_ablation)
 if(PLEX_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  if(PLEX_SANITIZE)
+    add_subdirectory(tests/datasets_io)  # torch-free dataset tests, for scripts/check-sanitizers.sh
+  endif()
 endif()
 if(PLEX_BUILD_BENCH)
   add_subdirectory(bench)

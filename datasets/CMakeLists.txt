@@ -23,6 +23,8 @@ plex_add_library(datasets
     sampler.cc
     embedding_cache.cc
   DEPS plex::datasets_io plex::models)
+find_package(nlohmann_json REQUIRED)
+target_link_libraries(plex_datasets PRIVATE nlohmann_json::nlohmann_json)  # env_args / metadata JSON
 # The shared torch PCH is created by the first target that asks for it; this directory is
 # configured before plex/, so ask at the end of the top-level directory instead (otherwise the
 # PCH would move here and every torch object of the project would be rebuilt).

@@ -52,8 +52,8 @@ struct DatasetConfig {
   void Serialize(A* a) {
     a->Visit("path", &path);
     a->Visit("format", &format, {"auto", "robomimic", "mw"});
-    a->Visit("image_keys", &image_keys);
-    a->Visit("camera_names", &camera_names);
+    a->Visit("image_keys", &image_keys, NonEmptyList{});
+    a->Visit("camera_names", &camera_names, NonEmptyList{});
     a->Visit("proprio_keys", &proprio_keys);
     a->Visit("modality", &modality, {"video", "visuomotor", "full"});
     a->Visit("weight", &weight);

@@ -1,37 +1,31 @@
 #include "datasets/embedding_cache.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
 #include "datasets/hdf5.h"
 #include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/core/hash.h"
 
 namespace plex::datasets {
 namespace {
 
 namespace fs = std::filesystem;
 
+// 128 bits from two FNV-1a lanes with different offsets: cache names must not collide
 struct Hasher {
-  uint64_t a = 1469598103934665603ull, b = 0x84222325CBF29CE4ull;
+  Fnv1a64 a, b{0x84222325CBF29CE4ull};  // (cache names changed with this: old caches are rebuilt)
   void Add(const void* p, size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) {
-      a = (a ^ c[i]) * 1099511628211ull;
-      b = (b ^ c[i]) * 0x100000001B3ull + 0x9E37ull;
-    }
+    a.Add(p, n);
+    b.Add(p, n);
   }
   void Add(const std::string& s) {
-    Add(s.data(), s.size());
-    Add("\0", 1);
+    a.AddField(s);
+    b.AddField(s);
   }
-  std::string Hex() const {
-    char buf[40];
-    std::snprintf(buf, sizeof(buf), "%016llx%016llx", static_cast<unsigned long long>(a), static_cast<unsigned long long>(b));
-    return buf;
-  }
+  std::string Hex() const { return a.Hex() + b.Hex(); }
 };
 
 void HashTensor(Hasher* h, const std::string& name, const torch::Tensor& t) {
@@ -139,11 +133,8 @@ std::shared_ptr<const EmbeddingTable> LoadOrBuildEmbeddings(const models::ObsEnc
   }
   if (was_training) encoder->train();
 
-  // save under a temporary name, then rename
-  std::error_code ec;
-  fs::create_directories(cache_dir, ec);
-  const std::string tmp = table->path + ".tmp-" + std::to_string(::getpid());
-  try {
+  // through the atomic writer: a killed run never leaves a partial table under the cache name
+  WriteAtomically(table->path, [&](const std::string& tmp) {
     h5::Handle f = h5::CreateFile(tmp);
     h5::WriteStringAttr(f.id(), "dataset", store.Identity());
     h5::WriteStringAttr(f.id(), "encoder", enc);
@@ -152,13 +143,7 @@ std::shared_ptr<const EmbeddingTable> LoadOrBuildEmbeddings(const models::ObsEnc
       h5::WriteDataset(f.id(), "traj_" + std::to_string(i), h5::Type::kFloat32, {store.traj(i).length, F},
                        table->traj[i].data(), 0, 1);
     h5::WriteDataset(f.id(), "blank", h5::Type::kFloat32, {1, F}, table->blank.data(), 0, 1);
-    f.Close();
-    fs::rename(tmp, table->path, ec);
-    if (ec) throw plex::UserError(table->path + ": cannot rename: " + ec.message());
-  } catch (...) {
-    fs::remove(tmp, ec);
-    throw;
-  }
+  });
   if (built) *built = true;
   return table;
 }

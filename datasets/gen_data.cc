@@ -16,6 +16,8 @@
 #include "envs/registry.h"
 #include "envs/rollout.h"
 #include "plex/core/error.h"
+#include "plex/core/files.h"
+#include "plex/core/hash.h"
 
 namespace plex::datasets {
 namespace {
@@ -47,19 +49,6 @@ std::string JsonNumber(double v) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%.17g", v);
   return buf;
-}
-
-uint64_t Fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
-
-uint64_t Mix(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
 }
 
 std::string Clock(double s) {
@@ -123,7 +112,7 @@ const char* SuiteVersion(const std::string& suite) {
 }
 
 uint64_t EpisodeSeed(uint64_t seed, const std::string& key, int episode) {
-  return Mix(Mix(seed) ^ Fnv1a(key) ^ Mix(static_cast<uint64_t>(episode) + 0x1234567ull));
+  return SplitMix64(SplitMix64(seed) ^ SeedHash(key) ^ SplitMix64(static_cast<uint64_t>(episode) + 0x1234567ull));
 }
 
 GenDataReport GenerateData(const GenDataOptions& options) {
@@ -162,6 +151,11 @@ GenDataReport GenerateData(const GenDataOptions& options) {
   fs::create_directories(o.out_dir, ec);
   if (ec) throw plex::UserError("gen-data: cannot create '" + o.out_dir + "': " + ec.message());
 
+  // a temporary file left by an interrupted run is never resumed from: removed, unless the
+  // process that writes it is still running
+  for (const auto& line : RecoverAtomic(o.out_dir))
+    if (o.progress) std::fprintf(stderr, "%s\n", line.c_str());
+
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   GenDataReport report;
   const auto t0 = std::chrono::steady_clock::now();
@@ -175,11 +169,6 @@ GenDataReport GenerateData(const GenDataOptions& options) {
   for (const auto& task : tasks) {
     const std::string path = (fs::path(o.out_dir) / (task + ".hdf5")).string();
     const std::string settings = GenSettings(o, task, noise);
-    // a temporary file left by an interrupted run is never resumed from
-    for (const auto& entry : fs::directory_iterator(o.out_dir)) {
-      const std::string name = entry.path().filename().string();
-      if (name.rfind(task + ".hdf5.tmp-", 0) == 0) fs::remove(entry.path(), ec);
-    }
     if (fs::exists(path)) {
       std::string found;
       try {

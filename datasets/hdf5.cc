@@ -111,6 +111,7 @@ Handle OpenFile(const std::string& path, bool write) {
   Quiet();
   struct stat st;
   if (stat(path.c_str(), &st) != 0) Fail(path, "no such file");
+  if (S_ISDIR(st.st_mode)) Fail(path, "is a directory, expected an HDF5 file");
   if (st.st_size == 0) Fail(path, "empty file (0 bytes): an interrupted download or write?");
   const htri_t is = H5Fis_hdf5(path.c_str());
   if (is <= 0)
@@ -183,9 +184,15 @@ std::vector<std::string> Children(hid_t group) {
 DatasetInfo Info(hid_t dataset) {
   DatasetInfo info;
   Handle space(H5Dget_space(dataset));
-  for (auto d : Dims(space.id())) info.shape.push_back(static_cast<int64_t>(d));
   Handle type(H5Dget_type(dataset));
   info.dtype = TypeName(type.id());
+  uint64_t bytes = H5Tget_size(type.id());
+  for (auto d : Dims(space.id())) {
+    info.shape.push_back(d > static_cast<hsize_t>(INT64_MAX) ? INT64_MAX : static_cast<int64_t>(d));
+    bytes = (d != 0 && bytes > UINT64_MAX / d) ? UINT64_MAX : bytes * d;
+  }
+  info.logical_bytes = bytes;
+  info.storage_bytes = H5Dget_storage_size(dataset);
   Handle plist(H5Dget_create_plist(dataset));
   info.chunked = H5Pget_layout(plist.id()) == H5D_CHUNKED;
   const int n = H5Pget_nfilters(plist.id());
@@ -201,11 +208,24 @@ DatasetInfo Info(hid_t dataset) {
   return info;
 }
 
+void CheckPlausibleSize(const DatasetInfo& info, const std::string& where) {
+  constexpr uint64_t kSlack = 16ull << 20, kMaxRatio = 1100;
+  const uint64_t stored = info.storage_bytes;
+  if (info.dtype == "string" || info.logical_bytes <= kSlack) return;
+  if (stored > (UINT64_MAX - kSlack) / kMaxRatio || info.logical_bytes <= kMaxRatio * stored + kSlack) return;
+  std::string shape;
+  for (size_t i = 0; i < info.shape.size(); ++i) shape += (i ? ", " : "") + std::to_string(info.shape[i]);
+  Fail(where, "shape (" + shape + ") of " + info.dtype + " claims " + std::to_string(info.logical_bytes) +
+                  " bytes, but the file stores only " + std::to_string(stored) +
+                  " bytes for it; the dimensions are damaged (refusing to allocate them)");
+}
+
 namespace {
 
 // Selects rows [start, start+count) of a dataset; returns the memory space and the number of
 // elements.
 std::pair<Handle, size_t> SelectRows(hid_t dataset, hid_t file_space, int64_t start, int64_t count, const std::string& where) {
+  CheckPlausibleSize(Info(dataset), where);
   auto dims = Dims(file_space);
   if (dims.empty()) {
     if (start != 0 || count != 1) Fail(where, "scalar dataset, expected rows");
@@ -232,7 +252,10 @@ void ReadRowsDouble(hid_t dataset, int64_t start, int64_t count, std::vector<dou
   if (cls != H5T_INTEGER && cls != H5T_FLOAT && cls != H5T_ENUM)
     Fail(where, "dtype " + TypeName(type.id()) + ", expected a numeric dataset");
   Handle fspace(H5Dget_space(dataset));
-  auto [mspace, n] = SelectRows(dataset, fspace.id(), start, count, where);
+  // no structured binding: C++17 lambdas cannot capture one (gcc allows it, clang does not)
+  auto rows = SelectRows(dataset, fspace.id(), start, count, where);
+  const Handle& mspace = rows.first;
+  const size_t n = rows.second;
   out->resize(n);
   if (n == 0) return;
   if (cls == H5T_ENUM) {
@@ -354,6 +377,9 @@ std::optional<int64_t> ReadIntAttr(hid_t obj, const std::string& name, const std
     double v = 0;
     if (H5Aread(a.id(), H5T_NATIVE_DOUBLE, &v) < 0) Fail(where, "cannot read attribute '" + name + "'");
     if (std::floor(v) != v) Fail(where, "attribute '" + name + "' = " + std::to_string(v) + ", expected an integer");
+    // casting a double past int64 (1e28, inf) is undefined behaviour, not a large number
+    if (!(v >= -9223372036854775808.0 && v < 9223372036854775808.0))
+      Fail(where, "attribute '" + name + "' = " + std::to_string(v) + ", out of the range of an integer");
     return static_cast<int64_t>(v);
   }
   if (cls == H5T_ENUM) {

@@ -44,7 +44,14 @@ struct DatasetInfo {
   std::string dtype;           // TypeName()
   bool chunked = false;
   std::string filters;         // "gzip", "shuffle+gzip", "" when none
+  uint64_t logical_bytes = 0;  // product of the dims times the element size (saturating)
+  uint64_t storage_bytes = 0;  // what the file holds for it (H5Dget_storage_size)
 };
+
+// Fails when a dataset claims far more data than the file stores for it: deflate expands at
+// most ~1032x, so anything beyond that is dimensions made up by a damaged or hostile file,
+// which must become an error rather than an allocation of the claimed size.
+void CheckPlausibleSize(const DatasetInfo& info, const std::string& where);
 
 // `where` is a "file: object" prefix for errors.
 Handle OpenFile(const std::string& path, bool write);

@@ -50,6 +50,9 @@ MwLayoutReader::MwLayoutReader(const std::string& path) : path_(path) {
     if (info.dtype != "uint8" || info.shape.size() != 4 || info.shape[3] != 3)
       Fail(where + ": observations", "dtype " + info.dtype + " with " + std::to_string(info.shape.size()) +
                                          " dims, expected uint8 images [T,H,W,3]");
+    // T >= 1, and frames the file can hold: else T * H * W * 3 overflows on made-up dimensions
+    if (info.shape[0] < 1) Fail(where + ": observations", "no frames: a trajectory needs at least one step");
+    h5::CheckPlausibleSize(info, where + ": observations");
     if (height_ == 0) {
       height_ = info.shape[1];
       width_ = info.shape[2];
@@ -93,6 +96,8 @@ Episode MwLayoutReader::Read(size_t i, bool read_images) const {
   auto flags = [&](const std::string& key, std::vector<uint8_t>* out) {
     LowDim v;
     lowdim(key, &v);
+    // [T, k] flags would make a per-step array of k * T entries
+    if (v.dim != 1) Fail(where + ": " + key, "has " + std::to_string(v.dim) + " columns, expected one flag per step");
     out->resize(v.data.size());
     for (size_t t = 0; t < v.data.size(); ++t) (*out)[t] = v.data[t] != 0;
   };
@@ -108,6 +113,7 @@ Episode MwLayoutReader::Read(size_t i, bool read_images) const {
   if (h5::Exists(g.id(), "rewards")) {
     LowDim r;
     lowdim("rewards", &r);
+    if (r.dim != 1) Fail(where + ": rewards", "has " + std::to_string(r.dim) + " columns, expected one reward per step");
     e.rewards = r.data;
   }
   if (h5::Exists(g.id(), "terminals")) flags("terminals", &e.dones);

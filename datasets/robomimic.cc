@@ -3,12 +3,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <numeric>
 #include <sstream>
 
 #include "plex/core/error.h"
+#include "plex/core/files.h"
 
 namespace plex::datasets {
 namespace {
@@ -22,22 +24,40 @@ std::string ShapeString(const std::vector<int64_t>& s) {
   return out + ")";
 }
 
-void AddKeys(hid_t group, const std::string& prefix, DemoInfo* d, bool nested_ok) {
+void AddKeys(hid_t group, const std::string& prefix, DemoInfo* d, bool nested_ok, const std::string& dw) {
   for (const auto& name : h5::Children(group)) {
     const std::string rel = prefix + name;
     if (h5::IsGroup(group, name)) {
       if (nested_ok && (name == "obs" || name == "next_obs")) {
         h5::Handle g = h5::OpenGroup(group, name, rel);
-        AddKeys(g.id(), rel + "/", d, false);
+        AddKeys(g.id(), rel + "/", d, false, dw);
       } else {
         d->other_groups.push_back(rel);
       }
       continue;
     }
+    H5O_info_t oinfo;
+    if (H5Oget_info_by_name2(group, name.c_str(), &oinfo, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
+      // the link exists but leads nowhere: a soft link to a missing path, or an external link
+      // to a missing file; the data behind it is gone, so say so instead of skipping the key
+      H5L_info_t linfo;
+      std::string target = "its target is missing";
+      const bool external = H5Lget_info(group, name.c_str(), &linfo, H5P_DEFAULT) >= 0 && linfo.type == H5L_TYPE_EXTERNAL;
+      if (external && linfo.u.val_size > 0 && linfo.u.val_size < (1u << 16)) {
+        std::vector<char> val(linfo.u.val_size);
+        const char *file = nullptr, *object = nullptr;
+        if (H5Lget_val(group, name.c_str(), val.data(), val.size(), H5P_DEFAULT) >= 0 &&
+            H5Lunpack_elink_val(val.data(), val.size(), nullptr, &file, &object) >= 0 && file && object)
+          target = "to " + std::string(file) + ":" + object + ", which is missing";
+      }
+      Fail(dw + ": " + rel, std::string("a dangling ") + (external ? "external" : "soft") + " link (" + target + ")");
+    }
+    if (oinfo.type != H5O_TYPE_DATASET) continue;  // a named datatype
     hid_t ds = H5Dopen2(group, name.c_str(), H5P_DEFAULT);
-    if (ds < 0) continue;  // a dangling link or a named datatype
+    if (ds < 0) Fail(dw + ": " + rel, "cannot open the dataset");
     h5::Handle h(ds);
     const auto info = h5::Info(ds);
+    h5::CheckPlausibleSize(info, dw + ": " + rel);
     d->keys.push_back({rel, info.shape, info.dtype, info.filters, info.chunked});
   }
 }
@@ -49,6 +69,7 @@ int64_t DemoNumber(const std::string& name) {
   int64_t n = 0;
   for (size_t i = 5; i < name.size(); ++i) {
     if (name[i] < '0' || name[i] > '9') return -1;
+    if (n > (INT64_MAX - 9) / 10) return -1;  // more digits than an int64 holds: not a demo
     n = n * 10 + (name[i] - '0');
   }
   return n;
@@ -80,24 +101,26 @@ RobomimicReader::RobomimicReader(const std::string& path) : path_(path) {
 
   for (const auto& name : h5::Children(data.id())) {
     const int64_t n = DemoNumber(name);
-    if (n < 0 || !h5::IsGroup(data.id(), name)) {
+    if (n < 0) {
       info_.other_children.push_back(name);
       continue;
     }
+    if (!h5::IsGroup(data.id(), name)) Fail(where + "/" + name, "is not a group (a demo is a group of datasets)");
     DemoInfo d;
     d.name = name;
     d.number = n;
     const std::string dw = path + ": " + name;
     h5::Handle g = h5::OpenGroup(data.id(), name, dw);
     for (const auto& a : h5::AttrNames(g.id())) d.attrs[a] = h5::AttrToString(g.id(), a);
-    AddKeys(g.id(), "", &d, true);
+    AddKeys(g.id(), "", &d, true, dw);
     const auto ns = h5::ReadIntAttr(g.id(), "num_samples", dw);
     if (!ns) {
       // robomimic requires it; fall back to len(actions) only to name the problem precisely
       Fail(dw, "missing attribute 'num_samples'" +
                    std::string(d.Find("actions") ? " (actions has " + std::to_string(d.Find("actions")->shape.empty() ? 0 : d.Find("actions")->shape[0]) + " rows)" : ""));
     }
-    if (*ns < 0) Fail(dw, "num_samples = " + std::to_string(*ns));
+    if (*ns <= 0)
+      Fail(dw, "num_samples = " + std::to_string(*ns) + ", expected >= 1 (a demo needs at least one step; remove the empty demo)");
     d.num_samples = *ns;
     for (const auto& k : d.keys) {
       if (k.shape.empty()) Fail(dw + ": " + k.path, "scalar dataset, expected one row per step");
@@ -108,6 +131,11 @@ RobomimicReader::RobomimicReader(const std::string& path) : path_(path) {
     info_.demos.push_back(std::move(d));
   }
   std::sort(info_.demos.begin(), info_.demos.end(), [](const DemoInfo& a, const DemoInfo& b) { return a.number < b.number; });
+  if (info_.demos.empty()) {
+    std::string others;
+    for (const auto& c : info_.other_children) others += (others.empty() ? "" : ", ") + c;
+    Fail(where, "no demo_N groups (entries: " + (others.empty() ? std::string("none") : others) + ")");
+  }
   if (info_.has_total && info_.total != info_.SumSamples())
     Fail(where, "attribute total = " + std::to_string(info_.total) + " but the demos' num_samples sum to " +
                     std::to_string(info_.SumSamples()) + " (" + std::to_string(info_.demos.size()) + " demos)");
@@ -168,6 +196,11 @@ Episode RobomimicReader::Read(size_t i, const ReadOptions& o) const {
     h5::Handle ds = h5::OpenDataset(g.id(), rel, dw);
     out->dim = k->shape.size() == 2 ? k->shape[1] : 1;
     h5::ReadRowsDouble(ds.id(), 0, N, &out->data, dw + ": " + rel);
+    // a NaN would only surface later as a diverged loss, with no file or key named
+    for (size_t j = 0; j < out->data.size(); ++j)
+      if (!std::isfinite(out->data[j]))
+        Fail(dw + ": " + rel, "step " + std::to_string(j / out->dim) + ", column " + std::to_string(j % out->dim) +
+                                  " is " + std::to_string(out->data[j]) + "; values must be finite");
   };
   for (const auto& key : o.image_keys) {
     const std::string rel = "obs/" + key;
@@ -196,6 +229,7 @@ Episode RobomimicReader::Read(size_t i, const ReadOptions& o) const {
   if (d.Find("rewards")) {
     LowDim r;
     read_lowdim("rewards", &r);
+    if (r.dim != 1) Fail(dw + ": rewards", "has " + std::to_string(r.dim) + " columns, expected one reward per step");
     e.rewards = r.data;
   }
   auto flags = [&](const std::string& rel, std::vector<uint8_t>* out) {
@@ -213,6 +247,50 @@ Episode RobomimicReader::Read(size_t i, const ReadOptions& o) const {
   e.model_file = h5::ReadStringAttr(g.id(), "model_file", dw).value_or("");
   if (h5::HasAttr(g.id(), "ep_meta")) e.ep_meta = h5::ReadStringAttr(g.id(), "ep_meta", dw).value_or("");
   return e;
+}
+
+std::vector<std::string> RobomimicReader::CheckAllDemos() const {
+  std::vector<std::string> problems;
+  if (info_.demos.empty()) return {path_ + ": data has no demo_N groups"};
+  // every demo against the first: the same keys, with the same dtype and per-step shape
+  const DemoInfo& first = info_.demos.front();
+  for (size_t i = 0; i < info_.demos.size(); ++i) {
+    const DemoInfo& d = info_.demos[i];
+    const std::string dw = Where(i);
+    for (const auto& k : first.keys) {
+      const KeyInfo* o = d.Find(k.path);
+      if (!o) {
+        problems.push_back(dw + ": missing key '" + k.path + "' (" + first.name + " has it)");
+        continue;
+      }
+      const std::vector<int64_t> a(k.shape.begin() + 1, k.shape.end()), b(o->shape.begin() + 1, o->shape.end());
+      if (o->dtype != k.dtype || a != b)
+        problems.push_back(dw + ": " + k.path + ": " + o->dtype + " " + ShapeString(o->shape) + ", but " + first.name +
+                           " has " + k.dtype + " " + ShapeString(k.shape) + " (per-step shapes and dtypes must agree)");
+    }
+    for (const auto& k : d.keys)
+      if (!first.Find(k.path)) problems.push_back(dw + ": key '" + k.path + "' that " + first.name + " lacks");
+    // every numeric value that is not an image: finite (images are uint8, always finite)
+    for (const auto& k : d.keys) {
+      if (k.dtype == "uint8" || k.dtype == "string" || k.dtype == "other" || k.shape.size() > 2) continue;
+      try {
+        h5::Quiet();
+        h5::Handle ds = h5::OpenDataset(file_.id(), "data/" + d.name + "/" + k.path, dw);
+        std::vector<double> v;
+        h5::ReadRowsDouble(ds.id(), 0, d.num_samples, &v, dw + ": " + k.path);
+        const int64_t dim = k.shape.size() == 2 ? std::max<int64_t>(k.shape[1], 1) : 1;
+        for (size_t j = 0; j < v.size(); ++j)
+          if (!std::isfinite(v[j])) {
+            problems.push_back(dw + ": " + k.path + ": step " + std::to_string(j / dim) + ", column " +
+                               std::to_string(j % dim) + " is " + std::to_string(v[j]) + "; values must be finite");
+            break;
+          }
+      } catch (const plex::UserError& e) {
+        problems.push_back(e.what());
+      }
+    }
+  }
+  return problems;
 }
 
 void RobomimicReader::ReadFrames(size_t i, const std::string& key, int64_t start, int64_t count, uint8_t* out) const {
@@ -362,9 +440,7 @@ void RobomimicWriter::Finish(const std::map<std::string, std::vector<std::string
   data_.Close();
   if (H5Fflush(file_.id(), H5F_SCOPE_GLOBAL) < 0) Fail(tmp_, "flush failed (disk full?)");
   file_.Close();
-  std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) Fail(path_, "cannot rename " + tmp_ + " to it: " + ec.message());
+  plex::CommitFile(tmp_, path_);  // fsync, rename, fsync of the directory
   finished_ = true;
 }
 

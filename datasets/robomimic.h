@@ -77,6 +77,9 @@ class RobomimicReader {
   void ReadFrames(size_t i, const std::string& key, int64_t start, int64_t count, uint8_t* out) const;
   // Demo indices of a mask (mask/<name>); an unknown name lists the available ones.
   std::vector<size_t> MaskIndices(const std::string& name) const;
+  // Every demo checked, not just the first: the same keys, dtypes and per-step shapes as the
+  // first demo, and finite numbers in every non-image dataset. One line per problem found.
+  std::vector<std::string> CheckAllDemos() const;
   // Demo index by name, -1 if absent.
   int64_t IndexOf(const std::string& demo) const;
 

@@ -8,22 +8,10 @@
 #include "datasets/returns.h"
 #include "envs/core/rng.h"
 #include "plex/core/error.h"
+#include "plex/core/hash.h"
 
 namespace plex::datasets {
 namespace {
-
-uint64_t Mix(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-uint64_t Fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
 
 int64_t Below(plex::envs::Rng& rng, int64_t n) {  // uniform in [0, n)
   return std::min<int64_t>(n - 1, static_cast<int64_t>(rng.Uniform() * static_cast<double>(n)));
@@ -106,7 +94,7 @@ void WindowSampler::BuildPools() {
         }
       } else {
         // a fixed-seed shuffle per task: the split does not depend on the other tasks
-        plex::envs::Rng rng(Mix(config_.seed) ^ Fnv1a(task));
+        plex::envs::Rng rng(SplitMix64(config_.seed) ^ SeedHash(task));
         std::vector<int> order = idx;
         for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[Below(rng, static_cast<int64_t>(i))]);
         const size_t n = order.size();
@@ -150,7 +138,8 @@ std::vector<WindowRef> WindowSampler::Draw(Split split, uint64_t batch_index) co
   if (w <= 0)
     throw plex::UserError(std::string("data: the ") + (split == Split::kTrain ? "training" : "validation") +
                           " split is empty (valid_fraction " + std::to_string(config_.valid_fraction) + ")");
-  plex::envs::Rng rng(Mix(Mix(config_.seed) ^ (split == Split::kTrain ? 0x7121ull : 0x7A11Dull)) ^ Mix(batch_index + 1));
+  plex::envs::Rng rng(SplitMix64(SplitMix64(config_.seed) ^ (split == Split::kTrain ? 0x7121ull : 0x7A11Dull)) ^
+                        SplitMix64(batch_index + 1));
   std::vector<WindowRef> out(config_.batch_size);
   const std::string& style = config_.goal_style;
   for (auto& r : out) {

@@ -1,6 +1,6 @@
 #include "datasets/store.h"
 
-#include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstring>
@@ -16,15 +16,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// env_args.env_name (robomimic) or metadata.task / env_name (mw), "" if absent or unparsable.
-std::string TaskFromJson(const std::string& json) {
+// env_args.env_name (robomimic) or metadata.task / env_name (mw); "" if absent. JSON that does
+// not parse is an error naming where it came from: the task name would silently change.
+std::string TaskFromJson(const std::string& json, const std::string& where) {
   if (json.empty()) return "";
-  try {
-    YAML::Node n = YAML::Load(json);  // JSON is YAML
-    for (const char* k : {"env_name", "task"})
-      if (n.IsMap() && n[k] && n[k].IsScalar()) return n[k].as<std::string>();
-  } catch (const YAML::Exception&) {
-  }
+  nlohmann::json n = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (n.is_discarded()) throw plex::UserError(where + ": not valid JSON: '" + json.substr(0, 60) + "'");
+  for (const char* k : {"env_name", "task"})
+    if (n.is_object() && n.contains(k) && n[k].is_string()) return n[k].get<std::string>();
   return "";
 }
 
@@ -104,7 +103,7 @@ void TrajectoryStore::LoadFile(const std::string& path) {
     if (c.image_keys != std::vector<std::string>{"observations"})
       throw plex::UserError(path + ": the Meta-World layout has one image key, 'observations'");
     auto r = std::make_unique<MwLayoutReader>(path);
-    std::string task = c.task.empty() ? TaskFromJson(r->metadata()) : c.task;
+    std::string task = c.task.empty() ? TaskFromJson(r->metadata(), path + ": metadata") : c.task;
     if (task.empty()) task = fs::path(path).stem().string();
     for (size_t i = 0; i < r->size(); ++i) {
       Episode e = r->Read(i, !c.lazy);
@@ -120,7 +119,7 @@ void TrajectoryStore::LoadFile(const std::string& path) {
     return;
   }
   auto r = std::make_unique<RobomimicReader>(path);
-  std::string task = c.task.empty() ? TaskFromJson(r->info().env_args) : c.task;
+  std::string task = c.task.empty() ? TaskFromJson(r->info().env_args, path + ": data attribute env_args") : c.task;
   if (task.empty()) task = fs::path(path).stem().string();
   ReadOptions o;
   o.image_keys = c.image_keys;
@@ -160,6 +159,9 @@ void TrajectoryStore::AddEpisode(Episode&& e, const std::string& task, const std
     for (size_t k = 0; k < c.image_keys.size(); ++k)
       cameras_.push_back(c.camera_names.empty() ? CameraName(c.image_keys[k]) : c.camera_names[k]);
   }
+  // a window needs a frame to show (the sampler reads frame length - 1); the Robomimic reader
+  // refuses empty demos itself, this covers every other source
+  if (e.length < 1) throw plex::UserError(where + ": an empty trajectory (0 steps); remove it from the file");
   StoredTrajectory t;
   t.task = task;
   t.source = source;

@@ -1,4 +1,8 @@
-plex_add_library(core SOURCES core/config.cc core/files.cc core/pickle.cc core/runtime.cc DEPS yaml-cpp ${CMAKE_DL_LIBS})
+plex_add_library(core
+  SOURCES core/config.cc core/error.cc core/files.cc core/hash.cc core/pickle.cc core/runtime.cc core/version.cc
+  DEPS yaml-cpp ${CMAKE_DL_LIBS})
+# the one version number: project(VERSION) in the top-level CMakeLists.txt (only version.cc sees it)
+set_source_files_properties(core/version.cc PROPERTIES COMPILE_DEFINITIONS PLEX_VERSION="${PROJECT_VERSION}")
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 # plots and results tables: torch-free, OpenCV stays out of the headers

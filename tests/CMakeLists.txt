@@ -1,6 +1,30 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# plex_cli_test(<name> [EXIT <status>] [MATCH <regex>] [KEEP <path>] COMMAND <program> [args...]):
+# a CLI test that checks the exit status (default 0) and the output, with no backtrace, and that
+# KEEP still exists afterwards (cli_expect.cmake). A program that is a target of this project is
+# replaced by its built file. (Arguments cannot contain ';': CMake would split them.)
+function(plex_cli_test name)
+  cmake_parse_arguments(T "" "EXIT;MATCH;KEEP" "COMMAND" ${ARGN})
+  if(NOT DEFINED T_EXIT)
+    set(T_EXIT 0)
+  endif()
+  list(POP_FRONT T_COMMAND program)
+  if(TARGET ${program})
+    set(program $<TARGET_FILE:${program}>)
+  endif()
+  set(match "")
+  if(DEFINED T_MATCH)
+    set(match "-DMATCH=${T_MATCH}")
+  endif()
+  if(DEFINED T_KEEP)
+    list(APPEND match "-DKEEP=${T_KEEP}")
+  endif()
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DEXIT=${T_EXIT} ${match}
+           -P ${PROJECT_SOURCE_DIR}/tests/cli_expect.cmake -- ${program} ${T_COMMAND})
+endfunction()
+
 # One test binary for the whole suite: linking LibTorch is slow, one link beats many.
 add_executable(plex_tests
   test_main.cc
@@ -37,56 +61,65 @@ add_executable(plex_envs_tests envs/sawyer_env_test.cc envs/panda_env_test.cc)
 target_link_libraries(plex_envs_tests PRIVATE plex::envs GTest::gtest_main)
 gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1")
 
-# Plots, statistics and results tables: torch-free, so their own quick binary too.
+# Files, hashing, pickles, plots, statistics and results tables: torch-free, so their own quick binary too.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_executable(plex_core_tests core/pickle_test.cc core/plot_test.cc core/stats_test.cc)
+add_executable(plex_core_tests core/files_test.cc core/pickle_test.cc core/plot_test.cc core/stats_test.cc)
 target_link_libraries(plex_core_tests PRIVATE plex::report ${OpenCV_LIBS} GTest::gtest_main)
-target_include_directories(plex_core_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_include_directories(plex_core_tests PRIVATE ${OpenCV_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR})
 gtest_discover_tests(plex_core_tests DISCOVERY_TIMEOUT 60)
 
 # `plex envs`: the task table, an expert check with a required rate, pictures and videos,
 # bad input named with exit status 2
-add_test(NAME cli.envs_list COMMAND plex envs list)
-set_tests_properties(cli.envs_list PROPERTIES PASS_REGULAR_EXPRESSION "sawyer: 50 tasks: 5 ML45 test \\(target\\) tasks, 45 ML45 train tasks")
-add_test(NAME cli.envs_check_targets
-         COMMAND plex envs check --tasks ml45-test --episodes 4 --min-success 0.75 --csv ${CMAKE_CURRENT_BINARY_DIR}/envs_check.csv)
-set_tests_properties(cli.envs_check_targets PROPERTIES PASS_REGULAR_EXPRESSION "door-lock +test")
-add_test(NAME cli.envs_check_panda
-         COMMAND plex-envs check --tasks panda --episodes 3 --min-success 0.66)
-set_tests_properties(cli.envs_check_panda PROPERTIES PASS_REGULAR_EXPRESSION "NutAssemblySquare .*length min/median/max|PickPlaceCereal +- +[0-9.]+%")
-add_test(NAME cli.envs_render_png_and_video
-         COMMAND plex envs render --task reach --size 64 --out ${CMAKE_CURRENT_BINARY_DIR}/reach.png
-                 --video ${CMAKE_CURRENT_BINARY_DIR}/reach.mp4)
-set_tests_properties(cli.envs_render_png_and_video PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*reach.png.*wrote .*reach.mp4 \\([0-9]+ frames\\)")
-add_test(NAME cli.envs_unknown_task_is_named
-         COMMAND sh -c "$<TARGET_FILE:plex> envs check --tasks reach,no-such-task 2>&1; test $? -eq 2")
-set_tests_properties(cli.envs_unknown_task_is_named PROPERTIES PASS_REGULAR_EXPRESSION "unknown task 'no-such-task'")
-add_test(NAME cli.plex_envs_without_torch COMMAND plex-envs list)
-set_tests_properties(cli.plex_envs_without_torch PROPERTIES PASS_REGULAR_EXPRESSION "reach +sawyer +train")
+plex_cli_test(cli.envs_list MATCH "sawyer: 50 tasks: 5 ML45 test \\(target\\) tasks, 45 ML45 train tasks"
+              COMMAND plex envs list)
+plex_cli_test(cli.envs_check_targets MATCH "door-lock +test"
+              COMMAND plex envs check --tasks ml45-test --episodes 4 --min-success 0.75
+                      --csv ${CMAKE_CURRENT_BINARY_DIR}/envs_check.csv)
+plex_cli_test(cli.envs_check_panda MATCH "NutAssemblySquare .*length min/median/max|PickPlaceCereal +- +[0-9.]+%"
+              COMMAND plex-envs check --tasks panda --episodes 3 --min-success 0.66)
+# a rate no expert reaches: the table is printed, the exit status is 1
+plex_cli_test(cli.envs_check_below_rate_fails EXIT 1 MATCH "pick-place .* 0.0%.*1 task\\(s\\) below the required success rate 1.00"
+              COMMAND plex envs check --tasks pick-place --episodes 2 --noise-std 3 --min-success 1)
+plex_cli_test(cli.envs_render_png_and_video MATCH "wrote .*reach.png.*wrote .*reach.mp4 \\([0-9]+ frames\\)"
+              COMMAND plex envs render --task reach --size 64 --out ${CMAKE_CURRENT_BINARY_DIR}/reach.png
+                      --video ${CMAKE_CURRENT_BINARY_DIR}/reach.mp4)
+plex_cli_test(cli.envs_unknown_task_is_named EXIT 2 MATCH "unknown task 'no-such-task'"
+              COMMAND plex envs check --tasks reach,no-such-task)
+plex_cli_test(cli.plex_envs_without_torch MATCH "reach +sawyer +train" COMMAND plex-envs list)
 
 # The `plex` program: the paper instance's table, the finetuning share, and bad input.
 set(PLEX_CONFIGS ${PROJECT_SOURCE_DIR}/experiments/configs)
-add_test(NAME cli.model_summary_paper
-         COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper.yaml)
-set_tests_properties(cli.model_summary_paper PROPERTIES PASS_REGULAR_EXPRESSION
-  "reference total +16,639,405.*obs_encoder \\(all rows\\) +11,197,088")
-add_test(NAME cli.model_summary_finetune
-         COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper_finetune.yaml)
-set_tests_properties(cli.model_summary_finetune PROPERTIES PASS_REGULAR_EXPRESSION "trainable: 5\\.55% of this model")
-add_test(NAME cli.model_summary_list COMMAND plex model-summary --list)
-set_tests_properties(cli.model_summary_list PROPERTIES PASS_REGULAR_EXPRESSION "plex.*dt.*mlp_bc.*bc_rnn")
-add_test(NAME cli.model_summary_bc_rnn
-         COMMAND plex model-summary --config ${PLEX_CONFIGS}/bc_rnn_robosuite_paper.yaml)
-set_tests_properties(cli.model_summary_bc_rnn PROPERTIES PASS_REGULAR_EXPRESSION
-  "model bc_rnn .*rnn +12,564,000.*total +35,033,251")
-add_test(NAME cli.unknown_subcommand_fails COMMAND plex no-such-command)
-set_tests_properties(cli.unknown_subcommand_fails PROPERTIES WILL_FAIL TRUE)
-add_test(NAME cli.missing_config_names_file COMMAND plex model-summary --config /nonexistent/model.yaml)
-set_tests_properties(cli.missing_config_names_file PROPERTIES WILL_FAIL TRUE)
+plex_cli_test(cli.model_summary_paper MATCH "reference total +16,639,405.*obs_encoder \\(all rows\\) +11,197,088"
+              COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper.yaml)
+plex_cli_test(cli.model_summary_finetune MATCH "trainable: 5\\.55% of this model"
+              COMMAND plex model-summary --config ${PLEX_CONFIGS}/metaworld_paper_finetune.yaml)
+plex_cli_test(cli.model_summary_list MATCH "plex.*dt.*mlp_bc.*bc_rnn" COMMAND plex model-summary --list)
+plex_cli_test(cli.model_summary_bc_rnn MATCH "model bc_rnn .*rnn +12,564,000.*total +35,033,251"
+              COMMAND plex model-summary --config ${PLEX_CONFIGS}/bc_rnn_robosuite_paper.yaml)
+plex_cli_test(cli.unknown_subcommand_fails EXIT 2 MATCH "unknown command .no-such-command. \\(commands: model-summary, overfit, envs"
+              COMMAND plex no-such-command)
+plex_cli_test(cli.missing_config_names_file EXIT 2 MATCH "/nonexistent/model.yaml: cannot open config file"
+              COMMAND plex model-summary --config /nonexistent/model.yaml)
 # a bad key must be reported with the file and the key path, with a non-zero exit
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_model.yaml "model:\n  planner: {layerz: 2}\n")
-add_test(NAME cli.bad_key_is_named
-         COMMAND sh -c "$<TARGET_FILE:plex> model-summary --config ${CMAKE_CURRENT_BINARY_DIR}/bad_model.yaml 2>&1; test $? -eq 2")
-set_tests_properties(cli.bad_key_is_named PROPERTIES PASS_REGULAR_EXPRESSION "bad_model.yaml: key 'model.planner.layerz': unknown key")
+plex_cli_test(cli.bad_key_is_named EXIT 2 MATCH "bad_model.yaml: key 'model.planner.layerz': unknown key"
+              COMMAND plex model-summary --config ${CMAKE_CURRENT_BINARY_DIR}/bad_model.yaml)
 add_test(NAME cli.overfit_cpu_config
          COMMAND plex overfit --config ${PLEX_CONFIGS}/metaworld_cpu.yaml --steps 15 --batch 2)
+
+# Hostile inputs (tests/reliability/README.md): each bad HDF5 file, config, --set, checkpoint, output
+# path or number must exit 2 with a message naming the file/key/value, print no backtrace and destroy
+# nothing; the table it generates must equal docs/reliability-cases.md (regenerate: --update-docs).
+add_test(NAME reliability.bad_inputs
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/reliability/bad_inputs.py --plex $<TARGET_FILE:plex>
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/reliability --table ${CMAKE_CURRENT_BINARY_DIR}/reliability-cases.md
+                 --check-docs ${PROJECT_SOURCE_DIR}/docs/reliability-cases.md)
+set_tests_properties(reliability.bad_inputs PROPERTIES TIMEOUT 600 PROCESSORS 2)
+
+# Interruption at every write (tests/reliability/interrupt.py): gen-data, a training run and the
+# EX stage of a tiny experiment killed at each fault point of the atomic writer, then rerun to
+# the uninterrupted result, with nothing half-written under a final name.
+add_test(NAME reliability.interrupt
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/reliability/interrupt.py --plex $<TARGET_FILE:plex>
+                 --experiment $<TARGET_FILE:mw_generalization> --work ${CMAKE_CURRENT_BINARY_DIR}/interrupt)
+set_tests_properties(reliability.interrupt PROPERTIES TIMEOUT 1500 PROCESSORS 2)

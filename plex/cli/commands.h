@@ -33,6 +33,20 @@ void AddTrainCommands(CLI::App& app, std::vector<Command>* out);
 // eval_cmd.cc: `plex eval CHECKPOINT_DIR --task T ...` (plex/eval/evaluator.h).
 void AddEvalCommands(CLI::App& app, std::vector<Command>* out);
 
+// Number checks for options, with bounds a person can read (CLI11's own print DBL_MAX in
+// full) and no nan or inf. Integers and floating-point options alike.
+CLI::Validator NonNegative();                  // finite, >= 0
+CLI::Validator Positive();                     // finite, > 0
+CLI::Validator InRange(double lo, double hi);  // finite, in [lo, hi]
+// An integer option: a whole number in [lo, hi] (CLI11 alone says only "Could not convert").
+CLI::Validator WholeNumber(long long lo, long long hi = 2147483647);
+// A seed: a whole number 0..18446744073709551615 written without a sign (CLI11 would wrap -1).
+CLI::Validator Seed();
+
+// Parses the command line; -1 when a command is to run, else the exit status (0 after --help,
+// 2 for a parse error). An unknown command word is named with the list of commands.
+int Parse(CLI::App& app, int argc, char** argv, const char* program);
+
 // Runs the parsed command of `commands`; returns the exit status (2 for user errors).
 int Dispatch(const std::vector<Command>& commands, const char* program);
 

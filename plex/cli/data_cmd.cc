@@ -19,7 +19,15 @@ int Inspect(const std::string& path, bool all) {
   }
   plex::datasets::RobomimicReader r(path);
   std::cout << plex::datasets::FormatInspect(r.info(), all);
-  return 0;
+  const auto problems = r.CheckAllDemos();
+  if (problems.empty()) {
+    std::cout << "checked all " << r.size() << " demos: keys, dtypes and shapes agree, values finite\n";
+    return 0;
+  }
+  std::cout << std::flush;
+  for (const auto& p : problems) std::cerr << "plex: " << p << "\n";
+  std::cerr << "plex: " << path << ": " << problems.size() << " problem(s) found\n";
+  return 2;
 }
 
 int GenData(const plex::datasets::GenDataOptions& o) {
@@ -50,16 +58,17 @@ void AddDataCommands(CLI::App& app, std::vector<Command>* out) {
   gen->add_option("--tasks", o->tasks, "task names (comma-separated), ml45-train, ml45-test or all");
   gen->add_option("--kind", o->kind, "video (clean MTVD) | play (noisy VMT) | target (clean TTD)")
       ->check(CLI::IsMember({"video", "play", "target"}));
-  gen->add_option("--episodes", o->episodes, "episodes per task")->check(CLI::PositiveNumber);
-  gen->add_option("--noise-std", o->noise_std, "Gaussian action noise std (default: play 1.0, otherwise 0)");
-  gen->add_option("--seed", o->seed, "seed; episode i of task t uses a seed derived from (seed, t, i)");
+  gen->add_option("--episodes", o->episodes, "episodes per task")->check(WholeNumber(1));
+  gen->add_option("--noise-std", o->noise_std, "Gaussian action noise std (default: play 1.0, otherwise 0)")
+      ->check(NonNegative());
+  gen->add_option("--seed", o->seed, "seed; episode i of task t uses a seed derived from (seed, t, i)")->check(Seed());
   gen->add_option("--out", o->out_dir, "output directory (DIR/<task>.hdf5)")->required();
-  gen->add_option("--threads", o->threads, "worker threads (0: every core)")->check(CLI::NonNegativeNumber);
-  gen->add_option("--image-size", o->image_size, "square image size")->check(CLI::Range(8, 512));
+  gen->add_option("--threads", o->threads, "worker threads (0: every core)")->check(WholeNumber(0, 1024));
+  gen->add_option("--image-size", o->image_size, "square image size")->check(WholeNumber(8, 512));
   gen->add_option("--cameras", o->cameras, "cameras to record (sawyer: corner (default), topview, behind, side; panda: agentview and robot0_eye_in_hand (default), frontview, birdview)")->delimiter(',');
-  gen->add_option("--max-steps", o->max_episode_steps, "episode horizon (0: the suite's, sawyer 500, panda 700)")->check(CLI::NonNegativeNumber);
-  gen->add_option("--valid-fraction", o->valid_fraction, "share of demos in mask/valid")->check(CLI::Range(0.0, 1.0));
-  gen->add_option("--gzip", o->gzip, "gzip level, 0 = none")->check(CLI::Range(0, 9));
+  gen->add_option("--max-steps", o->max_episode_steps, "episode horizon (0: the suite's, sawyer 500, panda 700)")->check(WholeNumber(0));
+  gen->add_option("--valid-fraction", o->valid_fraction, "share of demos in mask/valid")->check(InRange(0.0, 1.0));
+  gen->add_option("--gzip", o->gzip, "gzip level, 0 = none")->check(WholeNumber(0, 9));
   gen->add_flag("!--no-next-obs", o->next_obs, "do not write next_obs/ (halves the file)");
   gen->add_flag("!--no-progress", o->progress, "no progress bar");
   out->push_back({gen, [o] { return GenData(*o); }});

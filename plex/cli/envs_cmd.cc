@@ -3,9 +3,8 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "envs/registry.h"
@@ -13,13 +12,17 @@
 #include "envs/video.h"
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
+#include "plex/core/files.h"
 
 namespace plex::cli {
 namespace {
 
-namespace fs = std::filesystem;
 using plex::envs::EnvConfig;
 using plex::envs::LabelColor;
+
+constexpr const char* kCameras =
+    "sawyer corner (default), topview, behind, side; panda frontview (default), agentview, robot0_eye_in_hand, "
+    "birdview";
 
 int List() {
   const auto tasks = plex::envs::ListTasks();
@@ -61,6 +64,7 @@ struct TaskResult {
 
 int Check(const CheckArgs& a) {
   const auto names = plex::envs::ResolveTasks(a.tasks);
+  if (!a.csv.empty()) plex::CheckOutputFile(a.csv, {}, "--csv");
   std::vector<TaskResult> results(names.size());
   const int threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   std::atomic<size_t> next{0};
@@ -126,17 +130,13 @@ int Check(const CheckArgs& a) {
   }
   std::printf("mean success over %zu tasks: %.1f%%\n", results.size(), 100 * mean);
   if (!a.csv.empty()) {
-    const std::string tmp = a.csv + ".tmp";
-    {
-      std::ofstream f(tmp);
-      if (!f) throw plex::UserError("envs check: cannot write '" + a.csv + "'");
-      f << "task,episodes,noise_std,success_rate,mean_length,min_length,median_length,max_length\n";
-      for (const auto& r : results)
-        f << r.name << "," << r.episodes << "," << a.noise_std << "," << static_cast<double>(r.successes) / r.episodes
-          << "," << static_cast<double>(r.steps) / r.episodes << "," << r.Length(0) << "," << r.Length(0.5) << ","
-          << r.Length(1) << "\n";
-    }
-    fs::rename(tmp, a.csv);
+    std::ostringstream f;
+    f << "task,episodes,noise_std,success_rate,mean_length,min_length,median_length,max_length\n";
+    for (const auto& r : results)
+      f << r.name << "," << r.episodes << "," << a.noise_std << "," << static_cast<double>(r.successes) / r.episodes
+        << "," << static_cast<double>(r.steps) / r.episodes << "," << r.Length(0) << "," << r.Length(0.5) << ","
+        << r.Length(1) << "\n";
+    plex::WriteFileAtomic(a.csv, f.str());
   }
   if (below > 0) {
     std::fprintf(stderr, "envs check: %d task(s) below the required success rate %.2f\n", below, a.min_success);
@@ -157,12 +157,19 @@ struct RenderArgs {
 
 int Render(const RenderArgs& a) {
   if (a.out_png.empty() && a.out_video.empty()) throw plex::UserError("envs render: give --out FILE.png and/or --video FILE.mp4");
+  if (!a.out_png.empty()) plex::CheckOutputFile(a.out_png, {}, "--out");
+  if (!a.out_video.empty()) plex::CheckOutputFile(a.out_video, {}, "--video");
   EnvConfig c;
   c.task = a.task;
   c.render = false;  // frames for people come from Render() at --size
   auto env = plex::envs::MakeEnv(c);
   auto expert = plex::envs::MakeExpert(a.task);
   const std::string camera = !a.camera.empty() ? a.camera : (env->spec().suite == "panda" ? "frontview" : "corner");
+  try {  // the camera checked before the episode runs
+    (void)env->Render(camera, 8, 8);
+  } catch (const std::exception& e) {
+    throw plex::UserError("--camera " + camera + ": " + e.what() + " (cameras: " + kCameras + ")");
+  }
   std::vector<plex::envs::Image> frames;
   // the observation each action was chosen from, then the final state
   auto grab = [&] { frames.push_back(env->Render(camera, a.size, a.size)); };
@@ -217,13 +224,14 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
   auto check_args = std::make_shared<CheckArgs>();
   auto* check = envs->add_subcommand("check", "expert success rate and episode length per task");
   check->add_option("--tasks", check_args->tasks, "task names (comma-separated), ml45-train, ml45-test, sawyer, panda or all");
-  check->add_option("--episodes", check_args->episodes, "episodes per task (seeds seed..seed+N-1)")->check(CLI::PositiveNumber);
+  check->add_option("--episodes", check_args->episodes, "episodes per task (seeds seed..seed+N-1)")->check(WholeNumber(1));
   check->add_option("--noise-std", check_args->noise_std, "Gaussian action noise std (play data: 1.0 in the reference code, 0.5 in the paper's text)")
-      ->check(CLI::NonNegativeNumber);
-  check->add_option("--seed", check_args->seed, "first episode seed");
-  check->add_option("--threads", check_args->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+      ->check(NonNegative());
+  check->add_option("--seed", check_args->seed, "first episode seed")->check(Seed());
+  check->add_option("--threads", check_args->threads, "worker threads (0: all cores)")->check(WholeNumber(0, 1024));
   check->add_option("--csv", check_args->csv, "also write the table as CSV");
-  check->add_option("--min-success", check_args->min_success, "exit 1 if any task is below this rate (0..1)");
+  check->add_option("--min-success", check_args->min_success, "exit 1 if any task is below this rate (0..1)")
+      ->check(InRange(0, 1));
   out->push_back({check, [check_args] { return Check(*check_args); }});
 
   auto render_args = std::make_shared<RenderArgs>();
@@ -231,10 +239,10 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
   render->add_option("--task", render_args->task, "task name")->required();
   render->add_option("--out", render_args->out_png, "PNG: four moments of the episode side by side");
   render->add_option("--video", render_args->out_video, "MP4 of the whole episode, labelled success/failure");
-  render->add_option("--camera", render_args->camera, "camera: sawyer corner (default), topview, behind, side; panda frontview (default), agentview, robot0_eye_in_hand, birdview");
-  render->add_option("--size", render_args->size, "pixels per side")->check(CLI::Range(16, 1024));
-  render->add_option("--seed", render_args->seed, "episode seed");
-  render->add_option("--noise-std", render_args->noise_std, "Gaussian action noise std")->check(CLI::NonNegativeNumber);
+  render->add_option("--camera", render_args->camera, std::string("camera: ") + kCameras);
+  render->add_option("--size", render_args->size, "pixels per side")->check(WholeNumber(16, 1024));
+  render->add_option("--seed", render_args->seed, "episode seed")->check(Seed());
+  render->add_option("--noise-std", render_args->noise_std, "Gaussian action noise std")->check(NonNegative());
   out->push_back({render, [render_args] { return Render(*render_args); }});
 }
 

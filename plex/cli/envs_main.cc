@@ -7,10 +7,6 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<plex::cli::Command> commands;
   plex::cli::AddEnvsCommands(app, &commands, /*nested=*/false);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const int status = plex::cli::Parse(app, argc, argv, "plex-envs"); status >= 0) return status;
   return plex::cli::Dispatch(commands, "plex-envs");
 }

@@ -43,14 +43,20 @@ std::string ToJson(const eval::EvalResult& r, const EvalArgs& a) {
 }
 
 int Eval(EvalArgs& a) {
+  // every output path is checked before the (long) evaluation starts
+  for (const auto& [path, what] : {std::pair{a.csv, "--csv"}, std::pair{a.json, "--json"}})
+    if (!path.empty()) CheckOutputFile(path, {a.checkpoint, a.config.goal_demos}, what);
+  if (!a.csv.empty() && a.csv == a.json) throw UserError("--csv and --json name the same file " + a.csv);
   torch::set_num_threads(a.config.threads);
   plex::SetBlasThreads(a.config.threads);
   torch::Device device(torch::kCPU);
   try {
     device = torch::Device(a.device);
   } catch (const c10::Error&) {
-    throw UserError("eval: unknown device '" + a.device + "' (cpu, cuda, cuda:N)");
+    throw UserError("--device: unknown device '" + a.device + "' (cpu, cuda, cuda:N)");
   }
+  if (device.is_cuda() && !torch::cuda::is_available())
+    throw UserError("--device " + a.device + ": this LibTorch build has no usable CUDA device (use --device cpu)");
   auto model = training::LoadPolicy(a.checkpoint, device);
   const auto r = eval::Evaluate(model, a.config);
   double length = 0;
@@ -83,23 +89,23 @@ void AddEvalCommands(CLI::App& app, std::vector<Command>* out) {
   auto* ev = app.add_subcommand("eval", "closed-loop success rate of a checkpoint on a task (the paper's protocol)");
   ev->add_option("checkpoint", a->checkpoint, "checkpoint directory (config.yaml + model.pt)")->required();
   ev->add_option("--task", c.task, "task name (see `plex envs list`)")->required();
-  ev->add_option("--episodes", c.episodes, "episodes (env seeds seed..seed+N-1)")->check(CLI::PositiveNumber);
-  ev->add_option("--seed", c.seed, "env seed of episode 0");
-  ev->add_option("--max-steps", c.max_steps, "episode horizon (0: the suite's)")->check(CLI::NonNegativeNumber);
+  ev->add_option("--episodes", c.episodes, "episodes (env seeds seed..seed+N-1)")->check(WholeNumber(1));
+  ev->add_option("--seed", c.seed, "env seed of episode 0")->check(Seed());
+  ev->add_option("--max-steps", c.max_steps, "episode horizon (0: the suite's)")->check(WholeNumber(0));
   ev->add_option("--success-hold", c.success_hold, "consecutive success steps that make a success")
-      ->check(CLI::PositiveNumber);
+      ->check(WholeNumber(1));
   ev->add_option("--num-envs", c.num_envs, "environments side by side (one batched model call per step)")
-      ->check(CLI::PositiveNumber);
+      ->check(WholeNumber(1, 1024));
   ev->add_option("--threads", c.threads, "env stepping threads (also torch intra-op threads)")
-      ->check(CLI::PositiveNumber);
+      ->check(WholeNumber(1, 1024));
   ev->add_option("--mode", c.mode, "plex | ex_only")->check(CLI::IsMember({"plex", "ex_only"}));
   ev->add_option("--goal-source", c.goal_source, "expert | demos")->check(CLI::IsMember({"expert", "demos"}));
-  ev->add_option("--goal-seed", c.goal_seed, "goal_source expert: seed of goal demo 0");
-  ev->add_option("--goal-demos-count", c.goal_demos_count, "distinct goal demos")->check(CLI::PositiveNumber);
+  ev->add_option("--goal-seed", c.goal_seed, "goal_source expert: seed of goal demo 0")->check(Seed());
+  ev->add_option("--goal-demos-count", c.goal_demos_count, "distinct goal demos")->check(WholeNumber(1));
   ev->add_option("--goal-demos", c.goal_demos, "goal_source demos: a Robomimic file of the task");
   ev->add_option("--video-episodes", c.video_episodes, "episodes to record as MP4, e.g. 0,3")->delimiter(',');
   ev->add_option("--video-dir", c.video_dir, "where the videos go");
-  ev->add_option("--video-size", c.video_size, "video frame size")->check(CLI::Range(16, 1024));
+  ev->add_option("--video-size", c.video_size, "video frame size")->check(WholeNumber(16, 1024));
   ev->add_option("--device", a->device, "torch device (cpu, cuda, cuda:N)");
   ev->add_option("--csv", a->csv, "one row per episode");
   ev->add_option("--json", a->json, "summary and episodes as JSON");

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "plex/cli/commands.h"
+#include "plex/core/files.h"
 #include "plex/export/torchscript.h"
 #include "plex/training/checkpoint.h"
 
@@ -18,6 +19,7 @@ struct ExportOptions {
 };
 
 int Export(const ExportOptions& o) {
+  CheckOutputFile(o.out, {o.checkpoint}, "--out");
   auto policy = plex::training::LoadPolicy(o.checkpoint);  // eval mode, CPU
   plex::exporting::ExportTorchScript(*policy, o.out);
   const auto bytes = std::filesystem::file_size(o.out);

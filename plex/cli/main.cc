@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
   plex::KeepFreedMemory();  // activations are re-allocated every step (plex/core/runtime.h)
   CLI::App app{"plex: PLEX planner-executor policies (pretrain, finetune, evaluate, export)"};
   app.require_subcommand(1);
+  bool debug = false;
+  app.add_flag("--debug", debug, "show LibTorch's C++ backtraces in error messages (also PLEX_DEBUG=1)");
 
   std::string config;
   bool list = false;
@@ -89,10 +91,10 @@ int main(int argc, char** argv) {
   overfit->add_option("--config", config, "model YAML")->required();
   overfit->add_option("--stage", stage, "loss weights: all | ex | pl | ft | bc")
       ->check(CLI::IsMember({"all", "ex", "pl", "ft", "bc"}));
-  overfit->add_option("--steps", steps, "optimiser steps")->check(CLI::PositiveNumber);
-  overfit->add_option("--batch", batch, "batch size")->check(CLI::PositiveNumber);
-  overfit->add_option("--lr", lr, "AdamW learning rate")->check(CLI::PositiveNumber);
-  overfit->add_option("--threads", threads, "torch intra-op threads")->check(CLI::PositiveNumber);
+  overfit->add_option("--steps", steps, "optimiser steps")->check(plex::cli::WholeNumber(1));
+  overfit->add_option("--batch", batch, "batch size")->check(plex::cli::WholeNumber(1));
+  overfit->add_option("--lr", lr, "AdamW learning rate")->check(plex::cli::Positive());
+  overfit->add_option("--threads", threads, "torch intra-op threads")->check(plex::cli::WholeNumber(1, 1024));
 
   std::vector<plex::cli::Command> commands;
   plex::cli::AddEnvsCommands(app, &commands);
@@ -102,11 +104,8 @@ int main(int argc, char** argv) {
   plex::cli::AddReferenceCommands(app, &commands);
   plex::cli::AddEvalCommands(app, &commands);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const int status = plex::cli::Parse(app, argc, argv, "plex"); status >= 0) return status;
+  if (debug) plex::SetDebugOutput(true);
   try {
     if (summary->parsed()) {
       if (!list && config.empty()) throw plex::UserError("model-summary: --config FILE is required (or --list)");
@@ -118,8 +117,11 @@ int main(int argc, char** argv) {
     std::cerr << "plex: " << e.what() << "\n";
     return 2;
   } catch (const c10::Error& e) {
-    std::cerr << "plex: " << e.what_without_backtrace() << "\n";
+    std::cerr << "plex: " << (plex::DebugOutput() ? e.what() : e.what_without_backtrace()) << "\n";
     return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "plex: error: " << plex::DescribeError(e) << "\n";
+    return 1;
   }
   return 0;
 }

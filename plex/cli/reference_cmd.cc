@@ -7,6 +7,7 @@
 
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
+#include "plex/core/files.h"
 #include "plex/export/reference_checkpoint.h"
 #include "plex/models/config.h"
 #include "plex/models/reference_interop.h"
@@ -29,13 +30,12 @@ struct ExportOptions {
 };
 
 // An output must not destroy an input or a directory of the user's.
-void CheckOutput(const std::string& out, const std::string& input, bool may_replace_dir) {
+// import-reference writes a checkpoint directory: never the input, never a user's other directory
+void CheckOutputDirectory(const std::string& out, const std::string& input) {
   std::error_code ec;
   if (fs::exists(input, ec) && fs::exists(out, ec) && fs::equivalent(out, input, ec))
     throw UserError(out + ": is the input itself; choose another --out");
   if (!fs::exists(out, ec)) return;
-  if (fs::is_directory(out, ec) && !may_replace_dir)
-    throw UserError(out + ": is an existing directory; --out names the file to write");
   if (fs::is_directory(out, ec) && !fs::exists(fs::path(out) / "model.pt", ec) && !fs::is_empty(out, ec))
     throw UserError(out + ": exists and is not a checkpoint directory; refusing to replace it");
 }
@@ -68,7 +68,7 @@ int Import(const ImportOptions& o) {
     config = WithOverrides(config, o.sets, o.state_dict + " (derived config)");
     config.Validate(o.state_dict + " (derived config)");
   }
-  CheckOutput(o.out, o.state_dict, /*may_replace_dir=*/true);
+  CheckOutputDirectory(o.out, o.state_dict);
   std::error_code ec;
   if (fs::exists(o.out, ec) && !o.overwrite)
     throw UserError(o.out + ": exists; pass --overwrite to replace it");
@@ -81,7 +81,7 @@ int Import(const ImportOptions& o) {
 }
 
 int Export(const ExportOptions& o) {
-  CheckOutput(o.out, o.checkpoint, /*may_replace_dir=*/false);
+  CheckOutputFile(o.out, {o.checkpoint}, "--out");
   const auto r = exporting::ExportReferenceStateDict(o.checkpoint, o.out, o.strict);
   std::printf("wrote %s: %zu entries (%zu aliases, %zu reference-only kept from the import, %zu made for --strict); "
               "load with model.load_state_dict(torch.load(path)%s)\n",

@@ -1,9 +1,12 @@
-// `plex train --config RUN.yaml --out DIR [--set key=value ...] [--resume]`: one training stage
+// `plex train --config RUN.yaml --out DIR [--set key=value ...] [--resume | --overwrite]`: one training stage
 // (EX / PL / FT / BC, or a baseline) through plex::training::Trainer.
+#include <torch/cuda.h>
+
 #include <cstdio>
 #include <memory>
 
 #include "plex/cli/commands.h"
+#include "plex/core/error.h"
 #include "plex/training/trainer.h"
 
 namespace plex::cli {
@@ -13,15 +16,20 @@ namespace {
 struct TrainArgs {
   std::string config, out;
   std::vector<std::string> sets;
-  bool resume = false, quiet = false;
+  bool resume = false, overwrite = false, quiet = false;
   int64_t stop_after = -1;
   std::string command;
 };
 
 int RunTrain(const TrainArgs& a) {
   training::RunConfig cfg = training::LoadRunConfig(a.config, a.sets);
+  // checked here, not in the config: a GPU config must still load (and validate) on a CPU machine
+  if (cfg.train.device.rfind("cuda", 0) == 0 && !torch::cuda::is_available())
+    throw UserError(a.config + ": key 'train.device': '" + cfg.train.device +
+                    "' asked for, but this LibTorch build has no usable CUDA device (use --set train.device=cpu)");
   training::TrainerOptions opt;
   opt.resume = a.resume;
+  opt.overwrite = a.overwrite;
   opt.progress = !a.quiet;
   opt.stop_after_steps = a.stop_after;
   opt.command = a.command;
@@ -47,12 +55,16 @@ void AddTrainCommands(CLI::App& app, std::vector<Command>* out) {
   train->add_option("--out", a->out, "run directory (config, metrics, checkpoints)")->required();
   train->add_option("--set", a->sets, "override a key, e.g. --set train.lr=1e-4 (repeatable)");
   train->add_flag("--resume", a->resume, "continue from <out>/checkpoints/latest (exactly, on CPU)");
+  train->add_flag("--overwrite", a->overwrite, "replace the earlier run in a non-empty <out> (its checkpoints, metrics)")
+      ->excludes(train->get_option("--resume"));
   train->add_flag("--quiet", a->quiet, "no progress lines");
-  train->add_option("--stop-after", a->stop_after, "stop after this many steps in total (to test --resume)");
+  train->add_option("--stop-after", a->stop_after, "stop after this many steps in total (to test --resume)")
+      ->check(WholeNumber(1, 9223372036854775807LL));
   out->push_back({train, [a, train] {
                     a->command = "plex train --config " + a->config + " --out " + a->out;
                     for (const auto& s : a->sets) a->command += " --set " + s;
                     if (a->resume) a->command += " --resume";
+                    if (a->overwrite) a->command += " --overwrite";
                     return RunTrain(*a);
                   }});
 }

@@ -1,7 +1,10 @@
 #include "plex/core/config.h"
 
+#include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <vector>
 
 namespace plex {
 
@@ -18,7 +21,8 @@ void YamlReader::Visit(const char* key, std::string* value,
 void YamlReader::CheckNoUnknownKeys() const {
   if (!node_ || !node_.IsMap()) return;
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    // a list or map as a key (`? [a]: 1`) is no field name; as<std::string>() would throw
+    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : YAML::Dump(kv.first);
     if (!seen_.count(key)) {
       std::string known;
       for (const auto& k : seen_) known += (known.empty() ? "" : ", ") + k;
@@ -35,16 +39,63 @@ void YamlReader::ThrowAt(const std::string& key, const std::string& why) const {
   throw UserError(file_ + ": key '" + key + "': " + why);
 }
 
+namespace {
+
+// yaml-cpp keeps both entries of a repeated key and lookups find the first, while PyYAML (and
+// most readers) keep the last: the same file would mean two things, so a repeat is an error.
+// Aliases make the tree a graph: each map or list is checked once (aliases of aliases would
+// take exponential time), and one inside its own anchor (`a: &x [*x]`) is refused: a cycle
+// would recurse forever here and in every reader after.
+void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& origin, const std::string& path,
+                          std::vector<YAML::Node>* open, std::vector<YAML::Node>* done) {
+  if (!node.IsMap() && !node.IsSequence()) return;
+  for (const auto& n : *open)
+    if (n.is(node)) throw UserError(origin + ": key '" + path + "': an alias inside its own anchor (a cycle)");
+  for (const auto& n : *done)
+    if (n.is(node)) return;
+  open->push_back(node);
+  if (node.IsMap()) {
+    std::map<std::string, int> lines;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : YAML::Dump(kv.first);
+      const std::string full = path.empty() ? key : path + "." + key;
+      const int line = kv.first.Mark().line + 1;
+      const auto [it, fresh] = lines.emplace(key, line);
+      if (!fresh)
+        throw UserError(origin + ": key '" + full + "': given twice (lines " + std::to_string(it->second) + " and " +
+                        std::to_string(line) + "); keep one");
+      CheckNoDuplicateKeys(kv.second, origin, full, open, done);
+    }
+  } else {
+    for (size_t i = 0; i < node.size(); ++i)
+      CheckNoDuplicateKeys(node[i], origin, path + "[" + std::to_string(i) + "]", open, done);
+  }
+  open->pop_back();
+  done->push_back(node);
+}
+
+}  // namespace
+
+YAML::Node ParseYaml(const std::string& text, const std::string& origin) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw UserError(origin + ": YAML syntax error: " + e.what());
+  }
+  std::vector<YAML::Node> open, done;
+  CheckNoDuplicateKeys(root, origin, "", &open, &done);
+  return root;
+}
+
 YAML::Node LoadYamlNode(const std::string& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) throw UserError(file + ": is a directory, expected a YAML config file");
   std::ifstream in(file);
   if (!in) throw UserError(file + ": cannot open config file");
   std::stringstream ss;
   ss << in.rdbuf();
-  try {
-    return YAML::Load(ss.str());
-  } catch (const YAML::Exception& e) {
-    throw UserError(file + ": YAML syntax error: " + e.what());
-  }
+  return ParseYaml(ss.str(), file);
 }
 
 void ApplyYamlOverride(YAML::Node root, const std::string& spec) {
@@ -52,12 +103,7 @@ void ApplyYamlOverride(YAML::Node root, const std::string& spec) {
   if (eq == std::string::npos || eq == 0)
     throw UserError("--set " + spec + ": expected key.path=value");
   const std::string path = spec.substr(0, eq), text = spec.substr(eq + 1);
-  YAML::Node value;
-  try {
-    value = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw UserError("--set " + spec + ": cannot parse the value: " + e.msg);
-  }
+  const YAML::Node value = ParseYaml(text, "--set " + spec + ": the value");
   std::vector<std::string> keys;
   for (size_t start = 0;;) {
     const auto dot = path.find('.', start);

@@ -16,6 +16,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -24,6 +25,10 @@
 #include "plex/core/error.h"
 
 namespace plex {
+
+// Tag for a list field whose default is spelled by leaving the key out: an empty list given
+// in the file is an error (else `[]` would silently mean the default).
+struct NonEmptyList {};
 
 template <class T>
 struct IsVector : std::false_type {};
@@ -49,6 +54,13 @@ class YamlReader {
   // A string field restricted to a list of valid values.
   void Visit(const char* key, std::string* value, std::initializer_list<const char*> valid);
 
+  template <class T>
+  void Visit(const char* key, std::vector<T>* value, NonEmptyList) {
+    Visit(key, value);
+    if (node_ && node_.IsMap() && node_[key] && value->empty())
+      ThrowAt(Join(key), "an empty list; leave the key out for the default, or give at least one entry");
+  }
+
   // Throws UserError on keys the struct did not Visit.
   void CheckNoUnknownKeys() const;
 
@@ -67,6 +79,9 @@ class YamlReader {
       } catch (const YAML::Exception&) {
         ThrowAt(key, "cannot read '" + n.Scalar() + "' as " + TypeName<T>());
       }
+      // .nan passes every `x < lo || x > hi` check of the Validate()s; .inf means nothing here
+      if constexpr (std::is_floating_point_v<T>)
+        if (!std::isfinite(*value)) ThrowAt(key, "'" + n.Scalar() + "' is not a finite number");
     } else if constexpr (IsVector<T>::value) {
       if (!n.IsSequence()) ThrowAt(key, "expected a list");
       value->clear();
@@ -113,6 +128,10 @@ class YamlWriter {
   void Visit(const char* key, std::string* value, std::initializer_list<const char*>) {
     Visit(key, value);
   }
+  template <class T>
+  void Visit(const char* key, std::vector<T>* value, NonEmptyList) {
+    if (!value->empty()) Visit(key, value);  // the default is the key left out: `[]` would not read back
+  }
 
  private:
   template <class T>
@@ -138,14 +157,13 @@ template <class T>
 void LoadYamlFile(const std::string& file, const std::string& key, T* config);
 
 // Reads `config` from an in-memory YAML string; `origin` names it in errors.
+// Parses YAML text; a syntax error or a key given twice in one map is a UserError naming
+// `origin`, the key path and the lines.
+YAML::Node ParseYaml(const std::string& text, const std::string& origin);
+
 template <class T>
 void LoadYamlString(const std::string& text, const std::string& origin, T* config) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw UserError(origin + ": YAML syntax error: " + e.what());
-  }
+  YAML::Node root = ParseYaml(text, origin);
   if (!root.IsMap()) throw UserError(origin + ": expected a YAML map at the top level");
   YamlReader reader(root, origin, "");
   config->Serialize(&reader);

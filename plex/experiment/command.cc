@@ -18,6 +18,8 @@ int ExperimentCommand(int argc, char** argv, const std::string& program, const s
   app.add_option("--config", config, "experiment YAML (quickstart.yaml, cpu.yaml, paper.yaml)")->required();
   app.add_option("--out", out, "output directory (data, runs, results); a rerun resumes")->required();
   app.add_option("--set", sets, "override a key, e.g. --set seeds=[0] (repeatable)");
+  bool debug = false;
+  app.add_flag("--debug", debug, "show LibTorch's C++ backtraces in error messages");
   ExperimentFlags flags;
   if (finished_only_flag)
     app.add_flag("--finished-only", flags.finished_only,
@@ -27,6 +29,7 @@ int ExperimentCommand(int argc, char** argv, const std::string& program, const s
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  if (debug) SetDebugOutput(true);
   try {
     run(config, sets, out, flags);
     std::cout << "\n" << ReadFile(out + "/results.md") << "\nwrote " << out << "/results.{csv,md,png}\n";
@@ -34,8 +37,15 @@ int ExperimentCommand(int argc, char** argv, const std::string& program, const s
     std::cerr << program << ": " << e.what() << "\n";
     return 2;
   } catch (const c10::Error& e) {
-    std::cerr << program << ": " << e.what_without_backtrace() << "\n";
+    std::cerr << program << ": " << (DebugOutput() ? e.what() : e.what_without_backtrace()) << "\n";
     return 2;
+  } catch (const std::exception& e) {
+    // anything else still ends with the cause and a non-zero status, never an abort
+    std::cerr << program << ": error: " << DescribeError(e) << "\n";
+    return 1;
+  } catch (...) {
+    std::cerr << program << ": error: an unknown exception\n";
+    return 1;
   }
   return 0;
 }

@@ -663,7 +663,7 @@ void ExportTorchScript(const models::PolicyImpl& policy, const std::string& out_
 
   nlohmann::json meta = {
       {"format", kFormat},
-      {"library", training::kLibraryVersion},
+      {"library", LibraryVersion()},
       {"kind", c.kind},
       {"signature", kSignature},
       {"description", DescribeSignature(c)},

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <utility>
 
+#include "plex/core/hash.h"
+
 namespace plex::models {
 namespace {
 
@@ -19,12 +21,7 @@ torch::nn::Conv2dOptions Conv(int64_t in, int64_t out, int64_t k, int64_t stride
 }
 
 // splitmix64: decorrelated per-camera crop seeds from one model seed.
-uint64_t MixSeed(uint64_t seed, uint64_t index) {
-  uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (index + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
+uint64_t MixSeed(uint64_t seed, uint64_t index) { return SplitMix64(seed + 0x9E3779B97F4A7C15ULL * index); }
 
 std::string Join(const std::vector<std::string>& v) {
   std::string s;

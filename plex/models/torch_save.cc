@@ -317,7 +317,10 @@ TensorDictFile ReadTensorDictFile(const std::string& path) {
       throw UserError(path + ": " + e.what_without_backtrace());
     }
   }
-  const std::string data = ReadFile(path);  // legacy: one stream of pickles and raw storages
+  // legacy: one stream of pickles and raw storages, opening with a pickle's PROTO opcode
+  if (static_cast<unsigned char>(magic[0]) != 0x80)
+    throw UserError(path + ": not a torch.save() file (neither a zip archive nor a legacy pickle stream)");
+  const std::string data = ReadFile(path);
   try {
     return ReadLegacy(path, data);
   } catch (const c10::Error& e) {

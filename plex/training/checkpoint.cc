@@ -8,6 +8,7 @@
 #include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/core/hash.h"
 #include "plex/models/registry.h"
 
 namespace plex::training {
@@ -18,6 +19,8 @@ using nlohmann::json;
 namespace {
 
 std::string Require(const std::string& dir, const std::string& name) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) throw UserError(dir + ": no such checkpoint directory");
   const std::string p = (fs::path(dir) / name).string();
   if (!fs::exists(p)) throw UserError(dir + ": not a checkpoint directory (" + name + " is missing)");
   return p;
@@ -38,6 +41,10 @@ std::string Indent(const std::string& yaml) {
 
 void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta& meta, const std::string& dir,
                           const std::function<void(const std::string&)>& extra) {
+  // a directory is replaced only if it is a checkpoint (or empty): never a user's other files
+  std::error_code ec;
+  if (fs::is_directory(dir, ec) && !fs::is_empty(dir, ec) && !fs::exists(fs::path(dir) / "meta.json"))
+    throw UserError(dir + ": exists and is not a checkpoint directory (no meta.json); refusing to replace it");
   WriteAtomically(dir, [&](const std::string& tmp) {
     fs::create_directories(tmp);
     WriteFileAtomic((fs::path(tmp) / "config.yaml").string(), "model:\n" + Indent(ToYaml(policy.config())));
@@ -51,13 +58,47 @@ void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta
               {"step", meta.step},
               {"valid_loss", std::isfinite(meta.valid_loss) ? json(meta.valid_loss) : json(nullptr)},
               {"run_dir", meta.run_dir},
-              {"library", kLibraryVersion}};
-    WriteFileAtomic((fs::path(tmp) / "meta.json").string(), j.dump(2) + "\n");
+              {"library", LibraryVersion()}};
     if (extra) extra(tmp);
-  });
+    // meta.json last: it lists the size and hash of every other file, verified on load
+    json files = json::object();
+    for (const auto& e : fs::directory_iterator(tmp)) {
+      if (!e.is_regular_file()) continue;
+      files[e.path().filename().string()] = {{"bytes", e.file_size()}, {"fnv1a64", HashFileFnv1a64(e.path().string())}};
+    }
+    j["files"] = files;
+    WriteFileAtomic((fs::path(tmp) / "meta.json").string(), j.dump(2) + "\n");
+  }, OutputKind::kDirectory);
+}
+
+void VerifyCheckpointFile(const std::string& dir, const std::string& name) {
+  const std::string p = Require(dir, name);
+  const std::string meta = Require(dir, "meta.json");
+  json j;
+  try {
+    j = json::parse(ReadFile(meta));
+  } catch (const json::exception& e) {
+    throw UserError(meta + ": not valid JSON (" + e.what() + "); the checkpoint is damaged");
+  }
+  if (!j.is_object() || !j.contains("files")) return;  // written before checksums were recorded
+  const json& files = j["files"];
+  if (!files.is_object() || !files.contains(name) || !files[name].is_object())
+    throw UserError(meta + ": key 'files." + name + "' is missing; the checkpoint is damaged or was edited");
+  const json& f = files[name];
+  const auto bytes = fs::file_size(p);
+  if (!f.contains("bytes") || !f["bytes"].is_number_unsigned() || f["bytes"].get<uint64_t>() != bytes)
+    throw UserError(p + ": " + std::to_string(bytes) + " bytes, meta.json records " +
+                    (f.contains("bytes") ? f["bytes"].dump() : std::string("no size")) +
+                    "; the file is truncated or was replaced");
+  const std::string hash = HashFileFnv1a64(p);
+  if (!f.contains("fnv1a64") || !f["fnv1a64"].is_string() || f["fnv1a64"].get<std::string>() != hash)
+    throw UserError(p + ": content hash " + hash + " does not match meta.json's " +
+                    (f.contains("fnv1a64") ? f["fnv1a64"].dump() : std::string("(none)")) +
+                    "; the file is corrupt or was edited");
 }
 
 models::ModelConfig LoadCheckpointConfig(const std::string& dir) {
+  VerifyCheckpointFile(dir, "config.yaml");
   return models::LoadModelConfig(Require(dir, "config.yaml"));
 }
 
@@ -69,6 +110,9 @@ CheckpointMeta LoadCheckpointMeta(const std::string& dir) {
     m.stage = j.value("stage", "");
     m.iteration = j.value("iteration", 0);
     m.step = j.value("step", int64_t{0});
+    if (m.iteration < 0 || m.step < 0)
+      throw UserError(p + ": iteration " + std::to_string(m.iteration) + " and step " + std::to_string(m.step) +
+                      " must be >= 0");
     m.valid_loss = j["valid_loss"].is_number() ? j["valid_loss"].get<double>() : NAN;
     m.run_dir = j.value("run_dir", "");
   } catch (const json::exception& e) {
@@ -79,6 +123,7 @@ CheckpointMeta LoadCheckpointMeta(const std::string& dir) {
 
 void LoadWeightsInto(models::PolicyImpl& policy, const std::string& dir) {
   const std::string p = Require(dir, "model.pt");
+  VerifyCheckpointFile(dir, "model.pt");
   torch::serialize::InputArchive ar;
   try {
     ar.load_from(p);

@@ -4,9 +4,11 @@
 //   <dir>/config.yaml   the resolved ModelConfig (`model:` key): the checkpoint alone rebuilds
 //                       the policy, whatever YAML the run started from
 //   <dir>/model.pt      every parameter and buffer (torch::serialize archive, our names)
-//   <dir>/meta.json     stage, iteration, step, validation loss, library version
-//   <dir>/trainer.pt    (training checkpoints only) AdamW state, scheduler step, generator
-//                       states: what `plex train --resume` needs to continue exactly
+//   <dir>/meta.json     stage, iteration, step, validation loss, library version, and the
+//                       size and FNV-1a hash of every other file (checked when it is read)
+//   <dir>/optimizer.pt, rng.pt, trainer.json
+//                       (training checkpoints only) AdamW state, generator states, step and
+//                       history: what `plex train --resume` needs to continue exactly
 #pragma once
 
 #include <torch/torch.h>
@@ -14,11 +16,11 @@
 #include <functional>
 #include <string>
 
+#include "plex/core/version.h"
 #include "plex/models/policy.h"
 
 namespace plex::training {
 
-inline constexpr const char* kLibraryVersion = "plex-cpp 0.5.0";
 
 struct CheckpointMeta {
   std::string stage;       // ex | pl | ft | bc (or "" for a bare policy)
@@ -29,9 +31,14 @@ struct CheckpointMeta {
 };
 
 // Writes config.yaml, model.pt and meta.json into `dir` (atomically; replaces an existing one).
-// `extra` is called with the temporary directory to add more files (trainer.pt) before the rename.
+// `extra` is called with the temporary directory to add more files (optimizer.pt, ...) before
+// meta.json and the rename. An existing directory is replaced only if it is a checkpoint.
 void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta& meta, const std::string& dir,
                           const std::function<void(const std::string& tmp_dir)>& extra = nullptr);
+
+// Checks <dir>/<name> against the size and hash meta.json records: a truncated, corrupt or
+// edited file is a UserError naming it. (Checkpoints from before checksums pass unchecked.)
+void VerifyCheckpointFile(const std::string& dir, const std::string& name);
 
 // The resolved model config of a checkpoint directory (UserError naming the file if absent).
 models::ModelConfig LoadCheckpointConfig(const std::string& dir);

@@ -2,20 +2,45 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "plex/core/error.h"
 
 namespace plex::training {
 
 namespace {
 
-RunConfig Read(YAML::Node root, const std::string& origin, const std::vector<std::string>& overrides) {
-  if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  if (!root.IsMap()) throw UserError(origin + ": expected a map with model / data / train sections");
+std::string FormatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string NodeKind(const YAML::Node& n) {
+  if (n.IsSequence()) return "a list";
+  if (n.IsScalar()) return "the scalar '" + n.Scalar().substr(0, 40) + "'";
+  return "something else";
+}
+
+RunConfig Read(YAML::Node root, const std::string& file, const std::vector<std::string>& overrides) {
+  if (!root || root.IsNull())
+    throw UserError(file + ": the file is empty (expected a map with model / data / train sections)");
+  if (!root.IsMap())
+    throw UserError(file + ": expected a map with model / data / train sections, found " + NodeKind(root));
   for (const auto& o : overrides) ApplyYamlOverride(root, o);
+  // an error may come from an override rather than the file: name both
+  std::string origin = file;
+  if (!overrides.empty()) {
+    origin += " (with --set";
+    for (const auto& o : overrides) origin += " " + o;
+    origin += ")";
+  }
   RunConfig c;
   // the stage's preset tune first, so the file's train.tune keys override single styles
   std::string stage = "ex";
-  if (root["train"] && root["train"]["stage"] && root["train"]["stage"].IsScalar())
+  // IsMap first: operator[] throws on a scalar and turns a sequence into a map
+  if (root["train"] && root["train"].IsMap() && root["train"]["stage"] && root["train"]["stage"].IsScalar())
     stage = root["train"]["stage"].Scalar();
   if (stage == "ex" || stage == "pl" || stage == "ft" || stage == "bc") c.train.tune = StageTune(stage);
   YamlReader reader(root, origin, "");
@@ -50,15 +75,17 @@ void TrainConfig::Validate(const std::string& where) const {
   auto fail = [&](const std::string& key, const std::string& why) {
     throw UserError(where + ": key 'train." + key + "': " + why);
   };
-  if (!(lr > 0)) fail("lr", "must be > 0");
-  if (weight_decay < 0) fail("weight_decay", "must be >= 0");
-  if (warmup_steps < 0) fail("warmup_steps", "must be >= 0");
-  if (iterations < 1) fail("iterations", "must be >= 1");
-  if (steps_per_iteration < 1) fail("steps_per_iteration", "must be >= 1");
-  if (valid_batches < 0) fail("valid_batches", "must be >= 0");
-  if (log_every < 1) fail("log_every", "must be >= 1");
-  if (threads < 1) fail("threads", "must be >= 1");
+  auto got = [](double v) { return ", got " + FormatNumber(v); };
+  if (!(lr > 0) || !std::isfinite(lr)) fail("lr", "must be a finite number > 0" + got(lr));
+  if (!(weight_decay >= 0)) fail("weight_decay", "must be >= 0" + got(weight_decay));
+  if (warmup_steps < 0) fail("warmup_steps", "must be >= 0" + got(warmup_steps));
+  if (iterations < 1) fail("iterations", "must be >= 1" + got(iterations));
+  if (steps_per_iteration < 1) fail("steps_per_iteration", "must be >= 1" + got(steps_per_iteration));
+  if (valid_batches < 0) fail("valid_batches", "must be >= 0" + got(valid_batches));
+  if (log_every < 1) fail("log_every", "must be >= 1" + got(log_every));
+  if (threads < 1) fail("threads", "must be >= 1" + got(threads));
   if (device != "cpu" && device.rfind("cuda", 0) != 0) fail("device", "'" + device + "' (valid: cpu, cuda, cuda:N)");
+
 }
 
 void RunConfig::Validate(const std::string& where) const {
@@ -87,13 +114,7 @@ RunConfig LoadRunConfig(const std::string& file, const std::vector<std::string>&
 }
 
 RunConfig ParseRunConfig(const std::string& yaml, const std::string& origin, const std::vector<std::string>& overrides) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw UserError(origin + ": " + e.msg);
-  }
-  return Read(root, origin, overrides);
+  return Read(ParseYaml(yaml, origin), origin, overrides);
 }
 
 }  // namespace plex::training

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/core/hash.h"
 #include "plex/core/plot.h"
 #include "plex/core/runtime.h"
 #include "plex/core/stats.h"
@@ -29,22 +31,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-std::string FileHash(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw UserError(path + ": cannot open for hashing");
-  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
-  std::vector<char> buf(1 << 20);
-  while (f) {
-    f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    for (std::streamsize i = 0; i < f.gcount(); ++i) {
-      h ^= static_cast<unsigned char>(buf[i]);
-      h *= 1099511628211ull;
-    }
-  }
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return hex;
-}
+std::string FileHash(const std::string& path) { return HashFileFnv1a64(path); }
 
 namespace {
 
@@ -107,6 +94,34 @@ bool EncoderFrozen(models::PlexModelImpl& m) {
   return true;
 }
 
+// The data against the model before the first step: a mismatch found in forward() would be
+// a LibTorch error deep in a module, naming neither the dataset nor the key.
+void CheckDataFitsModel(const datasets::WindowSampler& sampler, const RunConfig& cfg, const std::string& where) {
+  const auto& m = cfg.model;
+  const auto& first = *sampler.stores().at(0);
+  const std::string data = "data.datasets[0] (" + first.config().path + ")";
+  if (sampler.action_dim() > 0 && sampler.action_dim() != m.action_dim)
+    throw UserError(where + ": " + data + ": actions have " + std::to_string(sampler.action_dim()) +
+                    " dims, but model.action_dim is " + std::to_string(m.action_dim));
+  if (m.obs.kind == "image") {
+    const auto& img = m.obs.image;
+    if (first.height() != img.image_size || first.width() != img.image_size)
+      throw UserError(where + ": " + data + ": images are " + std::to_string(first.height()) + "x" +
+                      std::to_string(first.width()) + ", but model.obs.image.image_size is " +
+                      std::to_string(img.image_size));
+    for (const auto& cam : img.cameras)
+      if (std::find(first.cameras().begin(), first.cameras().end(), cam) == first.cameras().end()) {
+        std::string have;
+        for (const auto& c : first.cameras()) have += (have.empty() ? "" : ", ") + c;
+        throw UserError(where + ": model.obs.image.cameras names '" + cam + "', but " + data + " has cameras [" +
+                        have + "] (data's image_keys / camera_names)");
+      }
+  }
+  if (m.proprio_dim > 0 && sampler.proprio_dim() > 0 && sampler.proprio_dim() != m.proprio_dim)
+    throw UserError(where + ": " + data + ": proprio has " + std::to_string(sampler.proprio_dim()) +
+                    " dims, but model.proprio_dim is " + std::to_string(m.proprio_dim));
+}
+
 }  // namespace
 
 struct Trainer::State {
@@ -132,8 +147,10 @@ struct Trainer::State {
   int64_t total_steps() const { return int64_t(cfg.train.iterations) * cfg.train.steps_per_iteration; }
 
   void Setup();
+  void PrepareRunDirectory();
   void WriteRunRecord() const;
   void Resume();
+  void ResumeProgress(const json& trainer_json, const std::string& file);
   double Lr(int64_t s) const {
     const int w = cfg.train.warmup_steps;
     return w > 0 ? cfg.train.lr * std::min(1.0, double(s + 1) / w) : cfg.train.lr;
@@ -161,6 +178,7 @@ models::PolicyImpl& Trainer::policy() { return *s_->policy; }
 void Trainer::State::Setup() {
   const auto& t = cfg.train;
   cfg.Validate(dir + "/config.yaml");
+  PrepareRunDirectory();
   torch::set_num_threads(t.threads);
   SetBlasThreads(t.threads);
   KeepFreedMemory();
@@ -172,6 +190,9 @@ void Trainer::State::Setup() {
   // the policy: init from the config, optionally the weights of an earlier stage, the stage's tune
   policy = models::MakePolicy(cfg.model);
   if (!t.init.empty()) {
+    std::error_code ec;
+    if (!fs::is_directory(t.init, ec))
+      throw UserError("key 'train.init': " + t.init + ": no such checkpoint directory");
     const auto init_cfg = LoadCheckpointConfig(t.init);
     if (ToYaml(init_cfg.obs) != ToYaml(cfg.model.obs) || init_cfg.hidden != cfg.model.hidden)
       throw UserError("train.init: " + t.init + ": its model config differs from model: (obs encoder or hidden size)");
@@ -186,9 +207,7 @@ void Trainer::State::Setup() {
   // data; the embedding cache when the encoder is frozen
   sampler = datasets::WindowSampler::FromConfig(cfg.data);
   if (cfg.model.condition_on_returns) sampler->FillReturns();  // returns-to-go from the rewards
-  if (sampler->action_dim() > 0 && sampler->action_dim() != cfg.model.action_dim)
-    throw UserError("data: actions have " + std::to_string(sampler->action_dim()) + " dims, model.action_dim is " +
-                    std::to_string(cfg.model.action_dim));
+  CheckDataFitsModel(*sampler, cfg, dir + "/config.yaml");
   bool has_action_data = false;
   for (const auto& dc : cfg.data.datasets) has_action_data = has_action_data || dc.modality != "video";
   if ((t.stage == "ex" || t.stage == "bc") && !has_action_data)
@@ -224,6 +243,28 @@ void Trainer::State::Setup() {
   WriteRunRecord();
 }
 
+// A new run never mixes with an old one: a non-empty run directory needs --resume (continue
+// it) or --overwrite (remove the earlier run's outputs first). What killed writes left behind
+// is repaired before anything is read.
+void Trainer::State::PrepareRunDirectory() {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw UserError(dir + ": the run directory is a file; give a directory path");
+  if (!fs::is_directory(dir, ec) || fs::is_empty(dir, ec)) return;
+  if (opt.overwrite) {
+    for (const char* name : {"checkpoints", "config.yaml", "run.json", "metrics.csv", "metrics.json", "loss.png",
+                             "diagnostics.json"})
+      fs::remove_all(fs::path(dir) / name, ec);
+    return;
+  }
+  if (!opt.resume)
+    throw UserError(dir + ": the run directory is not empty; pass --resume to continue that run or --overwrite " +
+                    "to replace it (its checkpoints and metrics are removed)");
+  for (const std::string& d : {dir, Ckpt("")})
+    for (const auto& line : RecoverAtomic(d))
+      if (opt.progress) std::printf("[%s] %s\n", cfg.train.stage.c_str(), line.c_str());
+}
+
 void Trainer::State::WriteRunRecord() const {
   json datasets = json::array();
   for (const auto& dc : cfg.data.datasets)
@@ -233,7 +274,7 @@ void Trainer::State::WriteRunRecord() const {
   const std::time_t now = std::time(nullptr);
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  json j = {{"library", kLibraryVersion},
+  json j = {{"library", LibraryVersion()},
             {"command", opt.command},
             {"started", when},
             {"resumed_at_step", step},
@@ -256,22 +297,50 @@ void Trainer::State::Resume() {
   const std::string saved = ReadFile((fs::path(dir) / "config.yaml").string());
   if (saved != ToYaml(cfg))
     throw UserError(dir + "/config.yaml: --resume with a different config; resume with the same config and --set values");
+  for (const char* name : {"optimizer.pt", "rng.pt", "trainer.json"}) VerifyCheckpointFile(latest, name);
   LoadWeightsInto(*policy, latest);
-  torch::load(*optim, (fs::path(latest) / "optimizer.pt").string());
-  torch::serialize::InputArchive rng;
-  rng.load_from((fs::path(latest) / "rng.pt").string());
-  torch::Tensor state;
-  rng.read("default", state);
-  at::Generator dropout_gen = torch::globalContext().defaultGenerator(torch::kCPU);  // a handle: shares the state
-  dropout_gen.set_state(state);
-  auto crops = CropGenerators(*policy);
-  for (size_t i = 0; i < crops.size(); ++i) {
-    rng.read("crop" + std::to_string(i), state);
-    crops[i]->set_state(state);
+  const std::string optim_file = (fs::path(latest) / "optimizer.pt").string();
+  const std::string rng_file = (fs::path(latest) / "rng.pt").string();
+  try {
+    torch::load(*optim, optim_file);
+  } catch (const c10::Error& e) {
+    throw UserError(optim_file + ": cannot restore the optimizer state: " + e.what_without_backtrace());
   }
-  json j = json::parse(ReadFile((fs::path(latest) / "trainer.json").string()));
+  try {
+    torch::serialize::InputArchive rng;
+    rng.load_from(rng_file);
+    torch::Tensor state;
+    rng.read("default", state);
+    at::Generator dropout_gen = torch::globalContext().defaultGenerator(torch::kCPU);  // a handle: shares the state
+    dropout_gen.set_state(state);
+    auto crops = CropGenerators(*policy);
+    for (size_t i = 0; i < crops.size(); ++i) {
+      rng.read("crop" + std::to_string(i), state);
+      crops[i]->set_state(state);
+    }
+  } catch (const c10::Error& e) {
+    throw UserError(rng_file + ": cannot restore the generator states: " + e.what_without_backtrace());
+  }
+  const std::string trainer_file = (fs::path(latest) / "trainer.json").string();
+  try {
+    ResumeProgress(json::parse(ReadFile(trainer_file)), trainer_file);
+  } catch (const json::exception& e) {
+    throw UserError(trainer_file + ": " + e.what());
+  }
+  if (opt.progress)
+    std::printf("[%s] resumed from %s at step %lld (iteration %d)\n", cfg.train.stage.c_str(), latest.c_str(),
+                static_cast<long long>(step), iteration);
+}
+
+void Trainer::State::ResumeProgress(const json& j, const std::string& file) {
   step = j.at("step").get<int64_t>();
   iteration = j.at("iteration").get<int>();
+  // a step outside the run (an edited file) would train with a wrong learning rate or never end
+  if (step < 0 || step > total_steps() || iteration < 0 || iteration > cfg.train.iterations ||
+      step != int64_t(iteration) * cfg.train.steps_per_iteration)
+    throw UserError(file + ": step " + std::to_string(step) + " at iteration " + std::to_string(iteration) +
+                    " does not fit this run (" + std::to_string(cfg.train.iterations) + " iterations of " +
+                    std::to_string(cfg.train.steps_per_iteration) + " steps)");
   best_iteration = j.at("best_iteration").get<int>();
   best_value = j.at("best_value").is_number() ? j.at("best_value").get<double>() : NAN;
   rows = j.at("rows");
@@ -287,9 +356,6 @@ void Trainer::State::Resume() {
     if (r.at("score").is_number()) rep.score = r.at("score").get<double>();
     reports.push_back(rep);
   }
-  if (opt.progress)
-    std::printf("[%s] resumed from %s at step %lld (iteration %d)\n", cfg.train.stage.c_str(), latest.c_str(),
-                static_cast<long long>(step), iteration);
 }
 
 models::Batch Trainer::State::Prepare(const datasets::SampledBatch& sb, models::LossWeights* w) const {

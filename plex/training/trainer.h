@@ -8,7 +8,8 @@
 //   run.json               library version, command, datasets with content hashes, start time
 //   metrics.csv / .json    one row per log_every steps (train) and per iteration (valid)
 //   loss.png               training and validation loss curves
-//   checkpoints/latest     after every iteration (with trainer.pt: what --resume needs)
+//   checkpoints/latest     after every iteration, with optimizer.pt, rng.pt and trainer.json
+//                          (what --resume needs)
 //   checkpoints/best       lowest validation loss, or highest evaluation score when the
 //                          iteration callback returns one
 //   checkpoints/iter_NNN   every iteration (train.save_iterations)
@@ -18,8 +19,8 @@
 //
 // Determinism: batch i is a function of (data.seed, i) whatever the loader's thread count;
 // dropout draws from torch's default generator, the crops from the encoder's own generators;
-// all of them are saved in trainer.pt. A run interrupted anywhere and resumed from `latest`
-// ends, on CPU, with exactly the weights of an uninterrupted run.
+// all of them are saved in optimizer.pt, rng.pt and trainer.json. A run interrupted anywhere
+// and resumed from `latest` ends, on CPU, with exactly the weights of an uninterrupted run.
 //
 // Mixed batches: samples without actions (video-only data) are left out of the action losses
 // (Batch::action_valid); a batch with no actions at all skips the executor passes.
@@ -64,6 +65,7 @@ struct TrainResult {
 
 struct TrainerOptions {
   bool resume = false;      // continue from <run>/checkpoints/latest if it exists
+  bool overwrite = false;   // a non-empty run directory is cleared first (else it needs resume)
   bool progress = true;     // progress lines on stdout
   int64_t stop_after_steps = -1;  // stop (as if interrupted) after this many steps in total; -1: never
   std::string command;      // recorded in run.json

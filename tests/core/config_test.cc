@@ -59,5 +59,42 @@ TEST(Config, WriteThenReadIsIdentity) {
   EXPECT_EQ(d.masked, std::vector<std::string>{"action"});
 }
 
+// yaml-cpp keeps both entries of a repeated key and finds the first; PyYAML keeps the last.
+TEST(Config, ADuplicateKeyIsAnErrorNamingThePathAndLines) {
+  ModelConfig c;
+  try {
+    LoadYamlString("hidden: 64\nplanner:\n  layers: 2\n  layers: 3\n", "t.yaml", &c);
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.yaml: key 'planner.layers': given twice (lines 3 and 4)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(LoadYamlString("hidden: 64\nhidden: 32\n", "t.yaml", &c), UserError);
+  // in a --set value too
+  YAML::Node root = YAML::Load("model: {}");
+  EXPECT_THROW(ApplyYamlOverride(root, "model.planner={layers: 1, layers: 2}"), UserError);
+}
+
+struct KeysConfig {
+  std::vector<std::string> keys;
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("keys", &keys, NonEmptyList{});
+  }
+};
+
+TEST(Config, AnEmptyListWhereTheDefaultIsMeantIsAnError) {
+  KeysConfig k;
+  LoadYamlString("{}", "t.yaml", &k);  // absent: the default
+  EXPECT_TRUE(k.keys.empty());
+  try {
+    LoadYamlString("keys: []\n", "t.yaml", &k);
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'keys': an empty list"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace plex

@@ -3,6 +3,7 @@
 // naming the file, the demo and the key; never a crash).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -235,6 +236,79 @@ TEST(RobomimicMalformed, MaskNamingAMissingDemo) {
     h5::WriteFixedStrings(m.id(), "valid", {"demo_3"});
   });
   ExpectUserError([&] { RobomimicReader r(path); }, {path, "mask/valid", "demo_3"});
+}
+
+// `plex train` on a file with one zero-length demo crashed (frame -1 in the sampler)
+TEST(RobomimicMalformed, AnEmptyDemoIsNamed) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  Edit(path, [](hid_t f) {
+    h5::Handle d = h5::OpenGroup(f, "data", "");
+    h5::Handle g = h5::CreateGroup(d.id(), "demo_20");
+    h5::WriteIntAttr(g.id(), "num_samples", 0);
+    H5Adelete(d.id(), "total");
+  });
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "demo_20", "num_samples = 0", "at least one step"});
+}
+
+TEST(RobomimicMalformed, NonFiniteValuesAreNamedWithStepAndColumn) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  Edit(path, [](hid_t f) {
+    H5Ldelete(f, "data/demo_2/actions", H5P_DEFAULT);
+    std::vector<double> a(7 * 2, 0.1);
+    a[3 * 2 + 1] = std::nan("");
+    h5::WriteDataset(f, "data/demo_2/actions", h5::Type::kFloat64, {7, 2}, a.data(), 0, 1);
+  });
+  RobomimicReader r(path);
+  ExpectUserError([&] { r.Read(1, TinyOptions()); }, {path, "demo_2", "actions", "step 3, column 1 is nan"});
+  const auto problems = r.CheckAllDemos();
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("demo_2: actions: step 3, column 1"), std::string::npos) << problems[0];
+}
+
+// `data inspect` looked at demo_0 only: a later demo's missing or mis-shaped key went unseen
+TEST(RobomimicMalformed, CheckAllDemosComparesEveryDemoWithTheFirst) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  EXPECT_TRUE(RobomimicReader(path).CheckAllDemos().empty());
+  Edit(path, [](hid_t f) {
+    H5Ldelete(f, "data/demo_10/actions", H5P_DEFAULT);
+    H5Ldelete(f, "data/demo_2/obs/proprio", H5P_DEFAULT);
+    std::vector<double> p(7 * 5);
+    h5::WriteDataset(f, "data/demo_2/obs/proprio", h5::Type::kFloat64, {7, 5}, p.data(), 0, 1);
+  });
+  const auto problems = RobomimicReader(path).CheckAllDemos();
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_NE(problems[0].find("demo_2: obs/proprio: float64 (7, 5), but demo_0 has float64 (4, 3)"), std::string::npos)
+      << problems[0];
+  EXPECT_NE(problems[1].find("demo_10: missing key 'actions' (demo_0 has it)"), std::string::npos) << problems[1];
+}
+
+TEST(RobomimicMalformed, ADanglingLinkIsNamed) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  Edit(path, [&](hid_t f) {
+    H5Ldelete(f, "data/demo_2/actions", H5P_DEFAULT);
+    H5Lcreate_external((dir / "gone.hdf5").c_str(), "/actions", f, "data/demo_2/actions", H5P_DEFAULT, H5P_DEFAULT);
+  });
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "demo_2: actions", "dangling external link"});
+}
+
+// dimensions no file of this size can hold: an error, not an allocation of the claimed size
+TEST(RobomimicMalformed, ClaimedDimensionsBeyondTheStoredBytesAreRefused) {
+  TempDir dir;
+  const std::string path = WriteTiny(dir);
+  Edit(path, [](hid_t f) {
+    H5Ldelete(f, "data/demo_2/states", H5P_DEFAULT);
+    h5::Handle g = h5::OpenGroup(f, "data/demo_2", "");
+    const hsize_t dims[2] = {7, hsize_t{1} << 40}, chunk[2] = {1, 1024};
+    h5::Handle space(H5Screate_simple(2, dims, nullptr));
+    h5::Handle plist(H5Pcreate(H5P_DATASET_CREATE));
+    H5Pset_chunk(plist.id(), 2, chunk);
+    h5::Handle ds(H5Dcreate2(g.id(), "states", H5T_IEEE_F64LE, space.id(), H5P_DEFAULT, plist.id(), H5P_DEFAULT));
+  });
+  ExpectUserError([&] { RobomimicReader r(path); }, {path, "demo_2: states", "claims", "refusing to allocate"});
 }
 
 // ---- interop with h5py ----------------------------------------------------------------------

@@ -10,17 +10,19 @@ set(PLEX_EXPORT_TMP ${CMAKE_CURRENT_BINARY_DIR}/export_cli)
 add_test(NAME export.cli_write_checkpoint
          COMMAND sh -c "rm -rf ${PLEX_EXPORT_TMP} && PLEX_EXPORT_TEST_DIR=${PLEX_EXPORT_TMP} $<TARGET_FILE:plex_tests> --gtest_filter=ExportFiles.*")
 set_tests_properties(export.cli_write_checkpoint PROPERTIES FIXTURES_SETUP export_checkpoint ENVIRONMENT "OMP_NUM_THREADS=1")
-add_test(NAME export.cli_export
-         COMMAND plex export ${PLEX_EXPORT_TMP}/ckpt --out ${PLEX_EXPORT_TMP}/policy.pt)
-set_tests_properties(export.cli_export PROPERTIES FIXTURES_REQUIRED export_checkpoint FIXTURES_SETUP export_file
-  PASS_REGULAR_EXPRESSION "wrote .*policy.pt .*forward\\(images: List\\[Tensor\\].*timesteps +\\[B,T\\] int64")
-add_test(NAME export.python_parity
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_export.py ${PLEX_EXPORT_TMP}/policy.pt ${PLEX_EXPORT_TMP}/inputs.pt)
-set_tests_properties(export.python_parity PROPERTIES FIXTURES_REQUIRED "export_checkpoint;export_file"
-  PASS_REGULAR_EXPRESSION "python parity OK")
-add_test(NAME export.cli_bad_checkpoint
-         COMMAND sh -c "$<TARGET_FILE:plex> export ${CMAKE_CURRENT_BINARY_DIR}/no_such_ckpt --out ${CMAKE_CURRENT_BINARY_DIR}/x.pt 2>&1; test $? -eq 2")
-set_tests_properties(export.cli_bad_checkpoint PROPERTIES PASS_REGULAR_EXPRESSION "no_such_ckpt: not a checkpoint directory")
+plex_cli_test(export.cli_export MATCH "wrote .*policy.pt .*forward\\(images: List\\[Tensor\\].*timesteps +\\[B,T\\] int64"
+              COMMAND plex export ${PLEX_EXPORT_TMP}/ckpt --out ${PLEX_EXPORT_TMP}/policy.pt)
+set_tests_properties(export.cli_export PROPERTIES FIXTURES_REQUIRED export_checkpoint FIXTURES_SETUP export_file)
+plex_cli_test(export.python_parity MATCH "python parity OK"
+              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_export.py ${PLEX_EXPORT_TMP}/policy.pt ${PLEX_EXPORT_TMP}/inputs.pt)
+set_tests_properties(export.python_parity PROPERTIES FIXTURES_REQUIRED "export_checkpoint;export_file")
+plex_cli_test(export.cli_bad_checkpoint EXIT 2 MATCH "no_such_ckpt: no such checkpoint directory"
+              COMMAND plex export ${CMAKE_CURRENT_BINARY_DIR}/no_such_ckpt --out ${CMAKE_CURRENT_BINARY_DIR}/x.pt)
+# the output may not be a directory, nor the checkpoint itself: nothing is replaced
+plex_cli_test(export.cli_out_is_the_checkpoint EXIT 2 MATCH "--out .*export_cli/ckpt: would overwrite the input"
+              KEEP ${PLEX_EXPORT_TMP}/ckpt/model.pt
+              COMMAND plex export ${PLEX_EXPORT_TMP}/ckpt --out ${PLEX_EXPORT_TMP}/ckpt)
+set_tests_properties(export.cli_out_is_the_checkpoint PROPERTIES FIXTURES_REQUIRED export_checkpoint)
 
 # `plex import-reference` / `export-reference` on a state_dict with every key and shape of a
 # real checkpoint of the authors' code (random values), in both torch.save formats: each

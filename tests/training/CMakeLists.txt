@@ -19,10 +19,13 @@ data:
   datasets: [{path: ${PLEX_TRAIN_TMP}/data/reach.hdf5, modality: visuomotor}]
 train: {stage: ex, iterations: 2, steps_per_iteration: 3, warmup_steps: 2, valid_batches: 1, log_every: 1}
 ")
-add_test(NAME cli.train_stop_and_resume
-         COMMAND sh -c "rm -rf ${PLEX_TRAIN_TMP} && $<TARGET_FILE:plex> gen-data --tasks reach --episodes 2 --image-size 16 --max-steps 12 --out ${PLEX_TRAIN_TMP}/data --no-progress && $<TARGET_FILE:plex> train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/run --set train.lr=1e-3 --stop-after 4 && $<TARGET_FILE:plex> train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/run --set train.lr=1e-3 --resume && test -f ${PLEX_TRAIN_TMP}/run/loss.png")
-set_tests_properties(cli.train_stop_and_resume PROPERTIES PASS_REGULAR_EXPRESSION
-  "stopped after step 4.*resumed from .*latest at step 3 \\(iteration 1\\).*\\[ex\\] iter 2/2 step 6/6 loss [0-9.]+ grounded.*trained ex: 2 iterations")
-add_test(NAME cli.train_bad_override_is_named
-         COMMAND sh -c "$<TARGET_FILE:plex> train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/bad --set train.stagee=ex 2>&1; test $? -eq 2")
-set_tests_properties(cli.train_bad_override_is_named PROPERTIES PASS_REGULAR_EXPRESSION "tiny_run.yaml: key 'train.stagee': unknown key")
+plex_cli_test(cli.train_stop_and_resume
+              MATCH "stopped after step 4.*resumed from .*latest at step 3 \\(iteration 1\\).*\\[ex\\] iter 2/2 step 6/6 loss [0-9.]+ grounded.*trained ex: 2 iterations"
+              COMMAND sh -c "rm -rf ${PLEX_TRAIN_TMP} && $<TARGET_FILE:plex> gen-data --tasks reach --episodes 2 --image-size 16 --max-steps 12 --out ${PLEX_TRAIN_TMP}/data --no-progress && $<TARGET_FILE:plex> train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/run --set train.lr=1e-3 --stop-after 4 && $<TARGET_FILE:plex> train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/run --set train.lr=1e-3 --resume && test -f ${PLEX_TRAIN_TMP}/run/loss.png")
+set_tests_properties(cli.train_stop_and_resume PROPERTIES FIXTURES_SETUP cli_train_run)
+plex_cli_test(cli.train_bad_override_is_named EXIT 2 MATCH "tiny_run.yaml \\(with --set train.stagee=ex\\): key 'train.stagee': unknown key"
+              COMMAND plex train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/bad --set train.stagee=ex)
+# a second run into the same directory, without --resume or --overwrite, is refused
+plex_cli_test(cli.train_into_used_dir_is_refused EXIT 2 MATCH "run: the run directory is not empty; pass --resume"
+              COMMAND plex train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/run --set train.lr=1e-3)
+set_tests_properties(cli.train_into_used_dir_is_refused PROPERTIES FIXTURES_REQUIRED cli_train_run)

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <fstream>
 #include <sstream>
@@ -93,7 +94,7 @@ TEST(TrainConfig, StagePresetsAndOverrides) {
     ParseRunConfig(RunYaml(data, "ex"), "run.yaml", {"train.lrr=1"});
     FAIL();
   } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("run.yaml: key 'train.lrr': unknown key"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("run.yaml (with --set train.lrr=1): key 'train.lrr': unknown key"), std::string::npos) << e.what();
   }
   EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"train.stage=xx"}), UserError);
   EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"train.iterations=0"}), UserError);
@@ -315,6 +316,130 @@ TEST(Checkpoint, LoadingRefusesMismatchedWeights) {
     EXPECT_NE(std::string(e.what()).find("has shape"), std::string::npos) << e.what();
   }
   EXPECT_THROW(LoadPolicy(d / "nothing"), UserError);
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const UserError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// A flipped byte or a truncation in any checkpoint file is found by the hashes meta.json
+// records, before the file is parsed: never a silently wrong weight.
+TEST(Checkpoint, AFlippedByteOrATruncationIsACorruptionNamingTheFile) {
+  TempDir d;
+  auto p = models::MakePolicy(ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model);
+  SavePolicyCheckpoint(*p, {}, d / "ck");
+  const std::string model = d / "ck/model.pt";
+  std::string bytes = ReadFile(model);
+  const std::string good = bytes;
+  bytes[bytes.size() / 2] ^= 0x01;
+  WriteFileAtomic(model, bytes);
+  EXPECT_NE(ErrorOf([&] { LoadPolicy(d / "ck"); }).find("ck/model.pt: content hash"), std::string::npos);
+  WriteFileAtomic(model, good.substr(0, good.size() - 100));
+  EXPECT_NE(ErrorOf([&] { LoadPolicy(d / "ck"); }).find("bytes, meta.json records"), std::string::npos);
+  WriteFileAtomic(model, good);
+  WriteFileAtomic(d / "ck/config.yaml", ReadFile(d / "ck/config.yaml") + "# edited\n");
+  EXPECT_NE(ErrorOf([&] { LoadPolicy(d / "ck"); }).find("ck/config.yaml"), std::string::npos);
+}
+
+TEST(Checkpoint, ADirectoryThatIsNotACheckpointIsNeverReplaced) {
+  TempDir d;
+  WriteFileAtomic(d / "results/mine.txt", "user data");
+  auto p = models::MakePolicy(ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model);
+  EXPECT_NE(ErrorOf([&] { SavePolicyCheckpoint(*p, {}, d / "results"); }).find("not a checkpoint directory"),
+            std::string::npos);
+  EXPECT_EQ(ReadFile(d / "results/mine.txt"), "user data");
+}
+
+// A second run into a used run directory would mix two runs' checkpoints and metrics: it needs
+// --resume or --overwrite, and --overwrite leaves none of the first run's iter_NNN behind.
+TEST(Trainer, AUsedRunDirectoryNeedsResumeOrOverwrite) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  auto cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
+  TrainerOptions quiet;
+  quiet.progress = false;
+  Trainer(cfg, d / "run", quiet).Run();
+  ASSERT_TRUE(fs::exists(d / "run/checkpoints/iter_003"));
+  EXPECT_NE(ErrorOf([&] { Trainer(cfg, d / "run", quiet); }).find("run: the run directory is not empty"),
+            std::string::npos);
+  cfg.train.iterations = 1;
+  TrainerOptions overwrite = quiet;
+  overwrite.overwrite = true;
+  Trainer(cfg, d / "run", overwrite).Run();
+  EXPECT_TRUE(fs::exists(d / "run/checkpoints/iter_001"));
+  EXPECT_FALSE(fs::exists(d / "run/checkpoints/iter_003"));
+}
+
+// A kill between the two renames that replace checkpoints/latest leaves latest.old-PID: the
+// resume restores it and continues, instead of starting fresh.
+TEST(Trainer, ResumeUsesTheCheckpointMovedAsideByAKilledWrite) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  const auto cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
+  TrainerOptions quiet;
+  quiet.progress = false;
+  torch::Tensor straight;
+  {
+    Trainer t(cfg, d / "a", quiet);
+    t.Run();
+    straight = Flat(t.policy()).clone();
+  }
+  TrainerOptions stop = quiet;
+  stop.stop_after_steps = 9;  // latest holds iteration 2 (step 8)
+  Trainer(cfg, d / "b", stop).Run();
+  fs::rename(d / "b/checkpoints/latest", d / "b/checkpoints/latest.old-999999999");
+  fs::create_directories(d / "b/checkpoints/latest.tmp-999999999");  // the unfinished new one
+  TrainerOptions resume = quiet;
+  resume.resume = true;
+  Trainer t(cfg, d / "b", resume);
+  EXPECT_EQ(LoadCheckpointMeta(d / "b/checkpoints/latest").step, 8);
+  t.Run();
+  EXPECT_TRUE(torch::equal(straight, Flat(t.policy())));
+  EXPECT_FALSE(fs::exists(d / "b/checkpoints/latest.tmp-999999999"));
+}
+
+// trainer.json edited by hand (step -100) trained with a negative learning rate, then hung
+TEST(Trainer, ResumeRefusesAnEditedTrainerState) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  const auto cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
+  TrainerOptions stop;
+  stop.progress = false;
+  stop.stop_after_steps = 5;
+  Trainer(cfg, d / "run", stop).Run();
+  const std::string file = d / "run/checkpoints/latest/trainer.json";
+  auto j = nlohmann::json::parse(ReadFile(file));
+  j["step"] = -100;
+  WriteFileAtomic(file, j.dump());
+  TrainerOptions resume;
+  resume.progress = false;
+  resume.resume = true;
+  EXPECT_NE(ErrorOf([&] { Trainer(cfg, d / "run", resume); }).find("latest/trainer.json"), std::string::npos);
+}
+
+// the data against the model before any step: named, not a LibTorch error from forward()
+TEST(Trainer, DataThatDoesNotFitTheModelIsNamedBeforeTraining) {
+  TempDir d;
+  const std::string data = WriteDemos(d, "reach.hdf5");
+  auto cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
+  TrainerOptions quiet;
+  quiet.progress = false;
+  cfg.model.obs.image.image_size = 32;
+  cfg.model.obs.image.crop_size = 28;
+  EXPECT_NE(ErrorOf([&] { Trainer(cfg, d / "r1", quiet); }).find("images are 16x16, but model.obs.image.image_size is 32"),
+            std::string::npos);
+  cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
+  cfg.model.obs.image.cameras = {"agentview"};
+  EXPECT_NE(ErrorOf([&] { Trainer(cfg, d / "r2", quiet); }).find("cameras names 'agentview'"), std::string::npos);
+  cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
+  cfg.model.proprio_dim = 7;
+  EXPECT_NE(ErrorOf([&] { Trainer(cfg, d / "r3", quiet); }).find("proprio has 3 dims, but model.proprio_dim is 7"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,0 +1,1 @@
+data: {return_scale: .inf, valid_fraction: .nan, datasets: [{path: a}]}

@@ -1,0 +1,2 @@
+train: 5
+data: {datasets: [{path: a}]}
