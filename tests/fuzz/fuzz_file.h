@@ -1,7 +1,7 @@
 // Shared by the fuzz targets whose code under test reads a path, not bytes (HDF5, torch.save,
 // YAML files): each input is written to a file in a directory of this process's own
-// (/dev/shm when it exists: no disk I/O per input), removed at exit, so parallel fuzzers
-// (-jobs, -fork) never share one.
+// (/dev/shm when it exists: no disk I/O per input), so parallel fuzzers (-jobs, -fork) never
+// share one. It is removed at a normal exit; a crash leaves it behind (a few KB).
 #pragma once
 
 #include <stdlib.h>
