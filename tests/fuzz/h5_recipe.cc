@@ -4,8 +4,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <vector>
+
+#include "tests/fuzz/fuzz_file.h"
 
 namespace plex::fuzz {
 namespace {
@@ -267,6 +271,18 @@ void BuildHdf5(const uint8_t* recipe, size_t size, const std::string& path) {
       }
     }
   }
+}
+
+void InitHdf5Fuzzing() { H5set_free_list_limits(-1, -1, -1, -1, -1, -1); }
+
+void RunHdf5Input(const uint8_t* data, size_t size, const std::function<void(const std::string& path)>& read) {
+  const std::string path = TempDir() + "/input.hdf5";
+  BuildHdf5(data, size, path);
+  if (H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) != 0) __builtin_trap();  // the builder's own
+  if (const char* keep = std::getenv("PLEX_FUZZ_KEEP"))
+    std::filesystem::copy_file(path, keep, std::filesystem::copy_options::overwrite_existing);
+  read(path);
+  if (H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) != 0) __builtin_trap();  // the reader's
 }
 
 }  // namespace plex::fuzz

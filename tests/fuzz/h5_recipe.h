@@ -31,11 +31,19 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 namespace plex::fuzz {
 
 // Writes the file `recipe` describes to `path` (replacing it).
 void BuildHdf5(const uint8_t* recipe, size_t size, const std::string& path);
+
+// What both HDF5 targets do per process and per input: keep libhdf5's free lists (each open
+// callocs a metadata cache that ASan would otherwise map afresh), build the input's file,
+// run `read` on it, and trap if the builder or the reader left an HDF5 object open.
+// PLEX_FUZZ_KEEP=FILE keeps a copy of the built file, to look at what an input builds.
+void InitHdf5Fuzzing();
+void RunHdf5Input(const uint8_t* data, size_t size, const std::function<void(const std::string& path)>& read);
 
 }  // namespace plex::fuzz

@@ -115,20 +115,11 @@ void Run(const std::string& path) {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  // keep what libhdf5 frees on its free lists: each file open callocs a metadata cache of
-  // megabytes, which ASan would otherwise map and fault in afresh (a third of the time)
-  H5set_free_list_limits(-1, -1, -1, -1, -1, -1);
+  plex::fuzz::InitHdf5Fuzzing();
   return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string path = plex::fuzz::TempDir() + "/input.hdf5";
-  plex::fuzz::BuildHdf5(data, size, path);
-  if (H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) != 0) __builtin_trap();  // the builder's own
-  if (const char* keep = std::getenv("PLEX_FUZZ_KEEP"))  // to look at what an input builds
-    std::filesystem::copy_file(path, keep, std::filesystem::copy_options::overwrite_existing);
-  Run(path);
-  // every dataset, group, attribute and file the reader opened must be closed again
-  if (H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) != 0) __builtin_trap();
+  plex::fuzz::RunHdf5Input(data, size, Run);
   return 0;
 }
