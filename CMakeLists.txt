@@ -31,6 +31,9 @@ find_package(yaml-cpp REQUIRED)
 include(GNUInstallDirs)
 include(cmake/PlexTargets.cmake)
 include(cmake/PlexSanitize.cmake)
+# every target of the project: libraries, programs, tests, benchmarks
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+plex_create_torch_pch()
 
 add_subdirectory(envs)
 add_subdirectory(datasets)
@@ -48,6 +51,9 @@ endif()
 if(PLEX_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# No library links a layer above its own (cmake/PlexTargets.cmake, docs/architecture.md).
+plex_check_layers()
 
 # --- install / export: find_package(plex) for experiment files outside the tree ---------
 include(CMakePackageConfigHelpers)

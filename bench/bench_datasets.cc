@@ -11,9 +11,9 @@
 #include <fstream>
 #include <string>
 
-#include "datasets/embedding_cache.h"
-#include "datasets/robomimic.h"
-#include "datasets/sampler.h"
+#include "datasets/sampling/embedding_cache.h"
+#include "datasets/io/robomimic.h"
+#include "datasets/sampling/sampler.h"
 #include "plex/models/config.h"
 #include "plex/models/image_encoder.h"
 

@@ -1,4 +1,4 @@
-// Milliseconds per action of the deployment API (plex/deploy/policy.h) with random weights:
+// Milliseconds per action of the deployment API (plex/deploy/controller.h) with random weights:
 // incremental (each new frame encoded once, the history's embeddings reused) against
 // re-encoding all K frames every step (incremental: false, the reference evaluator's way),
 // at 1 and 2 torch threads, for the paper's Meta-World instance (ResNet-18, h 256, K 30, one
@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "plex/core/runtime.h"
-#include "plex/deploy/policy.h"
+#include "plex/deploy/controller.h"
 #include "plex/models/registry.h"
 
 namespace {
@@ -47,9 +47,9 @@ double CpuMs() {
 
 // ms per Act over `steps` steps, after filling the window (incremental) or 2 warm-ups
 Timing MsPerAction(const std::shared_ptr<plex::models::PolicyImpl>& model, bool incremental, int steps) {
-  plex::deploy::PolicyOptions o;
+  plex::deploy::ControllerOptions o;
   o.incremental = incremental;
-  plex::deploy::Policy policy(model, o);
+  plex::deploy::Controller policy(model, o);
   std::mt19937 rng(0);
   const auto& c = model->config();
   policy.Reset(RandomObs(rng, c));

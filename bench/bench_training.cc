@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <string>
 
-#include "datasets/gen_data.h"
+#include "datasets/io/gen_data.h"
 #include "plex/core/config.h"
 #include "plex/models/freezing.h"
 #include "plex/training/trainer.h"

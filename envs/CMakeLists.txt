@@ -15,7 +15,7 @@ else()
   message(FATAL_ERROR "PLEX_RENDER_BACKEND must be osmesa or egl, not '${PLEX_RENDER_BACKEND}'")
 endif()
 
-plex_add_library(envs
+plex_add_library(envs LAYER io
   SOURCES
     core/camera_rig.cc
     core/mujoco_util.cc
@@ -48,8 +48,10 @@ target_compile_definitions(plex_envs PUBLIC PLEX_RENDER_BACKEND_NAME="${PLEX_REN
 
 # Labelled pictures and videos of episodes (OpenCV), apart so the suites need no OpenCV.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
-plex_add_library(envs_video SOURCES video.cc DEPS plex::envs ${OpenCV_LIBS})
+plex_add_library(envs_video LAYER io SOURCES video.cc DEPS plex::envs ${OpenCV_LIBS})
 target_include_directories(plex_envs_video PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envs
+# installed as include/plex/envs/...; consumers keep writing #include "envs/..."
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/plex/envs
         FILES_MATCHING PATTERN "*.h")
+target_include_directories(plex_envs PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/plex>)

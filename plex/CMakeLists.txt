@@ -1,4 +1,4 @@
-plex_add_library(core
+plex_add_library(core LAYER ground
   SOURCES core/config.cc core/error.cc core/files.cc core/hash.cc core/pickle.cc core/runtime.cc core/version.cc
   DEPS yaml-cpp ${CMAKE_DL_LIBS})
 # the one version number: project(VERSION) in the top-level CMakeLists.txt (only version.cc sees it)
@@ -6,10 +6,10 @@ set_source_files_properties(core/version.cc PROPERTIES COMPILE_DEFINITIONS PLEX_
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 # plots and results tables: torch-free, OpenCV stays out of the headers
-plex_add_library(report SOURCES core/plot.cc core/stats.cc DEPS plex::core ${OpenCV_LIBS})
+plex_add_library(report LAYER io SOURCES report/plot.cc report/stats.cc DEPS plex::core ${OpenCV_LIBS})
 target_include_directories(plex_report PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-plex_add_library(models TORCH
+plex_add_library(models LAYER models TORCH
   SOURCES
     models/action_head.cc
     models/batch.cc
@@ -33,20 +33,25 @@ plex_add_library(models TORCH
   DEPS plex::core)
 
 find_package(nlohmann_json REQUIRED)
-plex_add_library(training TORCH
+# a trained policy on its own: checkpoint files, closed-loop control, export. A robot-side
+# program links plex::deploy and gets neither the trainer nor the dataset sampler
+# (tests/deploy_only checks it).
+plex_add_library(checkpoint LAYER runtime TORCH SOURCES checkpoint/checkpoint.cc
+  DEPS plex::models PRIVATE nlohmann_json::nlohmann_json)
+plex_add_library(deploy LAYER runtime TORCH SOURCES deploy/controller.cc
+  DEPS plex::checkpoint plex::datasets_io plex::envs)
+plex_add_library(export LAYER runtime TORCH SOURCES export/reference_checkpoint.cc export/torchscript.cc
+  DEPS plex::checkpoint PRIVATE nlohmann_json::nlohmann_json)
+
+plex_add_library(training LAYER learning TORCH
   SOURCES
-    training/checkpoint.cc
     training/config.cc
     training/trainer.cc
-  DEPS plex::models plex::datasets plex::report nlohmann_json::nlohmann_json)
-
-plex_add_library(export TORCH SOURCES export/reference_checkpoint.cc export/torchscript.cc DEPS plex::models plex::training)
-
-plex_add_library(deploy TORCH SOURCES deploy/policy.cc DEPS plex::models plex::training plex::envs)
-plex_add_library(eval TORCH SOURCES eval/evaluator.cc DEPS plex::deploy plex::datasets_io plex::envs_video)
+  DEPS plex::checkpoint plex::datasets plex::report nlohmann_json::nlohmann_json)
+plex_add_library(eval LAYER learning TORCH SOURCES eval/evaluator.cc DEPS plex::deploy plex::datasets_io plex::envs_video)
 
 # experiment protocols (the paper's experiments as library calls; experiments/ holds thin mains)
-plex_add_library(experiment TORCH
+plex_add_library(experiment LAYER experiment TORCH
   SOURCES
     experiment/ablation.cc
     experiment/command.cc

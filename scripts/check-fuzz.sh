@@ -38,9 +38,9 @@ build() {  # target sources... [flags...]: in the background, PLEX_JOBS at a tim
 }
 build torch_save_fuzz plex/models/torch_save.cc plex/core/pickle.cc plex/core/files.cc "${TORCH[@]}"
 # (training/config.cc asks torch::cuda::is_available() for `device: cuda`)
-build config_fuzz plex/core/config.cc datasets/config.cc plex/models/config.cc plex/training/config.cc -lyaml-cpp "${TORCH[@]}"
-build robomimic_fuzz tests/fuzz/h5_recipe.cc datasets/robomimic.cc datasets/mw_layout.cc datasets/hdf5.cc plex/core/files.cc "${HDF5[@]}"
-build mw_layout_fuzz tests/fuzz/h5_recipe.cc datasets/mw_layout.cc datasets/hdf5.cc plex/core/files.cc "${HDF5[@]}"
+build config_fuzz plex/core/config.cc datasets/sampling/config.cc plex/models/config.cc plex/training/config.cc -lyaml-cpp "${TORCH[@]}"
+build robomimic_fuzz tests/fuzz/h5_recipe.cc datasets/io/robomimic.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc plex/core/files.cc "${HDF5[@]}"
+build mw_layout_fuzz tests/fuzz/h5_recipe.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc plex/core/files.cc "${HDF5[@]}"
 build pickle_fuzz plex/core/pickle.cc
 wait
 for target in "${TARGETS[@]}"; do

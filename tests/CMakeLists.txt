@@ -61,9 +61,9 @@ add_executable(plex_envs_tests envs/sawyer_env_test.cc envs/panda_env_test.cc)
 target_link_libraries(plex_envs_tests PRIVATE plex::envs GTest::gtest_main)
 gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1")
 
-# Files, hashing, pickles, plots, statistics and results tables: torch-free, so their own quick binary too.
+# Files, hashing, pickles (core) and plots, statistics, results tables (report): torch-free, their own quick binary.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_executable(plex_core_tests core/files_test.cc core/pickle_test.cc core/plot_test.cc core/stats_test.cc)
+add_executable(plex_core_tests core/files_test.cc core/pickle_test.cc report/plot_test.cc report/stats_test.cc)
 target_link_libraries(plex_core_tests PRIVATE plex::report ${OpenCV_LIBS} GTest::gtest_main)
 target_include_directories(plex_core_tests PRIVATE ${OpenCV_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR})
 gtest_discover_tests(plex_core_tests DISCOVERY_TIMEOUT 60)
@@ -123,3 +123,23 @@ add_test(NAME reliability.interrupt
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/reliability/interrupt.py --plex $<TARGET_FILE:plex>
                  --experiment $<TARGET_FILE:mw_generalization> --work ${CMAKE_CURRENT_BINARY_DIR}/interrupt)
 set_tests_properties(reliability.interrupt PROPERTIES TIMEOUT 1500 PROCESSORS 2)
+
+# Layering (docs/architecture.md): the deploy-only program, and probes that show the checks fail.
+add_subdirectory(deploy_only)
+set(PLEX_PROBE ${CMAKE_CURRENT_BINARY_DIR}/layering_probe)
+plex_cli_test(layering.upward_link_is_refused EXIT 1
+              MATCH "layering: plex_deploy_probe \\(layer runtime\\) links plex::trainer_probe \\(layer learning, above it\\)"
+              COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_link -B ${PLEX_PROBE}_up
+                      -DPLEX_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DPROBE_LAYER=runtime)
+plex_cli_test(layering.forbidden_link_is_refused EXIT 1
+              MATCH "layering: robot_probe must not link plex::trainer_probe, but it does"
+              COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_link -B ${PLEX_PROBE}_forbid
+                      -DPLEX_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DPROBE_LAYER=learning -DPROBE_FORBID=ON)
+plex_cli_test(layering.allowed_links_pass MATCH "layering probe: no violation found"
+              COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_link -B ${PLEX_PROBE}_ok
+                      -DPLEX_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DPROBE_LAYER=learning)
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+plex_cli_test(layering.includes MATCH "layering: [0-9]+ files, [0-9]+ includes, no include from a higher layer"
+              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py ${PROJECT_SOURCE_DIR})
+plex_cli_test(layering.includes_self_test MATCH "the 3 planted violations found"
+              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py --self-test)

@@ -3,9 +3,9 @@
 #include <iostream>
 #include <memory>
 
-#include "datasets/gen_data.h"
-#include "datasets/mw_layout.h"
-#include "datasets/robomimic.h"
+#include "datasets/io/gen_data.h"
+#include "datasets/io/mw_layout.h"
+#include "datasets/io/robomimic.h"
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
 

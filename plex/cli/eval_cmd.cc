@@ -11,7 +11,7 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/eval/evaluator.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::cli {
 namespace {
@@ -57,7 +57,7 @@ int Eval(EvalArgs& a) {
   }
   if (device.is_cuda() && !torch::cuda::is_available())
     throw UserError("--device " + a.device + ": this LibTorch build has no usable CUDA device (use --device cpu)");
-  auto model = training::LoadPolicy(a.checkpoint, device);
+  auto model = checkpoint::LoadPolicy(a.checkpoint, device);
   const auto r = eval::Evaluate(model, a.config);
   double length = 0;
   for (const auto& e : r.episodes) length += static_cast<double>(e.length) / r.episodes.size();

@@ -8,7 +8,7 @@
 #include "plex/cli/commands.h"
 #include "plex/core/files.h"
 #include "plex/export/torchscript.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::cli {
 namespace {
@@ -20,7 +20,7 @@ struct ExportOptions {
 
 int Export(const ExportOptions& o) {
   CheckOutputFile(o.out, {o.checkpoint}, "--out");
-  auto policy = plex::training::LoadPolicy(o.checkpoint);  // eval mode, CPU
+  auto policy = plex::checkpoint::LoadPolicy(o.checkpoint);  // eval mode, CPU
   plex::exporting::ExportTorchScript(*policy, o.out);
   const auto bytes = std::filesystem::file_size(o.out);
   std::printf("wrote %s (%.1f MB; model %s from %s; extra files %s, %s)\n", o.out.c_str(), bytes / 1e6,

@@ -12,14 +12,14 @@
 #include <sstream>
 #include <thread>
 
-#include "datasets/robomimic.h"
+#include "datasets/io/robomimic.h"
 #include "envs/core/rng.h"
 #include "envs/registry.h"
 #include "envs/rollout.h"
 #include "envs/video.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
-#include "plex/deploy/policy.h"
+#include "plex/deploy/controller.h"
 #include "plex/models/policy.h"
 
 namespace plex::eval {
@@ -303,7 +303,7 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     bool training;
     ~RestoreMode() { m.train(training); }
   } restore{*model, model->is_training()};
-  deploy::PolicyOptions po;
+  deploy::ControllerOptions po;
   po.num_envs = E;
   po.mode = c.mode;
   po.target_return = c.target_return;  // each episode's is set after its Reset
@@ -312,7 +312,7 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
   po.return_discount = c.return_discount;
   auto params = model->parameters();
   if (!params.empty()) po.device = params.front().device().str();  // stay where the model is
-  deploy::Policy policy(model, po);
+  deploy::Controller policy(model, po);
   const std::string video_camera = spec.cameras.empty() ? "corner" : spec.cameras.front();
 
   // an env slot runs one episode at a time; episodes go to slots in order

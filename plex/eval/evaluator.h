@@ -33,7 +33,7 @@ struct EvalConfig {
   int success_hold = 5;
   int num_envs = 8;                // environments stepped side by side (batched inference)
   int threads = 2;                 // env stepping threads
-  std::string mode = "plex";       // plex | ex_only (see plex/deploy/policy.h)
+  std::string mode = "plex";       // plex | ex_only (see plex/deploy/controller.h)
   std::string goal_source = "expert";  // expert: first-success frames of noise-free expert
                                        //   demos run with seeds goal_seed + j; demos: goal_demos
   uint64_t goal_seed = 900000;
@@ -45,7 +45,7 @@ struct EvalConfig {
   int video_size = 168;            // rendered size of video frames
   // models with condition_on_returns: the episode's initial return-to-go (reward units), then
   // (R - r) / return_discount after each step's reward r under reward_type (DT convention at
-  // the defaults: it drops by every reward received; plex/deploy/policy.h). return_scale,
+  // the defaults: it drops by every reward received; plex/deploy/controller.h). return_scale,
   // reward_type and return_discount = the training data's.
   std::string target_return_draw = "fixed";  // fixed: target_return | uniform: per episode in
   double target_return = 0;                  //   [target_return_low, target_return_high]

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "datasets/returns.h"
-#include "datasets/robomimic.h"
+#include "datasets/io/returns.h"
+#include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/experiment/protocol.h"

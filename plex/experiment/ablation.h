@@ -16,7 +16,7 @@
 //           eval_every iterations; the best evaluated iteration is the run's success (the
 //           paper's protocol). Goal images: first-success frames of the goal demos.
 //   returns dt_global_returns trains on returns-to-go under sampler.reward_type and
-//           sampler.return_discount (datasets/returns.h; default the reference's: sparse -1/0
+//           sampler.return_discount (datasets/io/returns.h; default the reference's: sparse -1/0
 //           rewards from the success flags, discount 0.999 with its absorbing tail), divided by
 //           sampler.return_scale. At evaluation each episode starts from its own target
 //           (target_return_mode demo_range, the reference's: uniform in [min, max] of the
@@ -35,7 +35,7 @@
 #include <string>
 #include <vector>
 
-#include "datasets/config.h"
+#include "datasets/sampling/config.h"
 #include "plex/eval/evaluator.h"
 #include "plex/experiment/results.h"
 #include "plex/models/config.h"

@@ -5,13 +5,13 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "datasets/gen_data.h"
+#include "datasets/io/gen_data.h"
 #include "envs/registry.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
-#include "plex/core/stats.h"
+#include "plex/report/stats.h"
 #include "plex/experiment/protocol.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::experiment {
 
@@ -81,7 +81,7 @@ ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& con
   if (!fs::exists(record)) {
     Say(condition + " on " + task + " (seed " + std::to_string(seed) + ")");
     const std::string stem = record.substr(0, record.size() - 5);  // without ".json"
-    const auto res = eval::Evaluate(training::LoadPolicy(ckpt), EvalFor(c, task, mode, seed, stem + "_videos"));
+    const auto res = eval::Evaluate(checkpoint::LoadPolicy(ckpt), EvalFor(c, task, mode, seed, stem + "_videos"));
     eval::WriteEpisodesCsv(res, stem + "_episodes.csv");
     WriteFileAtomic(record, json({{"success", res.success_rate}, {"episodes", res.episodes.size()},
                                   {"env_steps_per_s", res.env_steps_per_s()}}).dump(2) + "\n");

@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "datasets/config.h"
+#include "datasets/sampling/config.h"
 #include "plex/eval/evaluator.h"
 #include "plex/experiment/results.h"
 #include "plex/models/config.h"

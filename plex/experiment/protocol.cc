@@ -8,7 +8,7 @@
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
-#include "plex/core/stats.h"
+#include "plex/report/stats.h"
 #include "plex/training/trainer.h"
 
 namespace plex::experiment {

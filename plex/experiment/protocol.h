@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/config.h"
-#include "datasets/gen_data.h"
+#include "datasets/sampling/config.h"
+#include "datasets/io/gen_data.h"
 #include "plex/eval/evaluator.h"
 #include "plex/experiment/results.h"
 #include "plex/core/config.h"

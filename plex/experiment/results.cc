@@ -8,8 +8,8 @@
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
-#include "plex/core/plot.h"
-#include "plex/core/stats.h"
+#include "plex/report/plot.h"
+#include "plex/report/stats.h"
 
 namespace plex::experiment {
 

@@ -8,7 +8,7 @@
 #include "plex/models/plex_model.h"
 #include "plex/models/reference_interop.h"
 #include "plex/models/registry.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 
 namespace fs = std::filesystem;
 
@@ -60,19 +60,19 @@ ReferenceImportReport ImportReferenceCheckpoint(const models::TensorDictFile& fi
 
   models::TensorMap extra;
   for (const auto& key : unused) extra[key] = resolved.at(key);
-  training::CheckpointMeta meta;
+  checkpoint::CheckpointMeta meta;
   meta.stage = "import";
   meta.valid_loss = std::nan("");
   meta.run_dir = fs::absolute(state_dict_path).string();  // where the weights came from
   policy->eval();
-  training::SavePolicyCheckpoint(*policy, meta, out_dir, [&](const std::string& tmp) {
+  checkpoint::SavePolicyCheckpoint(*policy, meta, out_dir, [&](const std::string& tmp) {
     models::SaveTensorDict(extra, (fs::path(tmp) / kReferenceExtraFile).string());
   });
   return r;
 }
 
 ReferenceExportReport ExportReferenceStateDict(const std::string& checkpoint_dir, const std::string& out, bool strict) {
-  models::Policy policy = training::LoadPolicy(checkpoint_dir);
+  models::Policy policy = checkpoint::LoadPolicy(checkpoint_dir);
   const auto names = CoveringNames(*policy, checkpoint_dir);
   models::TensorMap sd = models::ExportReference(*policy, names);
   ReferenceExportReport r;

@@ -16,7 +16,7 @@
 #include "plex/core/files.h"
 #include "plex/models/decision_transformer.h"
 #include "plex/models/plex_model.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::exporting {
 namespace {

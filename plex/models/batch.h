@@ -11,7 +11,7 @@ namespace plex::models {
 using TensorMap = std::map<std::string, torch::Tensor>;
 
 // Observation / goal key for precomputed image-encoder features (the embedding cache of
-// datasets/embedding_cache.h): obs["features"] [B,T,F] and goal["features"] [B,F] replace the
+// datasets/sampling/embedding_cache.h): obs["features"] [B,T,F] and goal["features"] [B,F] replace the
 // camera images; PLEX then skips its (frozen) encoder.
 inline constexpr const char* kFeaturesKey = "features";
 

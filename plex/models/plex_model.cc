@@ -31,7 +31,7 @@ PlexModelImpl::PlexModelImpl(const ModelConfig& c) : PolicyImpl(c) {
 torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B, int64_t T) {
   auto features = obs.find(kFeaturesKey);
   if (features == obs.end()) return obs_encoder(FoldTime(obs, B, T, "PLEX")).view({B, T, -1});  // [B,T,F]
-  // cached encoder output (datasets/embedding_cache.h): only valid while the encoder is frozen,
+  // cached encoder output (datasets/sampling/embedding_cache.h): only valid while the encoder is frozen,
   // otherwise training would silently stop shaping it
   for (const auto& p : obs_encoder->parameters())
     TORCH_CHECK(!p.requires_grad(), "PLEX batch: obs['", kFeaturesKey,

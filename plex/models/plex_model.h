@@ -53,7 +53,7 @@ class PlexModelImpl : public PolicyImpl {
   // Per-step image features before image_combiner: obs [B,T,...] -> [B,T,F].
   torch::Tensor EncodeObservations(const TensorMap& obs, int64_t B, int64_t T);
 
-  // The pieces of Embed, for callers that keep per-step embeddings (plex/deploy/policy.h
+  // The pieces of Embed, for callers that keep per-step embeddings (plex/deploy/controller.h
   // encodes each new frame once and reuses the history's embeddings):
   // obs [B,T,...] and proprio [B,T,P] (or undefined) -> e.image and e.integrated [B,T,h];
   // the other fields stay undefined.

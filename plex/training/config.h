@@ -1,7 +1,7 @@
 // Configs of a training run (no torch): one YAML file with three sections,
 //
 //   model: ...   plex/models/config.h (the policy)
-//   data:  ...   datasets/config.h    (which files, windows, goals, split, loader)
+//   data:  ...   datasets/sampling/config.h    (which files, windows, goals, split, loader)
 //   train: ...   TrainConfig below    (stage, optimiser, schedule, checkpoints)
 //
 // `--set key.path=value` overrides (e.g. `--set train.lr=1e-4 --set data.batch_size=32`) are
@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "datasets/config.h"
+#include "datasets/sampling/config.h"
 #include "plex/models/config.h"
 
 namespace plex::training {

@@ -12,14 +12,14 @@
 #include <set>
 #include <sstream>
 
-#include "datasets/embedding_cache.h"
+#include "datasets/sampling/embedding_cache.h"
 #include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/hash.h"
-#include "plex/core/plot.h"
+#include "plex/report/plot.h"
 #include "plex/core/runtime.h"
-#include "plex/core/stats.h"
+#include "plex/report/stats.h"
 #include "plex/models/freezing.h"
 #include "plex/models/image_encoder.h"
 #include "plex/models/plex_model.h"
@@ -193,10 +193,10 @@ void Trainer::State::Setup() {
     std::error_code ec;
     if (!fs::is_directory(t.init, ec))
       throw UserError("key 'train.init': " + t.init + ": no such checkpoint directory");
-    const auto init_cfg = LoadCheckpointConfig(t.init);
+    const auto init_cfg = checkpoint::LoadCheckpointConfig(t.init);
     if (ToYaml(init_cfg.obs) != ToYaml(cfg.model.obs) || init_cfg.hidden != cfg.model.hidden)
       throw UserError("train.init: " + t.init + ": its model config differs from model: (obs encoder or hidden size)");
-    LoadWeightsInto(*policy, t.init);
+    checkpoint::LoadWeightsInto(*policy, t.init);
   }
   policy->ApplyTune(t.tune);
   policy->to(device);
@@ -297,8 +297,8 @@ void Trainer::State::Resume() {
   const std::string saved = ReadFile((fs::path(dir) / "config.yaml").string());
   if (saved != ToYaml(cfg))
     throw UserError(dir + "/config.yaml: --resume with a different config; resume with the same config and --set values");
-  for (const char* name : {"optimizer.pt", "rng.pt", "trainer.json"}) VerifyCheckpointFile(latest, name);
-  LoadWeightsInto(*policy, latest);
+  for (const char* name : {"optimizer.pt", "rng.pt", "trainer.json"}) checkpoint::VerifyCheckpointFile(latest, name);
+  checkpoint::LoadWeightsInto(*policy, latest);
   const std::string optim_file = (fs::path(latest) / "optimizer.pt").string();
   const std::string rng_file = (fs::path(latest) / "rng.pt").string();
   try {
@@ -453,8 +453,8 @@ std::map<std::string, double> Trainer::State::Validate(std::map<std::string, dou
 }
 
 void Trainer::State::SaveLatest() const {
-  CheckpointMeta meta{cfg.train.stage, iteration, step, reports.empty() ? NAN : reports.back().valid_loss, dir};
-  SavePolicyCheckpoint(*policy, meta, Ckpt("latest"), [&](const std::string& tmp) {
+  checkpoint::CheckpointMeta meta{cfg.train.stage, iteration, step, reports.empty() ? NAN : reports.back().valid_loss, dir};
+  checkpoint::SavePolicyCheckpoint(*policy, meta, Ckpt("latest"), [&](const std::string& tmp) {
     torch::save(*optim, (fs::path(tmp) / "optimizer.pt").string());
     torch::serialize::OutputArchive rng;
     rng.write("default", torch::globalContext().defaultGenerator(torch::kCPU).get_state());
@@ -620,11 +620,11 @@ TrainResult Trainer::Run() {
       d["step"] = s.step;
       WriteFileAtomic((fs::path(s.dir) / "diagnostics.json").string(), d.dump(2) + "\n");
     }
-    CheckpointMeta meta{t.stage, it, s.step, rep.valid_loss, s.dir};
+    checkpoint::CheckpointMeta meta{t.stage, it, s.step, rep.valid_loss, s.dir};
     char name[32];
     std::snprintf(name, sizeof name, "iter_%03d", it);
     rep.checkpoint = t.save_iterations ? s.Ckpt(name) : s.Ckpt("latest");
-    if (t.save_iterations) SavePolicyCheckpoint(*s.policy, meta, rep.checkpoint);
+    if (t.save_iterations) checkpoint::SavePolicyCheckpoint(*s.policy, meta, rep.checkpoint);
     if (s.opt.on_iteration) {
       s.policy->eval();
       rep.score = s.opt.on_iteration(rep, s.policy);
@@ -637,7 +637,7 @@ TrainResult Trainer::Run() {
     if (candidate && (s.best_iteration == 0 || value > s.best_value)) {
       s.best_value = value;
       s.best_iteration = it;
-      SavePolicyCheckpoint(*s.policy, meta, s.Ckpt("best"));
+      checkpoint::SavePolicyCheckpoint(*s.policy, meta, s.Ckpt("best"));
     }
     s.reports.push_back(rep);
     s.iteration = it;

@@ -33,8 +33,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/sampler.h"
-#include "plex/training/checkpoint.h"
+#include "datasets/sampling/sampler.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/training/config.h"
 
 namespace plex::training {

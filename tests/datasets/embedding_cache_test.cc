@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "datasets/embedding_cache.h"
-#include "datasets/sampler.h"
+#include "datasets/sampling/embedding_cache.h"
+#include "datasets/sampling/sampler.h"
 #include "tests/datasets/test_util.h"
 #include "tests/tiny_configs.h"
 

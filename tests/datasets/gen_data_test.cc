@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "datasets/gen_data.h"
-#include "datasets/robomimic.h"
+#include "datasets/io/gen_data.h"
+#include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
 #include "tests/datasets/test_util.h"
 

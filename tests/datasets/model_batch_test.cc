@@ -2,7 +2,7 @@
 // visuomotor play data, PL on video demos, FT on full target demos) with finite losses.
 #include <gtest/gtest.h>
 
-#include "datasets/sampler.h"
+#include "datasets/sampling/sampler.h"
 #include "plex/models/policy.h"
 #include "plex/models/registry.h"
 #include "tests/datasets/test_util.h"

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "datasets/hdf5.h"
-#include "datasets/robomimic.h"
+#include "datasets/io/hdf5.h"
+#include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
 #include "tests/datasets/test_util.h"
 

@@ -5,9 +5,9 @@
 
 #include <set>
 
-#include "datasets/mw_layout.h"
-#include "datasets/robomimic.h"
-#include "datasets/sampler.h"
+#include "datasets/io/mw_layout.h"
+#include "datasets/io/robomimic.h"
+#include "datasets/sampling/sampler.h"
 #include "plex/core/error.h"
 #include "tests/datasets/test_util.h"
 

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-#include "datasets/episode.h"
+#include "datasets/io/episode.h"
 #include "tests/temp_dir.h"
 
 namespace plex::testing {

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <set>
 
-#include "datasets/gen_data.h"
+#include "datasets/io/gen_data.h"
 #include "envs/registry.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"

@@ -8,7 +8,7 @@
 #include <set>
 #include <tuple>
 
-#include "datasets/sampler.h"
+#include "datasets/sampling/sampler.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/experiment/ablation.h"

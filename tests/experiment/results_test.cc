@@ -10,7 +10,7 @@
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
-#include "plex/core/stats.h"
+#include "plex/report/stats.h"
 #include "tests/temp_dir.h"
 
 namespace plex::experiment {

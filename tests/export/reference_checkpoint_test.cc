@@ -13,7 +13,7 @@
 #include "plex/core/error.h"
 #include "plex/models/reference_interop.h"
 #include "plex/models/registry.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "tests/temp_dir.h"
 #include "tests/tiny_configs.h"
 
@@ -54,7 +54,7 @@ void ExpectRoundTrip(const ModelConfig& c, bool strict) {
     torch::NoGradGuard g;
     for (auto& p : original->parameters()) p.add_(torch::randn(p.sizes()));
   }
-  training::SavePolicyCheckpoint(*original, {}, dir / "trained");
+  checkpoint::SavePolicyCheckpoint(*original, {}, dir / "trained");
   const auto exported = ExportReferenceStateDict(dir / "trained", dir / "sd.pt", strict);
   EXPECT_GT(exported.aliases, 0u);  // context_encoder.* (and VisualCore's backbone/pool)
   const models::TensorMap sd = models::LoadTensorDict(dir / "sd.pt");
@@ -69,7 +69,7 @@ void ExpectRoundTrip(const ModelConfig& c, bool strict) {
     EXPECT_TRUE(torch::equal(sd.at("context_encoder.weight"), sd.at("state_encoder.weight")));
   const auto imported = ImportReferenceCheckpoint(dir / "sd.pt", c, dir / "imported");
   EXPECT_EQ(imported.aliases, exported.aliases);
-  models::Policy back = training::LoadPolicy(dir / "imported");
+  models::Policy back = checkpoint::LoadPolicy(dir / "imported");
   auto want = original->named_parameters();
   for (const auto& p : back->named_parameters())
     EXPECT_TRUE(torch::equal(p.value(), *want.find(p.key()))) << p.key();
@@ -86,7 +86,7 @@ TEST(ReferenceCheckpoint, DecisionTransformerFullState) { ExpectRoundTrip(TinyFu
 
 std::string ExportError(const ModelConfig& c, bool strict) {
   plex::testing::TempDir dir;
-  training::SavePolicyCheckpoint(*models::MakePolicy(c), {}, dir / "ck");
+  checkpoint::SavePolicyCheckpoint(*models::MakePolicy(c), {}, dir / "ck");
   try {
     ExportReferenceStateDict(dir / "ck", dir / "sd.pt", strict);
   } catch (const UserError& e) {
@@ -119,7 +119,7 @@ TEST(ReferenceCheckpoint, ConfigDerivedFromShapes) {
   c.executor.heads = 4;
   c.Validate("test");
   plex::testing::TempDir dir;
-  training::SavePolicyCheckpoint(*models::MakePolicy(c), {}, dir / "ck");
+  checkpoint::SavePolicyCheckpoint(*models::MakePolicy(c), {}, dir / "ck");
   ExportReferenceStateDict(dir / "ck", dir / "sd.pt", /*strict=*/true);  // with the causal masks (K)
   const models::TensorDictFile file = models::ReadTensorDictFile(dir / "sd.pt");
   ModelConfig base;  // what the shapes cannot tell
@@ -134,7 +134,7 @@ TEST(ReferenceCheckpoint, ConfigDerivedFromShapes) {
   EXPECT_FALSE(notes.empty());
   // a light trunk has no reference layout: refused by name
   const ModelConfig light = Tiny("plex", "relative", {"corner"});
-  training::SavePolicyCheckpoint(*models::MakePolicy(light), {}, dir / "light");
+  checkpoint::SavePolicyCheckpoint(*models::MakePolicy(light), {}, dir / "light");
   ExportReferenceStateDict(dir / "light", dir / "light.pt", false);
   const models::TensorDictFile lf = models::ReadTensorDictFile(dir / "light.pt");
   EXPECT_THROW(models::DeriveReferenceConfig(lf.tensors, lf.order, base, "light.pt", &notes), UserError);
@@ -143,7 +143,7 @@ TEST(ReferenceCheckpoint, ConfigDerivedFromShapes) {
 TEST(ReferenceCheckpoint, WrongModelConfigIsNamedAndWritesNothing) {
   plex::testing::TempDir dir;
   const ModelConfig c = Tiny("plex", "relative", {"corner"});
-  training::SavePolicyCheckpoint(*models::MakePolicy(c), {}, dir / "ck");
+  checkpoint::SavePolicyCheckpoint(*models::MakePolicy(c), {}, dir / "ck");
   ExportReferenceStateDict(dir / "ck", dir / "sd.pt", false);
   ModelConfig other = c;
   other.hidden = 32;

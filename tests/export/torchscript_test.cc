@@ -16,7 +16,7 @@
 #include "plex/models/plex_model.h"
 #include "plex/models/reference_interop.h"
 #include "plex/models/registry.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "tests/datasets/test_util.h"
 #include "tests/tiny_configs.h"
 
@@ -323,8 +323,8 @@ TEST(ExportFiles, WritesCheckpointAndExpectedActions) {
   const char* env = std::getenv("PLEX_EXPORT_TEST_DIR");
   const std::string dir = env ? env : tmp.path();
   fs::create_directories(dir);
-  training::SavePolicyCheckpoint(*policy, training::CheckpointMeta{}, (fs::path(dir) / "ckpt").string());
-  auto loaded = training::LoadPolicy((fs::path(dir) / "ckpt").string());
+  checkpoint::SavePolicyCheckpoint(*policy, checkpoint::CheckpointMeta{}, (fs::path(dir) / "ckpt").string());
+  auto loaded = checkpoint::LoadPolicy((fs::path(dir) / "ckpt").string());
 
   torch::NoGradGuard no_grad;
   Batch w = Window(c, 3, kContext - 1, false, 11);

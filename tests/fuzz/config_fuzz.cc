@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "datasets/config.h"
+#include "datasets/sampling/config.h"
 #include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/models/config.h"

@@ -1,5 +1,5 @@
 // libFuzzer target: the reader of the PLEX authors' Meta-World HDF5 layout
-// (datasets/mw_layout.h), through the entry points `plex data inspect` and the trainer's
+// (datasets/io/mw_layout.h), through the entry points `plex data inspect` and the trainer's
 // TrajectoryStore use: IsMwLayout, opening (which validates every trajectory), Inspect, Read
 // of every trajectory (with and without frames) and ReadFrames. The input is a recipe for an
 // HDF5 file (tests/fuzz/h5_recipe.h: any groups, datasets, dtypes, shapes, attributes and
@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/hdf5.h"
-#include "datasets/mw_layout.h"
+#include "datasets/io/hdf5.h"
+#include "datasets/io/mw_layout.h"
 #include "plex/core/error.h"
 #include "tests/fuzz/fuzz_file.h"
 #include "tests/fuzz/h5_recipe.h"

@@ -1,4 +1,4 @@
-// libFuzzer target: the Robomimic HDF5 reader (datasets/robomimic.h over datasets/hdf5.h),
+// libFuzzer target: the Robomimic HDF5 reader (datasets/io/robomimic.h over datasets/io/hdf5.h),
 // through the entry points `plex data inspect` and the trainer's TrajectoryStore use:
 // IsMwLayout, opening (which validates every demo), FormatInspect, CheckAllDemos, Read of every demo
 // (images, low-dim keys, actions, states, flags), ReadFrames and the masks. The input is a
@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/mw_layout.h"
-#include "datasets/robomimic.h"
+#include "datasets/io/mw_layout.h"
+#include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
 #include "tests/fuzz/fuzz_file.h"
 #include "tests/fuzz/h5_recipe.h"

@@ -11,7 +11,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "datasets/robomimic.h"
+#include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/models/freezing.h"
@@ -154,7 +154,7 @@ TEST(Trainer, WritesCheckpointsMetricsAndRunRecord) {
   // warmup: the LR of step 2 is 2/3 of the base LR
   EXPECT_NE(csv.find("2,1,train,0.000333"), std::string::npos) << csv;
   // EX trains the executor and the encoders, never the planner
-  auto loaded = LoadPolicy(r.best_checkpoint);
+  auto loaded = checkpoint::LoadPolicy(r.best_checkpoint);
   auto init = models::MakePolicy(ParseRunConfig(RunYaml(data, "ex"), "r").model);
   auto named_init = init->named_parameters();
   bool encoder_moved = false;
@@ -164,7 +164,7 @@ TEST(Trainer, WritesCheckpointsMetricsAndRunRecord) {
     if (kv.key().rfind("obs_encoder.", 0) == 0 && !same) encoder_moved = true;
   }
   EXPECT_TRUE(encoder_moved);
-  EXPECT_EQ(LoadCheckpointMeta(r.latest_checkpoint).step, 12);
+  EXPECT_EQ(checkpoint::LoadCheckpointMeta(r.latest_checkpoint).step, 12);
 }
 
 // Episodes whose frames show where a bright square is and whose actions say where it goes
@@ -293,7 +293,7 @@ TEST(Trainer, BaselinesTrainThroughTheSameTrainer) {
     ASSERT_EQ(r.iterations.size(), 3u) << kind;
     EXPECT_TRUE(std::isfinite(r.iterations.back().valid_loss)) << kind;
     EXPECT_FALSE(torch::equal(before, Flat(t.policy()))) << kind;
-    EXPECT_EQ(LoadPolicy(r.best_checkpoint)->config().kind, kind);
+    EXPECT_EQ(checkpoint::LoadPolicy(r.best_checkpoint)->config().kind, kind);
   }
   // a planner-less model with a look-ahead window is refused with the key named
   EXPECT_THROW(ParseRunConfig(RunYaml(data, "bc"), "r", {"model.kind=dt"}), UserError);
@@ -303,19 +303,19 @@ TEST(Checkpoint, LoadingRefusesMismatchedWeights) {
   TempDir d;
   models::ModelConfig c = ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model;
   auto p = models::MakePolicy(c);
-  SavePolicyCheckpoint(*p, {}, d / "ck");
-  auto q = LoadPolicy(d / "ck");
+  checkpoint::SavePolicyCheckpoint(*p, {}, d / "ck");
+  auto q = checkpoint::LoadPolicy(d / "ck");
   EXPECT_TRUE(torch::equal(Flat(*p), Flat(*q)));
   c.hidden = 32;
   c.planner.heads = 2;
   auto other = models::MakePolicy(c);
   try {
-    LoadWeightsInto(*other, d / "ck");
+    checkpoint::LoadWeightsInto(*other, d / "ck");
     FAIL();
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("has shape"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(LoadPolicy(d / "nothing"), UserError);
+  EXPECT_THROW(checkpoint::LoadPolicy(d / "nothing"), UserError);
 }
 
 std::string ErrorOf(const std::function<void()>& f) {
@@ -332,25 +332,25 @@ std::string ErrorOf(const std::function<void()>& f) {
 TEST(Checkpoint, AFlippedByteOrATruncationIsACorruptionNamingTheFile) {
   TempDir d;
   auto p = models::MakePolicy(ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model);
-  SavePolicyCheckpoint(*p, {}, d / "ck");
+  checkpoint::SavePolicyCheckpoint(*p, {}, d / "ck");
   const std::string model = d / "ck/model.pt";
   std::string bytes = ReadFile(model);
   const std::string good = bytes;
   bytes[bytes.size() / 2] ^= 0x01;
   WriteFileAtomic(model, bytes);
-  EXPECT_NE(ErrorOf([&] { LoadPolicy(d / "ck"); }).find("ck/model.pt: content hash"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { checkpoint::LoadPolicy(d / "ck"); }).find("ck/model.pt: content hash"), std::string::npos);
   WriteFileAtomic(model, good.substr(0, good.size() - 100));
-  EXPECT_NE(ErrorOf([&] { LoadPolicy(d / "ck"); }).find("bytes, meta.json records"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { checkpoint::LoadPolicy(d / "ck"); }).find("bytes, meta.json records"), std::string::npos);
   WriteFileAtomic(model, good);
   WriteFileAtomic(d / "ck/config.yaml", ReadFile(d / "ck/config.yaml") + "# edited\n");
-  EXPECT_NE(ErrorOf([&] { LoadPolicy(d / "ck"); }).find("ck/config.yaml"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { checkpoint::LoadPolicy(d / "ck"); }).find("ck/config.yaml"), std::string::npos);
 }
 
 TEST(Checkpoint, ADirectoryThatIsNotACheckpointIsNeverReplaced) {
   TempDir d;
   WriteFileAtomic(d / "results/mine.txt", "user data");
   auto p = models::MakePolicy(ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model);
-  EXPECT_NE(ErrorOf([&] { SavePolicyCheckpoint(*p, {}, d / "results"); }).find("not a checkpoint directory"),
+  EXPECT_NE(ErrorOf([&] { checkpoint::SavePolicyCheckpoint(*p, {}, d / "results"); }).find("not a checkpoint directory"),
             std::string::npos);
   EXPECT_EQ(ReadFile(d / "results/mine.txt"), "user data");
 }
@@ -397,7 +397,7 @@ TEST(Trainer, ResumeUsesTheCheckpointMovedAsideByAKilledWrite) {
   TrainerOptions resume = quiet;
   resume.resume = true;
   Trainer t(cfg, d / "b", resume);
-  EXPECT_EQ(LoadCheckpointMeta(d / "b/checkpoints/latest").step, 8);
+  EXPECT_EQ(checkpoint::LoadCheckpointMeta(d / "b/checkpoints/latest").step, 8);
   t.Run();
   EXPECT_TRUE(torch::equal(straight, Flat(t.policy())));
   EXPECT_FALSE(fs::exists(d / "b/checkpoints/latest.tmp-999999999"));

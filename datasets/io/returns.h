@@ -12,7 +12,7 @@
 //                        MAX_REWARD / MIN_REWARD over the loaded data; sparse: 0 and -1)
 //
 // Deployment inverts the recursion, R_{t+1} = (R_t - r_t) / g, with r_t the env step's reward
-// under the same reward_type (plex/deploy/policy.h), as the reference's evaluator does.
+// under the same reward_type (plex/deploy/controller.h), as the reference's evaluator does.
 #pragma once
 
 #include <cstdint>

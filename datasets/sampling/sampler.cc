@@ -1,11 +1,11 @@
-#include "datasets/sampler.h"
+#include "datasets/sampling/sampler.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
-#include "datasets/embedding_cache.h"
-#include "datasets/returns.h"
+#include "datasets/sampling/embedding_cache.h"
+#include "datasets/io/returns.h"
 #include "envs/core/rng.h"
 #include "plex/core/error.h"
 #include "plex/core/hash.h"

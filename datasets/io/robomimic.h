@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/episode.h"
-#include "datasets/hdf5.h"
+#include "datasets/io/episode.h"
+#include "datasets/io/hdf5.h"
 
 namespace plex::datasets {
 

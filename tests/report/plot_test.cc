@@ -1,4 +1,4 @@
-#include "plex/core/plot.h"
+#include "plex/report/plot.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "datasets/gen_data.h"
+#include "datasets/io/gen_data.h"
 
 #include <unistd.h>
 
@@ -12,7 +12,7 @@
 #include <sstream>
 #include <thread>
 
-#include "datasets/robomimic.h"
+#include "datasets/io/robomimic.h"
 #include "envs/registry.h"
 #include "envs/rollout.h"
 #include "plex/core/error.h"

@@ -1,14 +1,14 @@
-#include "plex/deploy/policy.h"
+#include "plex/deploy/controller.h"
 
 #include <torch/torch.h>
 
 #include <set>
 #include <sstream>
 
-#include "datasets/returns.h"
+#include "datasets/io/returns.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::deploy {
 namespace {
@@ -31,7 +31,7 @@ std::string ShapeString(const std::vector<int64_t>& s) {
 
 }  // namespace
 
-struct Policy::Impl {
+struct Controller::Impl {
   // One environment's last K steps (left padded: mask 0, everything else 0).
   struct History {
     bool reset = false;
@@ -51,7 +51,7 @@ struct Policy::Impl {
 
   std::shared_ptr<models::PolicyImpl> model;
   models::PlexModelImpl* plex = nullptr;  // model, when it is PLEX
-  PolicyOptions options;
+  ControllerOptions options;
   torch::Device device{torch::kCPU};
   int64_t K = 0, A = 0, P = 0, h = 0;
   bool incremental = false;  // PLEX with options.incremental
@@ -115,7 +115,7 @@ struct Policy::Impl {
   }
 };
 
-Policy::Policy(std::shared_ptr<models::PolicyImpl> model, PolicyOptions options) : impl_(std::make_unique<Impl>()) {
+Controller::Controller(std::shared_ptr<models::PolicyImpl> model, ControllerOptions options) : impl_(std::make_unique<Impl>()) {
   auto& s = *impl_;
   if (!model) throw UserError("deploy policy: no model");
   if (!(options.return_scale > 0))
@@ -153,24 +153,24 @@ Policy::Policy(std::shared_ptr<models::PolicyImpl> model, PolicyOptions options)
   s.histories.resize(options.num_envs);
 }
 
-Policy Policy::FromCheckpoint(const std::string& checkpoint_dir, PolicyOptions options) {
+Controller Controller::FromCheckpoint(const std::string& checkpoint_dir, ControllerOptions options) {
   torch::Device device(torch::kCPU);
   try {
     device = torch::Device(options.device);
   } catch (const c10::Error&) {
     throw UserError("deploy policy: unknown device '" + options.device + "' (cpu, cuda, cuda:N)");
   }
-  return Policy(training::LoadPolicy(checkpoint_dir, device), options);
+  return Controller(checkpoint::LoadPolicy(checkpoint_dir, device), options);
 }
 
-Policy::~Policy() = default;
-Policy::Policy(Policy&&) noexcept = default;
-Policy& Policy::operator=(Policy&&) noexcept = default;
+Controller::~Controller() = default;
+Controller::Controller(Controller&&) noexcept = default;
+Controller& Controller::operator=(Controller&&) noexcept = default;
 
-const PolicyOptions& Policy::options() const { return impl_->options; }
-int Policy::context() const { return static_cast<int>(impl_->K); }
+const ControllerOptions& Controller::options() const { return impl_->options; }
+int Controller::context() const { return static_cast<int>(impl_->K); }
 
-void Policy::Reset(int env, const envs::Observation& goal) {
+void Controller::Reset(int env, const envs::Observation& goal) {
   auto& s = *impl_;
   if (env < 0 || env >= static_cast<int>(s.histories.size()))
     throw UserError("deploy policy: Reset: env " + std::to_string(env) + " is out of range [0, " +
@@ -205,7 +205,7 @@ void Policy::Reset(int env, const envs::Observation& goal) {
   s.histories[env] = std::move(hist);
 }
 
-void Policy::AddReward(int env, double reward, bool success) {
+void Controller::AddReward(int env, double reward, bool success) {
   auto& s = *impl_;
   if (env < 0 || env >= static_cast<int>(s.histories.size()))
     throw UserError("deploy policy: AddReward: env " + std::to_string(env) + " is out of range [0, " +
@@ -215,14 +215,14 @@ void Policy::AddReward(int env, double reward, bool success) {
   rtg = (rtg - datasets::ConventionReward(s.options.reward_type, reward, success)) / s.options.return_discount;
 }
 
-void Policy::AddReward(int env, double reward) {
+void Controller::AddReward(int env, double reward) {
   if (impl_->options.reward_type != "native")
     throw UserError("deploy policy: AddReward without a success flag, but reward_type is '" +
                     impl_->options.reward_type + "' (its rewards come from the flags)");
   AddReward(env, reward, false);
 }
 
-void Policy::SetTargetReturn(int env, double target_return) {
+void Controller::SetTargetReturn(int env, double target_return) {
   auto& s = *impl_;
   if (env < 0 || env >= static_cast<int>(s.histories.size()) || !s.histories[env].reset)
     throw UserError("deploy policy: SetTargetReturn: env " + std::to_string(env) + " is out of range [0, " +
@@ -232,7 +232,7 @@ void Policy::SetTargetReturn(int env, double target_return) {
   s.histories[env].return_to_go = target_return;
 }
 
-std::vector<std::vector<double>> Policy::ActBatch(const std::vector<int>& envs,
+std::vector<std::vector<double>> Controller::ActBatch(const std::vector<int>& envs,
                                                   const std::vector<const envs::Observation*>& observations) {
   auto& s = *impl_;
   if (envs.size() != observations.size())

@@ -1,10 +1,10 @@
-#include "datasets/embedding_cache.h"
+#include "datasets/sampling/embedding_cache.h"
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
-#include "datasets/hdf5.h"
+#include "datasets/io/hdf5.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/hash.h"

@@ -1,4 +1,4 @@
-#include "plex/core/stats.h"
+#include "plex/report/stats.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "datasets/config.h"
+#include "datasets/sampling/config.h"
 
 #include <cmath>
 #include <cstdio>

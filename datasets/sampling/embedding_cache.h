@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "datasets/store.h"
+#include "datasets/sampling/store.h"
 #include "plex/models/image_encoder.h"
 
 namespace plex::datasets {

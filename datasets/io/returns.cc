@@ -1,4 +1,4 @@
-#include "datasets/returns.h"
+#include "datasets/io/returns.h"
 
 #include <algorithm>
 #include <limits>

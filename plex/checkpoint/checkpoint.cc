@@ -1,4 +1,4 @@
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 
 #include <nlohmann/json.hpp>
 
@@ -11,7 +11,7 @@
 #include "plex/core/hash.h"
 #include "plex/models/registry.h"
 
-namespace plex::training {
+namespace plex::checkpoint {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -152,4 +152,4 @@ models::Policy LoadPolicy(const std::string& dir, const torch::Device& device) {
   return policy;
 }
 
-}  // namespace plex::training
+}  // namespace plex::checkpoint

@@ -15,7 +15,7 @@
 //     return_scale: 1        # returns-to-go are divided by this (the DT's `scale`); used only when
 //                            # the model has condition_on_returns
 //     reward_type: native    # rewards the returns sum: native (the data's) | sparse (0 on success
-//                            # steps, -1 otherwise; the reference's), see datasets/returns.h
+//                            # steps, -1 otherwise; the reference's), see datasets/io/returns.h
 //     return_discount: 1     # g in (0, 1]: R_t = r_t + g R_{t+1}; g < 1 adds the reference's
 //                            # absorbing tail (its Robosuite runs: sparse, 0.999)
 //     prefetch: 4            # batches ready ahead
@@ -78,7 +78,7 @@ struct SamplerConfig {
   int threads = 2;
   int prefetch = 4;
   double return_scale = 1.0;  // Batch::returns = (return-to-go at t) / return_scale
-  // the returns-to-go (datasets/returns.h); deployment must use the same pair (eval.reward_type,
+  // the returns-to-go (datasets/io/returns.h); deployment must use the same pair (eval.reward_type,
   // eval.return_discount)
   std::string reward_type = "native";  // native | sparse
   double return_discount = 1.0;        // (0, 1]; 1: undiscounted suffix sums

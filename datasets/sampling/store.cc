@@ -1,4 +1,4 @@
-#include "datasets/store.h"
+#include "datasets/sampling/store.h"
 
 #include <nlohmann/json.hpp>
 
@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <sstream>
 
-#include "datasets/mw_layout.h"
-#include "datasets/robomimic.h"
+#include "datasets/io/mw_layout.h"
+#include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
 
 namespace plex::datasets {
@@ -217,7 +217,7 @@ void TrajectoryStore::AddEpisode(Episode&& e, const std::string& task, const std
   else if (action_dim_ != A)
     throw plex::UserError(where + ": actions have " + std::to_string(A) + " dims, earlier trajectories " + std::to_string(action_dim_));
   t.actions.assign(e.actions.data.begin(), e.actions.data.end());
-  // rewards as stored: the sampler's return convention (datasets/returns.h) is applied there
+  // rewards as stored: the sampler's return convention (datasets/io/returns.h) is applied there
   if (static_cast<int64_t>(e.rewards.size()) == e.length && e.length > 0) t.rewards = std::move(e.rewards);
   t.has_success_flags = static_cast<int64_t>(e.successes.size()) == e.length && e.length > 0;
   for (int64_t s = 0; s < static_cast<int64_t>(e.successes.size()); ++s)

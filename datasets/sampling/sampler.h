@@ -21,7 +21,7 @@
 //
 // Returns-to-go (FillReturns(), for models with condition_on_returns): Batch::returns
 // [B,T,1] = the trajectory's return-to-go at step t under (reward_type, return_discount)
-// (datasets/returns.h: by default the undiscounted sum of its rewards from t to its end, the
+// (datasets/io/returns.h: by default the undiscounted sum of its rewards from t to its end, the
 // Decision Transformer's convention), divided by return_scale; padding steps hold 0. The
 // absorbing tail's bounds are taken over every trajectory of every dataset.
 //
@@ -38,8 +38,8 @@
 #include <thread>
 #include <vector>
 
-#include "datasets/config.h"
-#include "datasets/store.h"
+#include "datasets/sampling/config.h"
+#include "datasets/sampling/store.h"
 #include "plex/models/batch.h"
 
 namespace plex::datasets {

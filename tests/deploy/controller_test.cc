@@ -1,6 +1,6 @@
 // The deployment API: incremental embeddings give the same actions as re-encoding the raw
 // window, batched histories are independent, EX-only bypasses the planner, bad input is named.
-#include "plex/deploy/policy.h"
+#include "plex/deploy/controller.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -8,11 +8,11 @@
 #include <filesystem>
 #include <random>
 
-#include "datasets/returns.h"
+#include "datasets/io/returns.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
 #include "plex/models/registry.h"
-#include "plex/training/checkpoint.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "tests/golden.h"
 #include "tests/tiny_configs.h"
 
@@ -108,10 +108,10 @@ TEST_P(IncrementalTest, MatchesReencodingTheRawWindow) {
   auto model = Make(TinyPlex(position, mask_actions));
   std::mt19937 rng(11);
   const auto goal = RandomObs(&rng);
-  Policy inc(model, {});
-  PolicyOptions full_opt;
+  Controller inc(model, {});
+  ControllerOptions full_opt;
   full_opt.incremental = false;
-  Policy full(model, full_opt);
+  Controller full(model, full_opt);
   inc.Reset(goal);
   full.Reset(goal);
   RawWindow raw(goal);
@@ -141,11 +141,11 @@ INSTANTIATE_TEST_SUITE_P(Positions, IncrementalTest,
 TEST(DeployPolicy, BatchedHistoriesAreIndependent) {
   auto model = Make(TinyPlex("global", /*mask_actions=*/false));
   std::mt19937 rng(5);
-  PolicyOptions o;
+  ControllerOptions o;
   o.num_envs = 3;
-  Policy batched(model, o);
-  std::vector<Policy> singles;
-  for (int i = 0; i < 3; ++i) singles.emplace_back(model, PolicyOptions{});
+  Controller batched(model, o);
+  std::vector<Controller> singles;
+  for (int i = 0; i < 3; ++i) singles.emplace_back(model, ControllerOptions{});
   for (int i = 0; i < 3; ++i) {
     const auto goal = RandomObs(&rng);
     batched.Reset(i, goal);
@@ -177,10 +177,10 @@ TEST(DeployPolicy, ExOnlySkipsThePlanner) {
   std::vector<envs::Observation> steps;
   for (int t = 0; t < 6; ++t) steps.push_back(RandomObs(&rng));
   auto run = [&](const std::string& mode, bool incremental) {
-    PolicyOptions o;
+    ControllerOptions o;
     o.mode = mode;
     o.incremental = incremental;
-    Policy p(model, o);
+    Controller p(model, o);
     p.Reset(goal);
     std::vector<torch::Tensor> out;
     for (const auto& s : steps) out.push_back(ToTensor(p.Act(s)));
@@ -200,12 +200,12 @@ TEST(DeployPolicy, ExOnlySkipsThePlanner) {
   ModelConfig mlp = TinyPlex("relative", true);
   mlp.kind = "mlp_bc";
   mlp.mlp_hidden = {8};
-  PolicyOptions o;
+  ControllerOptions o;
   o.mode = "ex_only";
-  EXPECT_THROW(Policy p(Make(mlp), o), UserError);
+  EXPECT_THROW(Controller p(Make(mlp), o), UserError);
 }
 
-// DT takes the raw path: Policy == DecisionTransformerImpl::Act on the padded window
+// DT takes the raw path: Controller == DecisionTransformerImpl::Act on the padded window
 TEST(DeployPolicy, DecisionTransformerUsesTheRawWindow) {
   ModelConfig c = TinyPlex("global", /*mask_actions=*/false);
   c.kind = "dt";
@@ -213,7 +213,7 @@ TEST(DeployPolicy, DecisionTransformerUsesTheRawWindow) {
   auto model = Make(c);
   std::mt19937 rng(2);
   const auto goal = RandomObs(&rng);
-  Policy p(model, {});
+  Controller p(model, {});
   p.Reset(goal);
   RawWindow raw(goal);
   for (int t = 0; t < 6; ++t) {
@@ -243,11 +243,11 @@ TEST(DeployPolicy, ReturnToGoDropsByTheRewardsReceived) {
   c.kind = "dt";
   c.condition_on_returns = true;
   auto probe = std::make_shared<ReturnsProbe>(c);
-  PolicyOptions o;
+  ControllerOptions o;
   o.num_envs = 2;
   o.target_return = 10;
   o.return_scale = 2;
-  Policy p(probe, o);
+  Controller p(probe, o);
   std::mt19937 rng(4);
   const auto goal = RandomObs(&rng);
   p.Reset(0, goal);
@@ -263,7 +263,7 @@ TEST(DeployPolicy, ReturnToGoDropsByTheRewardsReceived) {
   EXPECT_TRUE(AllClose(last, torch::tensor({0.0f, 5.0f, 3.5f, 2.75f}), 1e-6)) << last;
   EXPECT_TRUE(AllClose(probe->seen[1][1].squeeze(-1), torch::tensor({0.0f, 0.0f, 5.0f, 5.0f}), 1e-6));
   o.return_scale = 0;
-  EXPECT_THROW(Policy(probe, o), UserError);
+  EXPECT_THROW(Controller(probe, o), UserError);
   EXPECT_THROW(p.AddReward(2, 1.0), UserError);
 }
 
@@ -280,12 +280,12 @@ TEST(DeployPolicy, DiscountedSparseReturnToGoRetracesTheTrainingReturns) {
   datasets::RewardTrace failed{"failed", {}, {0, 0}};  // puts min -1 into the set, as data would
   const double g = 0.9;
   const auto rtg = datasets::ReturnsToGo({demo, failed}, "sparse", g)[0];  // [5]
-  PolicyOptions o;
+  ControllerOptions o;
   o.num_envs = 2;
   o.return_scale = 4;
   o.reward_type = "sparse";
   o.return_discount = g;
-  Policy p(probe, o);
+  Controller p(probe, o);
   std::mt19937 rng(4);
   const auto goal = RandomObs(&rng);
   const auto obs = RandomObs(&rng);
@@ -312,10 +312,10 @@ TEST(DeployPolicy, DiscountedSparseReturnToGoRetracesTheTrainingReturns) {
   EXPECT_THROW(p.AddReward(0, 1.0), UserError);
   EXPECT_THROW(p.SetTargetReturn(0, 1.0), UserError);
   o.return_discount = 0;
-  EXPECT_THROW(Policy(probe, o), UserError);
+  EXPECT_THROW(Controller(probe, o), UserError);
   o.return_discount = 1;
   o.reward_type = "dense";
-  EXPECT_THROW(Policy(probe, o), UserError);
+  EXPECT_THROW(Controller(probe, o), UserError);
 }
 
 // BC-RNN takes the raw path too: the left-padded K-step window acts as the unpadded history
@@ -328,7 +328,7 @@ TEST(DeployPolicy, BcRnnUsesTheRawWindow) {
   auto model = Make(c);
   std::mt19937 rng(5);
   const auto goal = RandomObs(&rng);
-  Policy p(model, {});
+  Controller p(model, {});
   p.Reset(goal);
   RawWindow raw(goal);
   for (int t = 0; t < 7; ++t) {
@@ -342,9 +342,9 @@ TEST(DeployPolicy, FromCheckpoint) {
   auto model = Make(TinyPlex("relative", true));
   const std::string dir =
       (std::filesystem::temp_directory_path() / ("plex_deploy_ckpt_" + std::to_string(::getpid()))).string();
-  training::SavePolicyCheckpoint(*model, {}, dir);
-  Policy a(model, {});
-  Policy b = Policy::FromCheckpoint(dir);
+  checkpoint::SavePolicyCheckpoint(*model, {}, dir);
+  Controller a(model, {});
+  Controller b = Controller::FromCheckpoint(dir);
   std::mt19937 rng(4);
   const auto goal = RandomObs(&rng);
   a.Reset(goal);
@@ -354,12 +354,12 @@ TEST(DeployPolicy, FromCheckpoint) {
     EXPECT_TRUE(AllClose(ToTensor(a.Act(obs)), ToTensor(b.Act(obs)), 1e-6));
   }
   std::filesystem::remove_all(dir);
-  EXPECT_THROW(Policy::FromCheckpoint(dir), UserError);
+  EXPECT_THROW(Controller::FromCheckpoint(dir), UserError);
 }
 
 TEST(DeployPolicy, BadObservationsAreNamed) {
   auto model = Make(TinyPlex("relative", true));
-  Policy p(model, {});
+  Controller p(model, {});
   std::mt19937 rng(1);
   auto expect_error = [](const std::function<void()>& f, const std::vector<std::string>& parts) {
     try {
@@ -377,11 +377,11 @@ TEST(DeployPolicy, BadObservationsAreNamed) {
   none.images.clear();
   expect_error([&] { p.Act(none); }, {"0 images", "corner"});
   expect_error([&] { p.Act(RandomObs(&rng, kImage, 5)); }, {"proprio has 5 values", "proprio_dim = 3"});
-  Policy fresh(model, {});
+  Controller fresh(model, {});
   expect_error([&] { fresh.Act(RandomObs(&rng)); }, {"before Reset"});
-  PolicyOptions o;
+  ControllerOptions o;
   o.device = "no-such-device";
-  expect_error([&] { Policy bad(model, o); }, {"no-such-device"});
+  expect_error([&] { Controller bad(model, o); }, {"no-such-device"});
 }
 
 }  // namespace

@@ -19,7 +19,7 @@
 #include "plex/core/version.h"
 #include "plex/models/policy.h"
 
-namespace plex::training {
+namespace plex::checkpoint {
 
 
 struct CheckpointMeta {
@@ -54,4 +54,4 @@ models::Policy LoadPolicy(const std::string& dir, const torch::Device& device = 
 // or of another shape are a UserError naming the parameter.
 void LoadWeightsInto(models::PolicyImpl& policy, const std::string& dir);
 
-}  // namespace plex::training
+}  // namespace plex::checkpoint

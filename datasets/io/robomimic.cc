@@ -1,4 +1,4 @@
-#include "datasets/robomimic.h"
+#include "datasets/io/robomimic.h"
 
 #include <unistd.h>
 

@@ -1,6 +1,6 @@
 // The deployment API: a trained policy acting in closed loop, one observation at a time.
 //
-//   plex::deploy::Policy policy = plex::deploy::Policy::FromCheckpoint("runs/ft/best");
+//   plex::deploy::Controller policy = plex::deploy::Controller::FromCheckpoint("runs/ft/best");
 //   policy.Reset(goal_observation);          // the task: a goal image (first-success frame)
 //   while (...) action = policy.Act(obs);     // keeps the last K steps itself
 //
@@ -42,14 +42,14 @@ class PolicyImpl;
 
 namespace plex::deploy {
 
-struct PolicyOptions {
+struct ControllerOptions {
   int num_envs = 1;          // independent histories
   std::string mode = "plex"; // plex | ex_only
   bool incremental = true;   // reuse the history's embeddings (PLEX only)
   std::string device = "cpu";   // torch::Device string: cpu, cuda, cuda:1, ...
   // Models with condition_on_returns: the return-to-go at an episode's first step, in reward
   // units (per env: SetTargetReturn). After each step it becomes (R - r) / return_discount,
-  // r the step's reward under reward_type (datasets/returns.h), the inverse of the training
+  // r the step's reward under reward_type (datasets/io/returns.h), the inverse of the training
   // recursion R_t = r_t + g R_{t+1} (with g = 1: the DT's R - r); without AddReward calls it
   // stays constant. The model sees it divided by return_scale. All three must be the
   // training data's (data.return_scale, data.reward_type, data.return_discount).
@@ -59,14 +59,14 @@ struct PolicyOptions {
   double return_discount = 1.0;        // (0, 1]
 };
 
-class Policy {
+class Controller {
  public:
   // `model` is put in eval mode. Its cameras must match the observations' image order.
-  Policy(std::shared_ptr<models::PolicyImpl> model, PolicyOptions options = {});
-  static Policy FromCheckpoint(const std::string& checkpoint_dir, PolicyOptions options = {});
-  ~Policy();
-  Policy(Policy&&) noexcept;
-  Policy& operator=(Policy&&) noexcept;
+  Controller(std::shared_ptr<models::PolicyImpl> model, ControllerOptions options = {});
+  static Controller FromCheckpoint(const std::string& checkpoint_dir, ControllerOptions options = {});
+  ~Controller();
+  Controller(Controller&&) noexcept;
+  Controller& operator=(Controller&&) noexcept;
 
   // Clears history `env` and sets its goal (images in camera order; proprio ignored).
   void Reset(int env, const envs::Observation& goal);
@@ -86,7 +86,7 @@ class Policy {
   // The return-to-go of history `env`'s next first step (call after Reset; per-episode targets).
   void SetTargetReturn(int env, double target_return);
 
-  const PolicyOptions& options() const;
+  const ControllerOptions& options() const;
   int context() const;  // K
 
  private:

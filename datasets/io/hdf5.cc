@@ -1,4 +1,4 @@
-#include "datasets/hdf5.h"
+#include "datasets/io/hdf5.h"
 
 #include <sys/stat.h>
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/config.h"
-#include "datasets/episode.h"
+#include "datasets/sampling/config.h"
+#include "datasets/io/episode.h"
 
 namespace plex::datasets {
 

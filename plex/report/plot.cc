@@ -1,4 +1,4 @@
-#include "plex/core/plot.h"
+#include "plex/report/plot.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "datasets/mw_layout.h"
+#include "datasets/io/mw_layout.h"
 
 #include <algorithm>
 #include <sstream>

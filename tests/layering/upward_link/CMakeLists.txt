@@ -1,0 +1,16 @@
+# Configured by the test layering.upward_link_is_refused, which expects this configure step to
+# fail: a library of layer `runtime` links one of layer `learning` (cmake/PlexTargets.cmake).
+cmake_minimum_required(VERSION 3.18)
+project(plex_layering_probe LANGUAGES CXX)
+include(GNUInstallDirs)
+include(${PLEX_SOURCE_DIR}/cmake/PlexTargets.cmake)
+file(WRITE ${CMAKE_BINARY_DIR}/empty.cc "")
+plex_add_library(trainer_probe LAYER learning SOURCES ${CMAKE_BINARY_DIR}/empty.cc)
+plex_add_library(deploy_probe LAYER ${PROBE_LAYER} SOURCES ${CMAKE_BINARY_DIR}/empty.cc DEPS plex::trainer_probe)
+add_executable(robot_probe ${CMAKE_BINARY_DIR}/empty.cc)
+target_link_libraries(robot_probe PRIVATE plex::deploy_probe)
+plex_check_layers()
+if(PROBE_FORBID)
+  plex_forbid_links(robot_probe plex::trainer_probe)
+endif()
+message(STATUS "layering probe: no violation found")
