@@ -11,8 +11,8 @@
 #include <fstream>
 #include <string>
 
-#include "datasets/sampling/embedding_cache.h"
 #include "datasets/io/robomimic.h"
+#include "datasets/sampling/embedding_cache.h"
 #include "datasets/sampling/sampler.h"
 #include "plex/models/config.h"
 #include "plex/models/image_encoder.h"
@@ -70,15 +70,24 @@ int main(int argc, char** argv) {
   std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--demos") demos = std::stoi(argv[i + 1]);
-    else if (a == "--length") length = std::stoi(argv[i + 1]);
-    else if (a == "--batch") batch = std::stoi(argv[i + 1]);
-    else if (a == "--batches") batches = std::stoi(argv[i + 1]);
-    else if (a == "--config") config = argv[i + 1];
-    else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
+    if (a == "--demos")
+      demos = std::stoi(argv[i + 1]);
+    else if (a == "--length")
+      length = std::stoi(argv[i + 1]);
+    else if (a == "--batch")
+      batch = std::stoi(argv[i + 1]);
+    else if (a == "--batches")
+      batches = std::stoi(argv[i + 1]);
+    else if (a == "--config")
+      config = argv[i + 1];
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
   }
   torch::set_num_threads(1);
-  const std::string dir = (std::filesystem::temp_directory_path() / ("plex_bench_ds_" + std::to_string(::getpid()))).string();
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("plex_bench_ds_" + std::to_string(::getpid()))).string();
   std::filesystem::create_directories(dir);
   const std::string file = dir + "/bench.hdf5";
   {
@@ -106,19 +115,22 @@ int main(int argc, char** argv) {
   auto mem = ds::TrajectoryStore::Load(dc);
   const double load_s = Seconds(t0);
   const double rss1 = RssMiB();
-  std::printf("in-RAM store: load %.1f s, resident +%.1f MiB for %.1f MiB of frames (%.2fx raw); store's own count %.1f MiB\n",
-              load_s, rss1 - rss0, raw, (rss1 - rss0) / raw, mem->ResidentBytes() / double(1 << 20));
+  std::printf(
+      "in-RAM store: load %.1f s, resident +%.1f MiB for %.1f MiB of frames (%.2fx raw); store's own count %.1f MiB\n",
+      load_s, rss1 - rss0, raw, (rss1 - rss0) / raw, mem->ResidentBytes() / double(1 << 20));
   auto sampler = std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{mem});
   for (int threads : {0, 1, 2}) {
     const double wps = WindowsPerSecond(sampler, threads, batches);
-    std::printf("  windows of K+L = 31 frames, batch %d, %d loader thread(s): %.0f windows/s (%.0f frames/s); RSS %.1f MiB\n",
-                batch, threads, wps, wps * 31, RssMiB());
+    std::printf(
+        "  windows of K+L = 31 frames, batch %d, %d loader thread(s): %.0f windows/s (%.0f frames/s); RSS %.1f MiB\n",
+        batch, threads, wps, wps * 31, RssMiB());
   }
   dc.lazy = true;
   const double rss2 = RssMiB();
   auto lazy = ds::TrajectoryStore::Load(dc);
   std::printf("lazy store: resident +%.1f MiB (frames stay in the file)\n", RssMiB() - rss2);
-  auto lazy_sampler = std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{lazy});
+  auto lazy_sampler =
+      std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{lazy});
   for (int threads : {0, 2}) {
     const double wps = WindowsPerSecond(lazy_sampler, threads, std::max(2, batches / 4));
     std::printf("  lazy (gzip hyperslab reads), %d loader thread(s): %.0f windows/s\n", threads, wps);
@@ -161,8 +173,8 @@ int main(int argc, char** argv) {
     auto b = cached.Sample(ds::Split::kTrain, 1000 + i);
     if (i > 0) with_cache += Seconds(t) / reps;
   }
-  std::printf("planner batch (B %d, T 31): images + frozen encoder %.1f ms, cached features %.2f ms (%.0fx faster)\n", batch,
-              1000 * with_images, 1000 * with_cache, with_images / with_cache);
+  std::printf("planner batch (B %d, T 31): images + frozen encoder %.1f ms, cached features %.2f ms (%.0fx faster)\n",
+              batch, 1000 * with_images, 1000 * with_cache, with_images / with_cache);
   std::filesystem::remove_all(dir);
   return 0;
 }

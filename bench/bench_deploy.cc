@@ -8,9 +8,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
@@ -36,7 +36,7 @@ plex::envs::Observation RandomObs(std::mt19937& rng, const plex::models::ModelCo
 
 struct Timing {
   double median = 0, min = 0;  // wall ms per Act; on a shared machine the minimum is the least disturbed
-  double cpu = 0;              // median process CPU ms per Act (all threads): what a quiet machine would take at 1 thread
+  double cpu = 0;  // median process CPU ms per Act (all threads): what a quiet machine would take at 1 thread
 };
 
 double CpuMs() {
@@ -77,8 +77,10 @@ int main(int argc, char** argv) {
   int steps = 20;
   std::vector<std::string> configs;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc) configs.push_back(argv[++i]);
+    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
+      steps = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc)
+      configs.push_back(argv[++i]);
   }
   if (configs.empty())
     configs = {PLEX_SOURCE_DIR "/experiments/configs/metaworld_paper.yaml",
@@ -96,8 +98,8 @@ int main(int argc, char** argv) {
       const Timing inc = MsPerAction(model, true, steps);
       const Timing full = MsPerAction(model, false, std::max(3, steps / 4));
       std::printf("%-22s %3d %7d %12.2f (%8.2f) [%8.2f] %12.2f (%8.2f) [%8.2f] %7.1fx\n",
-                  path.substr(path.find_last_of('/') + 1).c_str(), config.planner.context, threads, inc.median,
-                  inc.min, inc.cpu, full.median, full.min, full.cpu, full.median / inc.median);
+                  path.substr(path.find_last_of('/') + 1).c_str(), config.planner.context, threads, inc.median, inc.min,
+                  inc.cpu, full.median, full.min, full.cpu, full.median / inc.median);
       std::fflush(stdout);
     }
   }

@@ -52,10 +52,14 @@ int main(int argc, char** argv) {
   std::string tasks = "door-lock,door-unlock,hand-insert,bin-picking,box-close";
   int steps = 2000, envs = 4, size = 84;
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--tasks")) tasks = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--steps")) steps = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--envs")) envs = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--tasks"))
+      tasks = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--steps"))
+      steps = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--envs"))
+      envs = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--size"))
+      size = std::atoi(argv[i + 1]);
   }
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   std::printf("env steps/s (expert actions, resets included), renderer %s, %dx%d, %d cores\n",

@@ -19,9 +19,12 @@ int main(int argc, char** argv) {
   std::string task = "door-lock";
   int max_steps = 100;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--config") && i + 1 < argc) config_path = argv[++i];
-    else if (!std::strcmp(argv[i], "--task") && i + 1 < argc) task = argv[++i];
-    else if (!std::strcmp(argv[i], "--max-steps") && i + 1 < argc) max_steps = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--config") && i + 1 < argc)
+      config_path = argv[++i];
+    else if (!std::strcmp(argv[i], "--task") && i + 1 < argc)
+      task = argv[++i];
+    else if (!std::strcmp(argv[i], "--max-steps") && i + 1 < argc)
+      max_steps = std::atoi(argv[++i]);
   }
   auto config = plex::models::LoadModelConfig(config_path);
   torch::manual_seed(0);

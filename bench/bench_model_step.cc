@@ -44,10 +44,11 @@ void Bench(const std::string& path, int batch, int steps) {
     std::sort(e.begin(), e.end());
     enc_ms = e[e.size() / 2];
   }
-  std::printf("%-30s batch %2d  K %2d  threads %d  fwd+bwd per step: median %8.1f ms  min %8.1f ms"
-              "  (image encoder alone %8.1f ms; %d steps)\n",
-              path.substr(path.find_last_of('/') + 1).c_str(), batch, config.planner.context,
-              torch::get_num_threads(), ms[ms.size() / 2], ms.front(), enc_ms, steps);
+  std::printf(
+      "%-30s batch %2d  K %2d  threads %d  fwd+bwd per step: median %8.1f ms  min %8.1f ms"
+      "  (image encoder alone %8.1f ms; %d steps)\n",
+      path.substr(path.find_last_of('/') + 1).c_str(), batch, config.planner.context, torch::get_num_threads(),
+      ms[ms.size() / 2], ms.front(), enc_ms, steps);
 }
 
 }  // namespace
@@ -56,9 +57,12 @@ int main(int argc, char** argv) {
   int steps = 3, threads = 1;
   std::vector<std::string> configs;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc) configs.push_back(argv[++i]);
+    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
+      steps = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc)
+      threads = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc)
+      configs.push_back(argv[++i]);
     else {
       std::fprintf(stderr, "usage: bench_model_step [--steps N] [--threads T] [--config FILE]...\n");
       return 2;

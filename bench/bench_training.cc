@@ -30,11 +30,16 @@ struct Args {
 int main(int argc, char** argv) {
   Args a;
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--config")) a.config = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--steps")) a.steps = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--batch")) a.batch = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--threads")) a.threads = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--episodes")) a.episodes = std::stoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--config"))
+      a.config = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--steps"))
+      a.steps = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--batch"))
+      a.batch = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--threads"))
+      a.threads = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--episodes"))
+      a.episodes = std::stoi(argv[i + 1]);
     else {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
       return 2;
@@ -43,8 +48,8 @@ int main(int argc, char** argv) {
   const fs::path tmp = fs::temp_directory_path() / ("plex_bench_training_" + std::to_string(::getpid()));
   fs::create_directories(tmp);
   // a little real data: play on door-lock, video demos of two training tasks
-  for (const auto& [kind, tasks] : std::vector<std::pair<std::string, std::string>>{{"play", "door-lock"},
-                                                                                    {"video", "reach,push"}}) {
+  for (const auto& [kind, tasks] :
+       std::vector<std::pair<std::string, std::string>>{{"play", "door-lock"}, {"video", "reach,push"}}) {
     plex::datasets::GenDataOptions o;
     o.tasks = tasks;
     o.kind = kind;
@@ -57,7 +62,8 @@ int main(int argc, char** argv) {
   const int K = model.planner.context;
   std::printf("training steps/s, %s, batch %d, K %d, %d torch threads, %d steps per stage (after 3 warm-up steps)\n\n",
               a.config.c_str(), a.batch, K, a.threads, a.steps);
-  std::printf("| stage | data | embedding cache | trainable params | steps/s | ms/step |\n|---|---|---|---:|---:|---:|\n");
+  std::printf(
+      "| stage | data | embedding cache | trainable params | steps/s | ms/step |\n|---|---|---|---:|---:|---:|\n");
   struct Row {
     const char* stage;
     const char* kind;
@@ -65,8 +71,9 @@ int main(int argc, char** argv) {
     const char* cache;
   };
   std::string ex_ckpt;
-  for (const Row& r : {Row{"ex", "play", "visuomotor", "off"}, Row{"pl", "video", "video", "off"},
-                       Row{"pl", "video", "video", "on"}, Row{"ft", "video", "full", "on"}, Row{"bc", "play", "full", "off"}}) {
+  for (const Row& r :
+       {Row{"ex", "play", "visuomotor", "off"}, Row{"pl", "video", "video", "off"}, Row{"pl", "video", "video", "on"},
+        Row{"ft", "video", "full", "on"}, Row{"bc", "play", "full", "off"}}) {
     plex::training::RunConfig run;
     run.model = model;
     run.data.context = K;

@@ -1,8 +1,8 @@
 // Precompiled for every torch target (see cmake/PlexTargets.cmake). Only headers that are
 // stable and heavy belong here.
 #pragma once
-#include <torch/torch.h>
 #include <torch/script.h>
+#include <torch/torch.h>
 #include <map>
 #include <memory>
 #include <string>

@@ -26,7 +26,8 @@ void RequireKnown(const std::string& name) {
 
 std::vector<TaskListing> ListTasks() {
   std::vector<TaskListing> out;
-  for (const auto& e : sawyer::Tasks()) out.push_back({"sawyer", e.name, IsTest(e.name) ? "test" : "train", e.description});
+  for (const auto& e : sawyer::Tasks())
+    out.push_back({"sawyer", e.name, IsTest(e.name) ? "test" : "train", e.description});
   for (const auto& e : panda::Tasks()) out.push_back({"panda", e.name, "-", e.description});
   return out;
 }

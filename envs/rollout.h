@@ -19,8 +19,8 @@ struct RolloutOptions {
 
 struct EpisodeStats {
   bool success = false;
-  int length = 0;              // steps taken
-  int first_success = -1;      // first step (1-based) with the success flag, -1 if never
+  int length = 0;          // steps taken
+  int first_success = -1;  // first step (1-based) with the success flag, -1 if never
 };
 
 // One step as recorded: the observation the action was chosen from, the action sent, and what

@@ -24,9 +24,12 @@ cv::Mat ToBgr(const Image& img) {
 
 cv::Scalar Bgr(LabelColor c) {
   switch (c) {
-    case LabelColor::kSuccess: return {40, 200, 40};
-    case LabelColor::kFailure: return {40, 40, 220};
-    default: return {255, 255, 255};
+    case LabelColor::kSuccess:
+      return {40, 200, 40};
+    case LabelColor::kFailure:
+      return {40, 40, 220};
+    default:
+      return {255, 255, 255};
   }
 }
 

@@ -25,7 +25,7 @@ struct LabelledFrame {
 void WriteLabelledVideo(const std::string& path, const std::vector<LabelledFrame>& frames, double fps = 40.0);
 
 // A PNG of `frames` side by side, each with its label, and `title` drawn over the strip.
-void WriteLabelledStrip(const std::string& path, const std::vector<LabelledFrame>& frames,
-                        const std::string& title, LabelColor title_color);
+void WriteLabelledStrip(const std::string& path, const std::vector<LabelledFrame>& frames, const std::string& title,
+                        LabelColor title_color);
 
 }  // namespace plex::envs

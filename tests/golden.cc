@@ -28,8 +28,7 @@ TensorMap WithPrefix(const TensorMap& all, const std::string& prefix) {
   return out;
 }
 
-::testing::AssertionResult AllClose(const torch::Tensor& a, const torch::Tensor& b, double atol,
-                                    double rtol) {
+::testing::AssertionResult AllClose(const torch::Tensor& a, const torch::Tensor& b, double atol, double rtol) {
   if (a.sizes() != b.sizes()) {
     std::ostringstream m;
     m << "shape " << a.sizes() << " vs " << b.sizes();
@@ -41,9 +40,8 @@ TensorMap WithPrefix(const TensorMap& all, const std::string& prefix) {
   if (worst <= 0) return ::testing::AssertionSuccess();
   auto idx = excess.flatten().argmax().item<int64_t>();
   std::ostringstream m;
-  m << "max excess " << worst << " at flat index " << idx << ": " << da.flatten()[idx].item<double>()
-    << " vs " << db.flatten()[idx].item<double>() << " (max abs diff "
-    << (da - db).abs().max().item<double>() << ")";
+  m << "max excess " << worst << " at flat index " << idx << ": " << da.flatten()[idx].item<double>() << " vs "
+    << db.flatten()[idx].item<double>() << " (max abs diff " << (da - db).abs().max().item<double>() << ")";
   return ::testing::AssertionFailure() << m.str();
 }
 

@@ -19,7 +19,6 @@ const TensorMap& Golden(const std::string& name);
 TensorMap WithPrefix(const TensorMap& all, const std::string& prefix);
 
 // max |a - b| <= atol + rtol * |b| elementwise, with the worst offender in the message.
-::testing::AssertionResult AllClose(const torch::Tensor& a, const torch::Tensor& b,
-                                    double atol, double rtol = 0.0);
+::testing::AssertionResult AllClose(const torch::Tensor& a, const torch::Tensor& b, double atol, double rtol = 0.0);
 
 }  // namespace plex::testing

@@ -34,14 +34,14 @@ struct Episode {
   // next_obs/<key> (obs shifted by one step; written when non-empty, read only when asked)
   std::map<std::string, ImageSeq> next_images;
   std::map<std::string, LowDim> next_lowdim;
-  LowDim actions;                    // [N, A]; dim 0 when absent (video-only data)
-  LowDim states;                     // [N, D] flattened simulator state; dim 0 when absent
-  std::vector<double> rewards;       // [N] or empty
-  std::vector<uint8_t> dones;        // [N] or empty
-  std::vector<uint8_t> successes;    // [N] per-step success flags or empty
-  std::optional<bool> success;       // episode-level attribute
-  std::string model_file;            // MJCF XML, robomimic's attr
-  std::string ep_meta;               // JSON string attr, optional
+  LowDim actions;                  // [N, A]; dim 0 when absent (video-only data)
+  LowDim states;                   // [N, D] flattened simulator state; dim 0 when absent
+  std::vector<double> rewards;     // [N] or empty
+  std::vector<uint8_t> dones;      // [N] or empty
+  std::vector<uint8_t> successes;  // [N] per-step success flags or empty
+  std::optional<bool> success;     // episode-level attribute
+  std::string model_file;          // MJCF XML, robomimic's attr
+  std::string ep_meta;             // JSON string attr, optional
 };
 
 }  // namespace plex::datasets

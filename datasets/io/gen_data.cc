@@ -28,10 +28,18 @@ std::string JsonString(const std::string& s) {
   std::string o = "\"";
   for (char c : s) {
     switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
+      case '"':
+        o += "\\\"";
+        break;
+      case '\\':
+        o += "\\\\";
+        break;
+      case '\n':
+        o += "\\n";
+        break;
+      case '\t':
+        o += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -55,8 +63,10 @@ std::string Clock(double s) {
   if (!std::isfinite(s) || s < 0) return "--:--";
   const long t = static_cast<long>(s + 0.5);
   char buf[32];
-  if (t >= 3600) std::snprintf(buf, sizeof(buf), "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
-  else std::snprintf(buf, sizeof(buf), "%ld:%02ld", t / 60, t % 60);
+  if (t >= 3600)
+    std::snprintf(buf, sizeof(buf), "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+  else
+    std::snprintf(buf, sizeof(buf), "%ld:%02ld", t / 60, t % 60);
   return buf;
 }
 
@@ -64,11 +74,13 @@ std::string Clock(double s) {
 std::string GenSettings(const GenDataOptions& o, const std::string& task, double noise) {
   std::string cams;
   for (const auto& c : o.cameras) cams += (cams.empty() ? "" : ",") + JsonString(c);
-  return "{\"kind\": " + JsonString(o.kind) + ", \"suite\": " + JsonString(o.suite) + ", \"task\": " + JsonString(task) +
-         ", \"episodes\": " + std::to_string(o.episodes) + ", \"noise_std\": " + JsonNumber(noise) +
-         ", \"seed\": " + std::to_string(o.seed) + ", \"image_size\": " + std::to_string(o.image_size) +
-         ", \"cameras\": [" + cams + "], \"max_episode_steps\": " + std::to_string(o.max_episode_steps) +
-         ", \"valid_fraction\": " + JsonNumber(o.valid_fraction) + ", \"next_obs\": " + (o.next_obs ? "true" : "false") +
+  return "{\"kind\": " + JsonString(o.kind) + ", \"suite\": " + JsonString(o.suite) +
+         ", \"task\": " + JsonString(task) + ", \"episodes\": " + std::to_string(o.episodes) +
+         ", \"noise_std\": " + JsonNumber(noise) + ", \"seed\": " + std::to_string(o.seed) +
+         ", \"image_size\": " + std::to_string(o.image_size) + ", \"cameras\": [" + cams +
+         "], \"max_episode_steps\": " + std::to_string(o.max_episode_steps) +
+         ", \"valid_fraction\": " + JsonNumber(o.valid_fraction) +
+         ", \"next_obs\": " + (o.next_obs ? "true" : "false") +
          ", \"stop_after_success\": 10, \"version\": " + JsonString(SuiteVersion(o.suite)) + "}";
 }
 
@@ -177,10 +189,12 @@ GenDataReport GenerateData(const GenDataOptions& options) {
         h5::Handle data = h5::OpenGroup(f.id(), "data", path);
         found = h5::ReadStringAttr(data.id(), "plex_gen", path).value_or("");
       } catch (const plex::UserError& e) {
-        throw plex::UserError("gen-data: " + path + " exists but cannot be read (" + e.what() + "); delete it to regenerate");
+        throw plex::UserError("gen-data: " + path + " exists but cannot be read (" + e.what() +
+                              "); delete it to regenerate");
       }
       if (found != settings)
-        throw plex::UserError("gen-data: " + path + " exists with other settings (" + found + "); delete it or use another --out");
+        throw plex::UserError("gen-data: " + path + " exists with other settings (" + found +
+                              "); delete it or use another --out");
       report.skipped.push_back(path);
       if (o.progress) std::fprintf(stderr, "%s: done already, skipped\n", path.c_str());
       continue;
@@ -206,10 +220,12 @@ GenDataReport GenerateData(const GenDataOptions& options) {
       model_xml = plex::envs::SceneXmlOf(*env);
       std::string cams;
       for (const auto& c : s.cameras) cams += (cams.empty() ? "" : ", ") + JsonString(c);
-      env_kwargs = "{\"suite\": " + JsonString(s.suite) + ", \"task\": " + JsonString(s.task) + ", \"image_size\": " +
-                   std::to_string(o.image_size) + ", \"cameras\": [" + cams + "], \"max_episode_steps\": " +
-                   std::to_string(s.max_episode_steps) + ", \"control_dt\": " + JsonNumber(s.control_dt) +
-                   ", \"action_dim\": " + std::to_string(s.action_dim) + ", \"proprio_dim\": " + std::to_string(s.proprio_dim) +
+      env_kwargs = "{\"suite\": " + JsonString(s.suite) + ", \"task\": " + JsonString(s.task) +
+                   ", \"image_size\": " + std::to_string(o.image_size) + ", \"cameras\": [" + cams +
+                   "], \"max_episode_steps\": " + std::to_string(s.max_episode_steps) +
+                   ", \"control_dt\": " + JsonNumber(s.control_dt) +
+                   ", \"action_dim\": " + std::to_string(s.action_dim) +
+                   ", \"proprio_dim\": " + std::to_string(s.proprio_dim) +
                    ", \"state_dim\": " + std::to_string(s.state_dim) + "}";
     }
     WriterOptions wo;
@@ -266,24 +282,26 @@ GenDataReport GenerateData(const GenDataOptions& options) {
             st.dim = static_cast<int64_t>(ob.state.size());
             st.data.insert(st.data.end(), ob.state.begin(), ob.state.end());
           };
-          const auto stats = plex::envs::RunExpertEpisode(*env, *expert, seed, ro, [&](const plex::envs::RecordedStep& s) {
-            add_obs(*s.obs, &e.images, &e.lowdim);
-            if (o.next_obs) add_obs(s.result->obs, &e.next_images, &e.next_lowdim);
-            e.actions.dim = static_cast<int64_t>(s.action->size());
-            e.actions.data.insert(e.actions.data.end(), s.action->begin(), s.action->end());
-            e.states.dim = static_cast<int64_t>(sim.size());
-            e.states.data.insert(e.states.data.end(), sim.begin(), sim.end());
-            sim = env->SimState();
-            e.rewards.push_back(s.result->reward);
-            e.dones.push_back(s.result->terminated || s.result->truncated);
-            e.successes.push_back(s.result->success);
-            ++e.length;
-          });
+          const auto stats =
+              plex::envs::RunExpertEpisode(*env, *expert, seed, ro, [&](const plex::envs::RecordedStep& s) {
+                add_obs(*s.obs, &e.images, &e.lowdim);
+                if (o.next_obs) add_obs(s.result->obs, &e.next_images, &e.next_lowdim);
+                e.actions.dim = static_cast<int64_t>(s.action->size());
+                e.actions.data.insert(e.actions.data.end(), s.action->begin(), s.action->end());
+                e.states.dim = static_cast<int64_t>(sim.size());
+                e.states.data.insert(e.states.data.end(), sim.begin(), sim.end());
+                sim = env->SimState();
+                e.rewards.push_back(s.result->reward);
+                e.dones.push_back(s.result->terminated || s.result->truncated);
+                e.successes.push_back(s.result->success);
+                ++e.length;
+              });
           if (!e.dones.empty()) e.dones.back() = 1;  // robomimic: done on the last step
           e.success = stats.success;
           e.model_file = model_xml;
-          e.ep_meta = "{\"task\": " + JsonString(job.task) + ", \"episode\": " + std::to_string(i) + ", \"seed\": " +
-                      std::to_string(seed) + ", \"noise_std\": " + JsonNumber(noise) + ", \"kind\": " + JsonString(o.kind) +
+          e.ep_meta = "{\"task\": " + JsonString(job.task) + ", \"episode\": " + std::to_string(i) +
+                      ", \"seed\": " + std::to_string(seed) + ", \"noise_std\": " + JsonNumber(noise) +
+                      ", \"kind\": " + JsonString(o.kind) +
                       ", \"first_success\": " + std::to_string(stats.first_success) + "}";
           writer.Add(e);
           steps += e.length;

@@ -22,22 +22,22 @@
 namespace plex::datasets {
 
 struct GenDataOptions {
-  std::string suite = "sawyer";         // sawyer | panda; every task must belong to it
-  std::string tasks = "reach";          // names (comma-separated), ml45-train, ml45-test, all
-  std::string kind = "video";           // video | play | target
+  std::string suite = "sawyer";  // sawyer | panda; every task must belong to it
+  std::string tasks = "reach";   // names (comma-separated), ml45-train, ml45-test, all
+  std::string kind = "video";    // video | play | target
   int episodes = 100;
-  double noise_std = -1;                // < 0: the kind's default (play 1.0 as the reference code;
-                                        //   the paper's text says 0.5; otherwise 0)
+  double noise_std = -1;  // < 0: the kind's default (play 1.0 as the reference code;
+                          //   the paper's text says 0.5; otherwise 0)
   uint64_t seed = 0;
   std::string out_dir;
-  int threads = 0;                      // 0: every core
+  int threads = 0;  // 0: every core
   int image_size = 84;
-  std::vector<std::string> cameras;      // empty: the suite's default views
-  int max_episode_steps = 0;            // 0: the suite's horizon (500)
-  double valid_fraction = 0.1;          // mask/train and mask/valid, split seeded by `seed`
+  std::vector<std::string> cameras;  // empty: the suite's default views
+  int max_episode_steps = 0;         // 0: the suite's horizon (500)
+  double valid_fraction = 0.1;       // mask/train and mask/valid, split seeded by `seed`
   int gzip = 4;
   bool next_obs = true;
-  bool progress = true;                 // progress bar on stderr
+  bool progress = true;  // progress bar on stderr
 };
 
 struct GenDataReport {

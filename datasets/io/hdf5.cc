@@ -18,14 +18,29 @@ namespace {
 void CloseId(hid_t id) {
   if (id < 0) return;
   switch (H5Iget_type(id)) {
-    case H5I_FILE: H5Fclose(id); break;
-    case H5I_GROUP: H5Gclose(id); break;
-    case H5I_DATASET: H5Dclose(id); break;
-    case H5I_DATASPACE: H5Sclose(id); break;
-    case H5I_DATATYPE: H5Tclose(id); break;
-    case H5I_ATTR: H5Aclose(id); break;
-    case H5I_GENPROP_LST: H5Pclose(id); break;
-    default: break;
+    case H5I_FILE:
+      H5Fclose(id);
+      break;
+    case H5I_GROUP:
+      H5Gclose(id);
+      break;
+    case H5I_DATASET:
+      H5Dclose(id);
+      break;
+    case H5I_DATASPACE:
+      H5Sclose(id);
+      break;
+    case H5I_DATATYPE:
+      H5Tclose(id);
+      break;
+    case H5I_ATTR:
+      H5Aclose(id);
+      break;
+    case H5I_GENPROP_LST:
+      H5Pclose(id);
+      break;
+    default:
+      break;
   }
 }
 
@@ -39,10 +54,27 @@ std::vector<hsize_t> Dims(hid_t space) {
 // Raw integer bytes of an enum (or integer) value of `size` bytes -> int64.
 int64_t RawInt(const uint8_t* p, size_t size, bool is_signed) {
   switch (size) {
-    case 1: return is_signed ? static_cast<int64_t>(*reinterpret_cast<const int8_t*>(p)) : *p;
-    case 2: { int16_t s; uint16_t u; std::memcpy(&s, p, 2); std::memcpy(&u, p, 2); return is_signed ? s : u; }
-    case 4: { int32_t s; uint32_t u; std::memcpy(&s, p, 4); std::memcpy(&u, p, 4); return is_signed ? s : u; }
-    default: { int64_t s; std::memcpy(&s, p, 8); return s; }
+    case 1:
+      return is_signed ? static_cast<int64_t>(*reinterpret_cast<const int8_t*>(p)) : *p;
+    case 2: {
+      int16_t s;
+      uint16_t u;
+      std::memcpy(&s, p, 2);
+      std::memcpy(&u, p, 2);
+      return is_signed ? s : u;
+    }
+    case 4: {
+      int32_t s;
+      uint32_t u;
+      std::memcpy(&s, p, 4);
+      std::memcpy(&u, p, 4);
+      return is_signed ? s : u;
+    }
+    default: {
+      int64_t s;
+      std::memcpy(&s, p, 8);
+      return s;
+    }
   }
 }
 
@@ -84,8 +116,11 @@ std::string TypeName(hid_t type) {
       const bool s = H5Tget_sign(type) == H5T_SGN_2;
       return std::string(s ? "int" : "uint") + std::to_string(8 * H5Tget_size(type));
     }
-    case H5T_FLOAT: return "float" + std::to_string(8 * H5Tget_size(type));
-    case H5T_STRING: return H5Tis_variable_str(type) > 0 ? "string (variable length)" : "string (fixed length " + std::to_string(H5Tget_size(type)) + ")";
+    case H5T_FLOAT:
+      return "float" + std::to_string(8 * H5Tget_size(type));
+    case H5T_STRING:
+      return H5Tis_variable_str(type) > 0 ? "string (variable length)"
+                                          : "string (fixed length " + std::to_string(H5Tget_size(type)) + ")";
     case H5T_ENUM: {
       // h5py stores numpy bools as an int8 enum {FALSE: 0, TRUE: 1}
       if (H5Tget_nmembers(type) == 2) {
@@ -98,10 +133,14 @@ std::string TypeName(hid_t type) {
       }
       return "enum";
     }
-    case H5T_COMPOUND: return "compound";
-    case H5T_ARRAY: return "array";
-    case H5T_VLEN: return "vlen";
-    default: return "other";
+    case H5T_COMPOUND:
+      return "compound";
+    case H5T_ARRAY:
+      return "array";
+    case H5T_VLEN:
+      return "vlen";
+    default:
+      return "other";
   }
 }
 
@@ -114,10 +153,11 @@ Handle OpenFile(const std::string& path, bool write) {
   if (S_ISDIR(st.st_mode)) Fail(path, "is a directory, expected an HDF5 file");
   if (st.st_size == 0) Fail(path, "empty file (0 bytes): an interrupted download or write?");
   const htri_t is = H5Fis_hdf5(path.c_str());
-  if (is <= 0)
-    Fail(path, "not an HDF5 file (file signature not found): a truncated download, or another format?");
+  if (is <= 0) Fail(path, "not an HDF5 file (file signature not found): a truncated download, or another format?");
   hid_t f = H5Fopen(path.c_str(), write ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) Fail(path, "cannot open the HDF5 file (truncated or corrupt: its size is " + std::to_string(st.st_size) + " bytes)");
+  if (f < 0)
+    Fail(path,
+         "cannot open the HDF5 file (truncated or corrupt: its size is " + std::to_string(st.st_size) + " bytes)");
   Handle h(f);
   return h;
 }
@@ -172,12 +212,13 @@ Handle CreateGroup(hid_t loc, const std::string& name) {
 
 std::vector<std::string> Children(hid_t group) {
   std::vector<std::string> names;
-  H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
-             [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
-               static_cast<std::vector<std::string>*>(data)->push_back(name);
-               return 0;
-             },
-             &names);
+  H5Literate(
+      group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
+        static_cast<std::vector<std::string>*>(data)->push_back(name);
+        return 0;
+      },
+      &names);
   return names;
 }
 
@@ -202,7 +243,11 @@ DatasetInfo Info(hid_t dataset) {
     char name[64] = {0};
     unsigned config = 0;
     const H5Z_filter_t f = H5Pget_filter2(plist.id(), i, &flags, &nelem, nullptr, sizeof(name), name, &config);
-    std::string s = f == H5Z_FILTER_DEFLATE ? "gzip" : f == H5Z_FILTER_SHUFFLE ? "shuffle" : f == H5Z_FILTER_FLETCHER32 ? "fletcher32" : f == H5Z_FILTER_SZIP ? "szip" : std::string(name);
+    std::string s = f == H5Z_FILTER_DEFLATE      ? "gzip"
+                    : f == H5Z_FILTER_SHUFFLE    ? "shuffle"
+                    : f == H5Z_FILTER_FLETCHER32 ? "fletcher32"
+                    : f == H5Z_FILTER_SZIP       ? "szip"
+                                                 : std::string(name);
     info.filters += (info.filters.empty() ? "" : "+") + s;
   }
   return info;
@@ -224,7 +269,8 @@ namespace {
 
 // Selects rows [start, start+count) of a dataset; returns the memory space and the number of
 // elements.
-std::pair<Handle, size_t> SelectRows(hid_t dataset, hid_t file_space, int64_t start, int64_t count, const std::string& where) {
+std::pair<Handle, size_t> SelectRows(hid_t dataset, hid_t file_space, int64_t start, int64_t count,
+                                     const std::string& where) {
   CheckPlausibleSize(Info(dataset), where);
   auto dims = Dims(file_space);
   if (dims.empty()) {
@@ -260,7 +306,8 @@ void ReadRowsDouble(hid_t dataset, int64_t start, int64_t count, std::vector<dou
   if (n == 0) return;
   if (cls == H5T_ENUM) {
     auto v = ReadEnum(type.id(), n, [&](hid_t mem, void* buf) {
-      if (H5Dread(dataset, mem, mspace.id(), fspace.id(), H5P_DEFAULT, buf) < 0) Fail(where, "read failed (truncated or corrupt file?)");
+      if (H5Dread(dataset, mem, mspace.id(), fspace.id(), H5P_DEFAULT, buf) < 0)
+        Fail(where, "read failed (truncated or corrupt file?)");
     });
     for (size_t i = 0; i < n; ++i) (*out)[i] = static_cast<double>(v[i]);
     return;
@@ -293,8 +340,10 @@ std::vector<std::string> ReadStringValues(hid_t type, size_t n, ReadFn read, hid
     std::vector<char*> ptrs(n, nullptr);
     read(mem.id(), ptrs.data());
     for (auto* p : ptrs) out.emplace_back(p ? p : "");
-    if (space_for_reclaim >= 0) H5Dvlen_reclaim(mem.id(), space_for_reclaim, H5P_DEFAULT, ptrs.data());
-    else for (auto* p : ptrs) H5free_memory(p);
+    if (space_for_reclaim >= 0)
+      H5Dvlen_reclaim(mem.id(), space_for_reclaim, H5P_DEFAULT, ptrs.data());
+    else
+      for (auto* p : ptrs) H5free_memory(p);
   } else {
     const size_t size = H5Tget_size(type);
     Handle mem(H5Tcopy(H5T_C_S1));
@@ -325,9 +374,12 @@ std::vector<std::string> ReadStrings(hid_t dataset, const std::string& where) {
   Handle space(H5Dget_space(dataset));
   const size_t n = NumElements(space.id());
   if (n == 0) return {};
-  return ReadStringValues(type.id(), n, [&](hid_t mem, void* buf) {
-    if (H5Dread(dataset, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0) Fail(where, "read failed");
-  }, space.id());
+  return ReadStringValues(
+      type.id(), n,
+      [&](hid_t mem, void* buf) {
+        if (H5Dread(dataset, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0) Fail(where, "read failed");
+      },
+      space.id());
 }
 
 bool HasAttr(hid_t obj, const std::string& name) {
@@ -337,12 +389,13 @@ bool HasAttr(hid_t obj, const std::string& name) {
 
 std::vector<std::string> AttrNames(hid_t obj) {
   std::vector<std::string> names;
-  H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, nullptr,
-              [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
-                static_cast<std::vector<std::string>*>(data)->push_back(name);
-                return 0;
-              },
-              &names);
+  H5Aiterate2(
+      obj, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
+        static_cast<std::vector<std::string>*>(data)->push_back(name);
+        return 0;
+      },
+      &names);
   return names;
 }
 
@@ -350,13 +403,17 @@ std::optional<std::string> ReadStringAttr(hid_t obj, const std::string& name, co
   if (!HasAttr(obj, name)) return std::nullopt;
   Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT));
   Handle type(H5Aget_type(a.id()));
-  if (!IsString(type.id())) Fail(where, "attribute '" + name + "' has dtype " + TypeName(type.id()) + ", expected a string");
+  if (!IsString(type.id()))
+    Fail(where, "attribute '" + name + "' has dtype " + TypeName(type.id()) + ", expected a string");
   Handle space(H5Aget_space(a.id()));
   const size_t n = NumElements(space.id());
   if (n == 0) return std::string();
-  auto v = ReadStringValues(type.id(), n, [&](hid_t mem, void* buf) {
-    if (H5Aread(a.id(), mem, buf) < 0) Fail(where, "cannot read attribute '" + name + "'");
-  }, space.id());
+  auto v = ReadStringValues(
+      type.id(), n,
+      [&](hid_t mem, void* buf) {
+        if (H5Aread(a.id(), mem, buf) < 0) Fail(where, "cannot read attribute '" + name + "'");
+      },
+      space.id());
   return v.front();
 }
 
@@ -414,8 +471,10 @@ std::string AttrToString(hid_t obj, const std::string& name) {
       if (n != 1) os << "]";
     } else if (cls == H5T_ENUM && n == 1) {
       const int64_t v = ReadIntAttr(obj, name, "").value_or(0);
-      if (TypeName(type.id()) == "bool") os << (v ? "True" : "False");
-      else os << v;
+      if (TypeName(type.id()) == "bool")
+        os << (v ? "True" : "False");
+      else
+        os << v;
     } else {
       os << "<" << TypeName(type.id()) << ">";
     }
@@ -429,27 +488,36 @@ namespace {
 
 hid_t MemType(Type t) {
   switch (t) {
-    case Type::kUInt8: return H5T_NATIVE_UINT8;
-    case Type::kInt64: return H5T_NATIVE_INT64;
-    case Type::kFloat32: return H5T_NATIVE_FLOAT;
-    default: return H5T_NATIVE_DOUBLE;
+    case Type::kUInt8:
+      return H5T_NATIVE_UINT8;
+    case Type::kInt64:
+      return H5T_NATIVE_INT64;
+    case Type::kFloat32:
+      return H5T_NATIVE_FLOAT;
+    default:
+      return H5T_NATIVE_DOUBLE;
   }
 }
 hid_t FileType(Type t) {
   switch (t) {
-    case Type::kUInt8: return H5T_STD_U8LE;
-    case Type::kInt64: return H5T_STD_I64LE;
-    case Type::kFloat32: return H5T_IEEE_F32LE;
-    default: return H5T_IEEE_F64LE;
+    case Type::kUInt8:
+      return H5T_STD_U8LE;
+    case Type::kInt64:
+      return H5T_STD_I64LE;
+    case Type::kFloat32:
+      return H5T_IEEE_F32LE;
+    default:
+      return H5T_IEEE_F64LE;
   }
 }
 
 }  // namespace
 
-void WriteDataset(hid_t loc, const std::string& name, Type type, const std::vector<int64_t>& shape,
-                  const void* data, int gzip, int64_t chunk_rows) {
+void WriteDataset(hid_t loc, const std::string& name, Type type, const std::vector<int64_t>& shape, const void* data,
+                  int gzip, int64_t chunk_rows) {
   std::vector<hsize_t> dims(shape.begin(), shape.end());
-  Handle space(dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+  Handle space(dims.empty() ? H5Screate(H5S_SCALAR)
+                            : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
   Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
   if (gzip > 0 && !dims.empty() && dims[0] > 0) {
     std::vector<hsize_t> chunk = dims;
@@ -489,14 +557,16 @@ void WriteStringAttr(hid_t obj, const std::string& name, const std::string& valu
   if (HasAttr(obj, name)) H5Adelete(obj, name.c_str());
   Handle a(H5Acreate2(obj, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT));
   const char* p = value.c_str();
-  if (!a.valid() || H5Awrite(a.id(), type.id(), &p) < 0) throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
+  if (!a.valid() || H5Awrite(a.id(), type.id(), &p) < 0)
+    throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
 }
 
 void WriteIntAttr(hid_t obj, const std::string& name, int64_t value) {
   Handle space(H5Screate(H5S_SCALAR));
   if (HasAttr(obj, name)) H5Adelete(obj, name.c_str());
   Handle a(H5Acreate2(obj, name.c_str(), H5T_STD_I64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT));
-  if (!a.valid() || H5Awrite(a.id(), H5T_NATIVE_INT64, &value) < 0) throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
+  if (!a.valid() || H5Awrite(a.id(), H5T_NATIVE_INT64, &value) < 0)
+    throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
 }
 
 void WriteBoolAttr(hid_t obj, const std::string& name, bool value) {
@@ -508,7 +578,8 @@ void WriteBoolAttr(hid_t obj, const std::string& name, bool value) {
   if (HasAttr(obj, name)) H5Adelete(obj, name.c_str());
   Handle a(H5Acreate2(obj, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT));
   const int8_t v = value ? 1 : 0;
-  if (!a.valid() || H5Awrite(a.id(), type.id(), &v) < 0) throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
+  if (!a.valid() || H5Awrite(a.id(), type.id(), &v) < 0)
+    throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
 }
 
 }  // namespace plex::datasets::h5

@@ -41,7 +41,7 @@ bool IsString(hid_t type);
 
 struct DatasetInfo {
   std::vector<int64_t> shape;
-  std::string dtype;           // TypeName()
+  std::string dtype;  // TypeName()
   bool chunked = false;
   std::string filters;         // "gzip", "shuffle+gzip", "" when none
   uint64_t logical_bytes = 0;  // product of the dims times the element size (saturating)
@@ -86,8 +86,8 @@ std::string AttrToString(hid_t obj, const std::string& name);
 // Writers. Rank-1+ datasets chunked along dimension 0 (`chunk_rows` rows per chunk) and gzip
 // compressed at `gzip` (0 = no filter, contiguous).
 enum class Type { kUInt8, kInt64, kFloat32, kFloat64 };
-void WriteDataset(hid_t loc, const std::string& name, Type type, const std::vector<int64_t>& shape,
-                  const void* data, int gzip, int64_t chunk_rows);
+void WriteDataset(hid_t loc, const std::string& name, Type type, const std::vector<int64_t>& shape, const void* data,
+                  int gzip, int64_t chunk_rows);
 void WriteFixedStrings(hid_t loc, const std::string& name, const std::vector<std::string>& values);
 void WriteStringAttr(hid_t obj, const std::string& name, const std::string& value);  // variable-length UTF-8
 void WriteIntAttr(hid_t obj, const std::string& name, int64_t value);

@@ -57,8 +57,9 @@ MwLayoutReader::MwLayoutReader(const std::string& path) : path_(path) {
       height_ = info.shape[1];
       width_ = info.shape[2];
     } else if (info.shape[1] != height_ || info.shape[2] != width_) {
-      Fail(where + ": observations", "images are " + std::to_string(info.shape[1]) + "x" + std::to_string(info.shape[2]) +
-                                         ", earlier trajectories " + std::to_string(height_) + "x" + std::to_string(width_));
+      Fail(where + ": observations", "images are " + std::to_string(info.shape[1]) + "x" +
+                                         std::to_string(info.shape[2]) + ", earlier trajectories " +
+                                         std::to_string(height_) + "x" + std::to_string(width_));
     }
     const int64_t T = info.shape[0];
     for (const char* key : {"proprio_states", "actions", "rewards", "terminals", "full_states", "states", "successes",
@@ -71,8 +72,8 @@ MwLayoutReader::MwLayoutReader(const std::string& path) : path_(path) {
       h5::Handle ds = h5::OpenDataset(g.id(), key, where);
       const auto ki = h5::Info(ds.id());
       if (ki.shape.empty() || ki.shape[0] != T)
-        Fail(where + ": " + key, "has " + std::to_string(ki.shape.empty() ? 0 : ki.shape[0]) + " rows, observations has " +
-                                     std::to_string(T));
+        Fail(where + ": " + key, "has " + std::to_string(ki.shape.empty() ? 0 : ki.shape[0]) +
+                                     " rows, observations has " + std::to_string(T));
     }
     lengths_.push_back(T);
   }
@@ -113,14 +114,19 @@ Episode MwLayoutReader::Read(size_t i, bool read_images) const {
   if (h5::Exists(g.id(), "rewards")) {
     LowDim r;
     lowdim("rewards", &r);
-    if (r.dim != 1) Fail(where + ": rewards", "has " + std::to_string(r.dim) + " columns, expected one reward per step");
+    if (r.dim != 1)
+      Fail(where + ": rewards", "has " + std::to_string(r.dim) + " columns, expected one reward per step");
     e.rewards = r.data;
   }
   if (h5::Exists(g.id(), "terminals")) flags("terminals", &e.dones);
-  if (h5::Exists(g.id(), "successes")) flags("successes", &e.successes);
-  else if (h5::Exists(g.id(), "infos/success")) flags("infos/success", &e.successes);
-  if (h5::Exists(g.id(), "full_states")) lowdim("full_states", &e.states);
-  else if (h5::Exists(g.id(), "states")) lowdim("states", &e.states);
+  if (h5::Exists(g.id(), "successes"))
+    flags("successes", &e.successes);
+  else if (h5::Exists(g.id(), "infos/success"))
+    flags("infos/success", &e.successes);
+  if (h5::Exists(g.id(), "full_states"))
+    lowdim("full_states", &e.states);
+  else if (h5::Exists(g.id(), "states"))
+    lowdim("states", &e.states);
   if (h5::Exists(g.id(), "infos/goal")) lowdim("infos/goal", &e.lowdim["goal"]);
   e.ep_meta = h5::ReadStringAttr(g.id(), "metadata", where).value_or("");
   return e;

@@ -27,7 +27,8 @@ std::vector<std::vector<double>> ReturnsToGo(const std::vector<RewardTrace>& tra
     if (!sparse && t.rewards.empty())
       throw UserError(t.name + " has no rewards (reward_type native reads the data's rewards)");
     if ((sparse || tail) && t.successes.empty())
-      throw UserError(t.name + " has no per-step 'successes' flags (reward_type sparse and return_discount < 1 read them)");
+      throw UserError(t.name +
+                      " has no per-step 'successes' flags (reward_type sparse and return_discount < 1 read them)");
     const size_t n = sparse ? t.successes.size() : t.rewards.size();
     if (!sparse && tail && t.successes.size() != n)
       throw UserError(t.name + ": " + std::to_string(t.successes.size()) + " success flags for " + std::to_string(n) +

@@ -42,7 +42,8 @@ void AddKeys(hid_t group, const std::string& prefix, DemoInfo* d, bool nested_ok
       // to a missing file; the data behind it is gone, so say so instead of skipping the key
       H5L_info_t linfo;
       std::string target = "its target is missing";
-      const bool external = H5Lget_info(group, name.c_str(), &linfo, H5P_DEFAULT) >= 0 && linfo.type == H5L_TYPE_EXTERNAL;
+      const bool external =
+          H5Lget_info(group, name.c_str(), &linfo, H5P_DEFAULT) >= 0 && linfo.type == H5L_TYPE_EXTERNAL;
       if (external && linfo.u.val_size > 0 && linfo.u.val_size < (1u << 16)) {
         std::vector<char> val(linfo.u.val_size);
         const char *file = nullptr, *object = nullptr;
@@ -117,20 +118,27 @@ RobomimicReader::RobomimicReader(const std::string& path) : path_(path) {
     if (!ns) {
       // robomimic requires it; fall back to len(actions) only to name the problem precisely
       Fail(dw, "missing attribute 'num_samples'" +
-                   std::string(d.Find("actions") ? " (actions has " + std::to_string(d.Find("actions")->shape.empty() ? 0 : d.Find("actions")->shape[0]) + " rows)" : ""));
+                   std::string(
+                       d.Find("actions")
+                           ? " (actions has " +
+                                 std::to_string(d.Find("actions")->shape.empty() ? 0 : d.Find("actions")->shape[0]) +
+                                 " rows)"
+                           : ""));
     }
     if (*ns <= 0)
-      Fail(dw, "num_samples = " + std::to_string(*ns) + ", expected >= 1 (a demo needs at least one step; remove the empty demo)");
+      Fail(dw, "num_samples = " + std::to_string(*ns) +
+                   ", expected >= 1 (a demo needs at least one step; remove the empty demo)");
     d.num_samples = *ns;
     for (const auto& k : d.keys) {
       if (k.shape.empty()) Fail(dw + ": " + k.path, "scalar dataset, expected one row per step");
       if (k.shape[0] != d.num_samples)
-        Fail(dw + ": " + k.path, "has " + std::to_string(k.shape[0]) + " rows but num_samples = " + std::to_string(d.num_samples) +
-                                     " (shape " + ShapeString(k.shape) + ")");
+        Fail(dw + ": " + k.path, "has " + std::to_string(k.shape[0]) + " rows but num_samples = " +
+                                     std::to_string(d.num_samples) + " (shape " + ShapeString(k.shape) + ")");
     }
     info_.demos.push_back(std::move(d));
   }
-  std::sort(info_.demos.begin(), info_.demos.end(), [](const DemoInfo& a, const DemoInfo& b) { return a.number < b.number; });
+  std::sort(info_.demos.begin(), info_.demos.end(),
+            [](const DemoInfo& a, const DemoInfo& b) { return a.number < b.number; });
   if (info_.demos.empty()) {
     std::string others;
     for (const auto& c : info_.other_children) others += (others.empty() ? "" : ", ") + c;
@@ -192,7 +200,8 @@ Episode RobomimicReader::Read(size_t i, const ReadOptions& o) const {
   auto read_lowdim = [&](const std::string& rel, LowDim* out) {
     const KeyInfo* k = d.Find(rel);
     if (!k) Fail(dw, "missing key '" + rel + "' (obs keys: " + known("obs/") + ")");
-    if (k->shape.size() > 2) Fail(dw + ": " + rel, "shape " + ShapeString(k->shape) + ", expected (N,) or (N, D) low-dim values");
+    if (k->shape.size() > 2)
+      Fail(dw + ": " + rel, "shape " + ShapeString(k->shape) + ", expected (N,) or (N, D) low-dim values");
     h5::Handle ds = h5::OpenDataset(g.id(), rel, dw);
     out->dim = k->shape.size() == 2 ? k->shape[1] : 1;
     h5::ReadRowsDouble(ds.id(), 0, N, &out->data, dw + ": " + rel);
@@ -314,7 +323,8 @@ std::string FormatInspect(const RobomimicInfo& info, bool all_demos) {
   os << "demos: " << info.demos.size() << "  samples: " << info.SumSamples()
      << (info.has_total ? "  (data.total " + std::to_string(info.total) + ")" : "  (no data.total attribute)")
      << "  length min/mean/max: " << min_len << " / "
-     << (info.demos.empty() ? 0.0 : static_cast<double>(info.SumSamples()) / info.demos.size()) << " / " << max_len << "\n";
+     << (info.demos.empty() ? 0.0 : static_cast<double>(info.SumSamples()) / info.demos.size()) << " / " << max_len
+     << "\n";
   os << "env_args: " << (info.env_args.empty() ? "(none)" : info.env_args) << "\n";
   for (const auto& [k, v] : info.data_attrs)
     if (k != "env_args" && k != "total") os << "data attr " << k << ": " << v << "\n";
@@ -371,7 +381,8 @@ void RobomimicWriter::Add(const Episode& e) {
   if (DemoNumber(e.name) < 0) Fail(where, "episode name must be demo_N");
   const int64_t N = e.length;
   auto check = [&](const std::string& key, int64_t rows) {
-    if (rows != N) Fail(where + ": " + key, "has " + std::to_string(rows) + " rows, episode length is " + std::to_string(N));
+    if (rows != N)
+      Fail(where + ": " + key, "has " + std::to_string(rows) + " rows, episode length is " + std::to_string(N));
   };
   for (const auto& [k, v] : e.images) check("obs/" + k, v.frames());
   for (const auto& [k, v] : e.lowdim) check("obs/" + k, v.rows());

@@ -24,19 +24,19 @@
 namespace plex::datasets {
 
 struct KeyInfo {
-  std::string path;              // relative to the demo: "actions", "obs/agentview_image"
+  std::string path;  // relative to the demo: "actions", "obs/agentview_image"
   std::vector<int64_t> shape;
-  std::string dtype;             // uint8, float64, bool, ...
-  std::string filters;           // "gzip" etc.
+  std::string dtype;    // uint8, float64, bool, ...
+  std::string filters;  // "gzip" etc.
   bool chunked = false;
 };
 
 struct DemoInfo {
-  std::string name;              // demo_N
-  int64_t number = 0;            // N
+  std::string name;    // demo_N
+  int64_t number = 0;  // N
   int64_t num_samples = 0;
-  std::vector<KeyInfo> keys;     // datasets directly under the demo, then obs/, next_obs/
-  std::vector<std::string> other_groups;  // nested groups the reader does not use
+  std::vector<KeyInfo> keys;                 // datasets directly under the demo, then obs/, next_obs/
+  std::vector<std::string> other_groups;     // nested groups the reader does not use
   std::map<std::string, std::string> attrs;  // printable attribute values
   const KeyInfo* Find(const std::string& path) const;
 };
@@ -45,10 +45,10 @@ struct RobomimicInfo {
   std::string path;
   bool has_total = false;
   int64_t total = 0;
-  std::string env_args;          // JSON, "" when absent
+  std::string env_args;                           // JSON, "" when absent
   std::map<std::string, std::string> data_attrs;  // printable values of every data attr
-  std::vector<DemoInfo> demos;   // numeric order
-  std::vector<std::string> other_children;  // entries of data/ that are not demo_N
+  std::vector<DemoInfo> demos;                    // numeric order
+  std::vector<std::string> other_children;        // entries of data/ that are not demo_N
   std::map<std::string, std::vector<std::string>> masks;
   int64_t SumSamples() const;
 };
@@ -95,9 +95,9 @@ class RobomimicReader {
 std::string FormatInspect(const RobomimicInfo& info, bool all_demos = false);
 
 struct WriterOptions {
-  std::string env_args;          // JSON: {"env_name", "env_version", "type", "env_kwargs"}
-  int gzip = 4;                  // 0 = uncompressed
-  int64_t chunk_rows = 8;        // image rows (frames) per chunk: a window decompresses ~K + 8 frames
+  std::string env_args;                           // JSON: {"env_name", "env_version", "type", "env_kwargs"}
+  int gzip = 4;                                   // 0 = uncompressed
+  int64_t chunk_rows = 8;                         // image rows (frames) per chunk: a window decompresses ~K + 8 frames
   std::map<std::string, std::string> data_attrs;  // extra string attrs on data/
 };
 
@@ -131,8 +131,8 @@ class RobomimicWriter {
 
 // A fixed-seed train/validation split of demo names: `valid_fraction` of them (rounded, at
 // least one when there are two or more and the fraction is > 0) go to "valid".
-std::map<std::string, std::vector<std::string>> SplitMasks(const std::vector<std::string>& names,
-                                                           double valid_fraction, uint64_t seed);
+std::map<std::string, std::vector<std::string>> SplitMasks(const std::vector<std::string>& names, double valid_fraction,
+                                                           uint64_t seed);
 
 // Demo number of "demo_N", or -1.
 int64_t DemoNumber(const std::string& name);

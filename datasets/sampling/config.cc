@@ -36,12 +36,14 @@ void SamplerConfig::Validate(const std::string& where) const {
   if (lookahead < 0) fail("lookahead", "must be >= 0, got " + Num(lookahead));
   if (batch_size < 1) fail("batch_size", "must be >= 1, got " + Num(batch_size));
   if (goal_n < 1) fail("goal_n", "must be >= 1, got " + Num(goal_n));
-  if (!(valid_fraction >= 0 && valid_fraction < 1)) fail("valid_fraction", "must be in [0, 1), got " + Num(valid_fraction));
+  if (!(valid_fraction >= 0 && valid_fraction < 1))
+    fail("valid_fraction", "must be in [0, 1), got " + Num(valid_fraction));
   if (!(return_scale > 0) || !std::isfinite(return_scale))
     fail("return_scale", "must be a finite number > 0, got " + Num(return_scale));
   if (reward_type != "native" && reward_type != "sparse")
     fail("reward_type", "must be native or sparse, got '" + reward_type + "'");
-  if (!(return_discount > 0 && return_discount <= 1)) fail("return_discount", "must be in (0, 1], got " + Num(return_discount));
+  if (!(return_discount > 0 && return_discount <= 1))
+    fail("return_discount", "must be in (0, 1], got " + Num(return_discount));
   if (threads < 0) fail("threads", "must be >= 0, got " + Num(threads));
   if (prefetch < 1) fail("prefetch", "must be >= 1, got " + Num(prefetch));
   for (size_t i = 0; i < datasets.size(); ++i)

@@ -36,17 +36,18 @@ struct DatasetConfig {
   std::string format = "auto";            // auto | robomimic | mw (the authors' Meta-World layout)
   std::vector<std::string> image_keys;    // obs keys of the cameras; default corner_image (mw: observations)
   std::vector<std::string> camera_names;  // Batch.obs names, same order; default: key minus "_image" (mw: corner)
-  std::vector<std::string> proprio_keys;  // low-dim obs keys concatenated into proprio; default proprio (mw: proprio_states)
-  std::string modality = "full";          // video (images + goal) | visuomotor (images, proprio, actions;
-                                          //   no task, blank goal) | full (everything)
-  double weight = 1.0;                    // mixture weight (> 0)
-  int max_per_task = 0;                   // cap on training trajectories per task (0: all)
-  std::string filter_key;                 // robomimic mask to read (e.g. 20_percent); empty: every demo
-  std::string split = "seeded";           // seeded (valid_fraction, seed) | file (mask/train, mask/valid)
-                                          // | train (every trajectory trains) | valid (every one is held
-                                          //   out: a validation set of separate episodes)
-  bool lazy = false;                      // keep frames on disk, read windows by hyperslab
-  std::string task;                       // task name; default env_args.env_name (mw: metadata task or file stem)
+  std::vector<std::string>
+      proprio_keys;               // low-dim obs keys concatenated into proprio; default proprio (mw: proprio_states)
+  std::string modality = "full";  // video (images + goal) | visuomotor (images, proprio, actions;
+                                  //   no task, blank goal) | full (everything)
+  double weight = 1.0;            // mixture weight (> 0)
+  int max_per_task = 0;           // cap on training trajectories per task (0: all)
+  std::string filter_key;         // robomimic mask to read (e.g. 20_percent); empty: every demo
+  std::string split = "seeded";   // seeded (valid_fraction, seed) | file (mask/train, mask/valid)
+                                  // | train (every trajectory trains) | valid (every one is held
+                                  //   out: a validation set of separate episodes)
+  bool lazy = false;              // keep frames on disk, read windows by hyperslab
+  std::string task;               // task name; default env_args.env_name (mw: metadata task or file stem)
 
   template <class A>
   void Serialize(A* a) {

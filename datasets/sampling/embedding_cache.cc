@@ -61,9 +61,9 @@ std::shared_ptr<const EmbeddingTable> LoadOrBuildEmbeddings(const models::ObsEnc
     cam_index.push_back(static_cast<size_t>(it - store.cameras().begin()));
   }
   if (store.height() != cfg.image.image_size || store.width() != cfg.image.image_size)
-    throw plex::UserError("embedding cache: dataset '" + store.config().path + "' has " + std::to_string(store.height()) + "x" +
-                          std::to_string(store.width()) + " images, the encoder expects " +
-                          std::to_string(cfg.image.image_size));
+    throw plex::UserError("embedding cache: dataset '" + store.config().path + "' has " +
+                          std::to_string(store.height()) + "x" + std::to_string(store.width()) +
+                          " images, the encoder expects " + std::to_string(cfg.image.image_size));
   const std::string enc = EncoderFingerprint(encoder);
   Hasher kh;
   kh.Add(enc);
@@ -85,7 +85,8 @@ std::shared_ptr<const EmbeddingTable> LoadOrBuildEmbeddings(const models::ObsEnc
         for (size_t i = 0; i < store.size(); ++i) {
           h5::Handle ds = h5::OpenDataset(f.id(), "traj_" + std::to_string(i), table->path);
           h5::ReadRowsDouble(ds.id(), 0, store.traj(i).length, &v, table->path);
-          if (static_cast<int64_t>(v.size()) != store.traj(i).length * F) throw plex::UserError(table->path + ": wrong size");
+          if (static_cast<int64_t>(v.size()) != store.traj(i).length * F)
+            throw plex::UserError(table->path + ": wrong size");
           table->traj[i].assign(v.begin(), v.end());
         }
         h5::Handle ds = h5::OpenDataset(f.id(), "blank", table->path);

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "datasets/sampling/embedding_cache.h"
 #include "datasets/io/returns.h"
+#include "datasets/sampling/embedding_cache.h"
 #include "envs/core/rng.h"
 #include "plex/core/error.h"
 #include "plex/core/hash.h"
@@ -53,7 +53,8 @@ WindowSampler::WindowSampler(SamplerConfig config, std::vector<std::shared_ptr<c
       throw plex::UserError(where + ": cameras/image size differ from datasets[0]");
     }
     const bool video = s.config().modality == "video";
-    if (!video && s.action_dim() == 0) throw plex::UserError(where + ": modality " + s.config().modality + " needs actions");
+    if (!video && s.action_dim() == 0)
+      throw plex::UserError(where + ": modality " + s.config().modality + " needs actions");
     if (s.proprio_dim() > 0 && !video) {
       if (proprio_dim_ && proprio_dim_ != s.proprio_dim()) throw plex::UserError(where + ": proprio size differs");
       proprio_dim_ = s.proprio_dim();
@@ -139,7 +140,7 @@ std::vector<WindowRef> WindowSampler::Draw(Split split, uint64_t batch_index) co
     throw plex::UserError(std::string("data: the ") + (split == Split::kTrain ? "training" : "validation") +
                           " split is empty (valid_fraction " + std::to_string(config_.valid_fraction) + ")");
   plex::envs::Rng rng(SplitMix64(SplitMix64(config_.seed) ^ (split == Split::kTrain ? 0x7121ull : 0x7A11Dull)) ^
-                        SplitMix64(batch_index + 1));
+                      SplitMix64(batch_index + 1));
   std::vector<WindowRef> out(config_.batch_size);
   const std::string& style = config_.goal_style;
   for (auto& r : out) {
@@ -150,8 +151,9 @@ std::vector<WindowRef> WindowSampler::Draw(Split split, uint64_t batch_index) co
     const Pool& p = pools[r.dataset];
     const auto& s = *stores_[r.dataset];
     const double v = rng.Uniform() * static_cast<double>(p.cum.back());
-    const size_t k = std::min(p.trajs.size() - 1, static_cast<size_t>(std::upper_bound(p.cum.begin(), p.cum.end(),
-                                                                                       static_cast<int64_t>(v)) - p.cum.begin()));
+    const size_t k = std::min(
+        p.trajs.size() - 1,
+        static_cast<size_t>(std::upper_bound(p.cum.begin(), p.cum.end(), static_cast<int64_t>(v)) - p.cum.begin()));
     r.traj = p.trajs[k];
     const StoredTrajectory& t = s.traj(r.traj);
     r.end = Below(rng, t.length);
@@ -204,7 +206,8 @@ void WindowSampler::FillReturns() {
     all = datasets::ReturnsToGo(traces, config_.reward_type, config_.return_discount);
   } catch (const plex::UserError& e) {
     throw plex::UserError(std::string(e.what()) + "; condition_on_returns needs returns-to-go (data.reward_type " +
-                          config_.reward_type + ", data.return_discount " + std::to_string(config_.return_discount) + ")");
+                          config_.reward_type + ", data.return_discount " + std::to_string(config_.return_discount) +
+                          ")");
   }
   returns_.assign(stores_.size(), {});
   size_t k = 0;
@@ -221,8 +224,8 @@ const std::vector<double>& WindowSampler::ReturnsToGo(int dataset, int traj) con
 
 void WindowSampler::UseEmbeddings(std::vector<std::shared_ptr<const EmbeddingTable>> tables) {
   if (tables.size() != stores_.size())
-    throw plex::UserError("data: " + std::to_string(tables.size()) + " embedding tables for " + std::to_string(stores_.size()) +
-                          " datasets");
+    throw plex::UserError("data: " + std::to_string(tables.size()) + " embedding tables for " +
+                          std::to_string(stores_.size()) + " datasets");
   for (size_t d = 0; d < tables.size(); ++d) {
     if (!tables[d] || tables[d]->traj.size() != stores_[d]->size())
       throw plex::UserError("data: embedding table " + std::to_string(d) + " does not match dataset '" +
@@ -276,7 +279,7 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
     const StoredTrajectory& t = s.traj(r.traj);
     const bool video = s.config().modality == "video";
     dataset[i] = r.dataset;
-    const int64_t start = r.end - T + 1;      // may be negative: left padding
+    const int64_t start = r.end - T + 1;  // may be negative: left padding
     const int64_t first = std::max<int64_t>(start, 0);
     const int64_t count = r.end - first + 1;  // real steps
     const int64_t pad = T - count;
@@ -288,8 +291,8 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
       const float* src = tables_[r.dataset]->traj[r.traj].data() + first * F;
       std::memcpy(feats.data_ptr<float>() + (i * T + pad) * F, src, static_cast<size_t>(count * F) * sizeof(float));
       if (r.goal_traj >= 0) {
-        std::memcpy(goal_feats.data_ptr<float>() + i * F, tables_[r.dataset]->traj[r.goal_traj].data() + r.goal_step * F,
-                    F * sizeof(float));
+        std::memcpy(goal_feats.data_ptr<float>() + i * F,
+                    tables_[r.dataset]->traj[r.goal_traj].data() + r.goal_step * F, F * sizeof(float));
       } else {
         std::memcpy(goal_feats.data_ptr<float>() + i * F, tables_[r.dataset]->blank.data(), F * sizeof(float));
       }
@@ -316,12 +319,14 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
     }
     has_goal[i] = r.goal_traj >= 0 ? 1.0f : 0.0f;
     if (P && !video && !t.proprio.empty()) {
-      std::memcpy(proprio.data_ptr<float>() + (i * T + pad) * P, t.proprio.data() + first * P, static_cast<size_t>(count * P) * sizeof(float));
+      std::memcpy(proprio.data_ptr<float>() + (i * T + pad) * P, t.proprio.data() + first * P,
+                  static_cast<size_t>(count * P) * sizeof(float));
       has_proprio[i] = 1;
       any_proprio = true;
     }
     if (A && !video && !t.actions.empty()) {
-      std::memcpy(actions.data_ptr<float>() + (i * T + pad) * A, t.actions.data() + first * A, static_cast<size_t>(count * A) * sizeof(float));
+      std::memcpy(actions.data_ptr<float>() + (i * T + pad) * A, t.actions.data() + first * A,
+                  static_cast<size_t>(count * A) * sizeof(float));
       has_actions[i] = 1;
       any_actions = true;
     }
@@ -350,7 +355,10 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
 
 BatchLoader::BatchLoader(std::shared_ptr<const WindowSampler> sampler, Split split, int threads, int prefetch,
                          uint64_t first_batch)
-    : sampler_(std::move(sampler)), split_(split), prefetch_(std::max(1, prefetch)), next_out_(first_batch),
+    : sampler_(std::move(sampler)),
+      split_(split),
+      prefetch_(std::max(1, prefetch)),
+      next_out_(first_batch),
       next_job_(first_batch) {
   for (int t = 0; t < threads; ++t) threads_.emplace_back([this] { Work(); });
 }

@@ -55,8 +55,8 @@ using models::kFeaturesKey;
 struct WindowRef {
   int dataset = 0;
   int traj = 0;
-  int64_t end = 0;         // last step of the window (inclusive)
-  int goal_traj = -1;      // -1: blank goal
+  int64_t end = 0;     // last step of the window (inclusive)
+  int goal_traj = -1;  // -1: blank goal
   int64_t goal_step = -1;
 };
 

@@ -149,7 +149,8 @@ void TrajectoryStore::LoadFile(const std::string& path) {
   rm_.push_back(std::move(r));
 }
 
-void TrajectoryStore::AddEpisode(Episode&& e, const std::string& task, const std::string& source, int reader, size_t index) {
+void TrajectoryStore::AddEpisode(Episode&& e, const std::string& task, const std::string& source, int reader,
+                                 size_t index) {
   const std::string where = source + ": " + e.name;
   const DatasetConfig& c = config_;
   if (cameras_.empty()) {
@@ -178,7 +179,8 @@ void TrajectoryStore::AddEpisode(Episode&& e, const std::string& task, const std
       width_ = im.width;
     } else if (im.height != height_ || im.width != width_) {
       throw plex::UserError(where + ": obs/" + key + ": images are " + std::to_string(im.height) + "x" +
-                            std::to_string(im.width) + ", earlier ones " + std::to_string(height_) + "x" + std::to_string(width_));
+                            std::to_string(im.width) + ", earlier ones " + std::to_string(height_) + "x" +
+                            std::to_string(width_));
     }
     if (!c.lazy) {
       if (im.frames() != e.length) throw plex::UserError(where + ": obs/" + key + ": frames missing");
@@ -209,13 +211,17 @@ void TrajectoryStore::AddEpisode(Episode&& e, const std::string& task, const std
   } else {
     P = 0;
   }
-  if (proprio_dim_ < 0) proprio_dim_ = P;
+  if (proprio_dim_ < 0)
+    proprio_dim_ = P;
   else if (proprio_dim_ != P)
-    throw plex::UserError(where + ": proprio has " + std::to_string(P) + " dims, earlier trajectories " + std::to_string(proprio_dim_));
+    throw plex::UserError(where + ": proprio has " + std::to_string(P) + " dims, earlier trajectories " +
+                          std::to_string(proprio_dim_));
   const int64_t A = e.actions.dim;
-  if (action_dim_ < 0) action_dim_ = A;
+  if (action_dim_ < 0)
+    action_dim_ = A;
   else if (action_dim_ != A)
-    throw plex::UserError(where + ": actions have " + std::to_string(A) + " dims, earlier trajectories " + std::to_string(action_dim_));
+    throw plex::UserError(where + ": actions have " + std::to_string(A) + " dims, earlier trajectories " +
+                          std::to_string(action_dim_));
   t.actions.assign(e.actions.data.begin(), e.actions.data.end());
   // rewards as stored: the sampler's return convention (datasets/io/returns.h) is applied there
   if (static_cast<int64_t>(e.rewards.size()) == e.length && e.length > 0) t.rewards = std::move(e.rewards);
@@ -233,8 +239,10 @@ void TrajectoryStore::CopyFrames(size_t t, size_t cam, int64_t start, int64_t co
     std::memcpy(out, tr.frames.at(cam).data() + start * fb, static_cast<size_t>(count * fb));
     return;
   }
-  if (reader_kind_.at(tr.reader) == 0) rm_[reader_slot_[tr.reader]]->ReadFrames(tr.reader_index, config_.image_keys[cam], start, count, out);
-  else mw_[reader_slot_[tr.reader]]->ReadFrames(tr.reader_index, start, count, out);
+  if (reader_kind_.at(tr.reader) == 0)
+    rm_[reader_slot_[tr.reader]]->ReadFrames(tr.reader_index, config_.image_keys[cam], start, count, out);
+  else
+    mw_[reader_slot_[tr.reader]]->ReadFrames(tr.reader_index, start, count, out);
 }
 
 const uint8_t* TrajectoryStore::Frame(size_t t, size_t cam, int64_t step) const {

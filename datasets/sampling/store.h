@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/sampling/config.h"
 #include "datasets/io/episode.h"
+#include "datasets/sampling/config.h"
 
 namespace plex::datasets {
 
@@ -19,18 +19,18 @@ class MwLayoutReader;
 
 struct StoredTrajectory {
   std::string task;
-  std::string source;                        // file
-  std::string name;                          // demo / trajectory group
+  std::string source;  // file
+  std::string name;    // demo / trajectory group
   int64_t length = 0;
-  std::vector<std::vector<uint8_t>> frames;  // per camera [N,H,W,3]; empty when lazy
-  std::vector<float> proprio;                // [N,P]; empty when the dataset has none
-  std::vector<float> actions;                // [N,A]; empty for video-only data
-  std::vector<double> rewards;               // [N]; empty without rewards (the sampler makes returns-to-go)
-  std::vector<int64_t> success_steps;        // steps whose success flag is set, ascending
-  bool has_success_flags = false;            // the data has per-step success flags
+  std::vector<std::vector<uint8_t>> frames;     // per camera [N,H,W,3]; empty when lazy
+  std::vector<float> proprio;                   // [N,P]; empty when the dataset has none
+  std::vector<float> actions;                   // [N,A]; empty for video-only data
+  std::vector<double> rewards;                  // [N]; empty without rewards (the sampler makes returns-to-go)
+  std::vector<int64_t> success_steps;           // steps whose success flag is set, ascending
+  bool has_success_flags = false;               // the data has per-step success flags
   bool file_train = false, file_valid = false;  // robomimic mask/train, mask/valid membership
-  int reader = -1;                           // lazy: which open file
-  size_t reader_index = 0;                   //   and which demo in it
+  int reader = -1;                              // lazy: which open file
+  size_t reader_index = 0;                      //   and which demo in it
 };
 
 class TrajectoryStore {
@@ -38,8 +38,8 @@ class TrajectoryStore {
   // Loads a file or every *.hdf5 / *.h5 file of a directory (sorted by name).
   static std::shared_ptr<TrajectoryStore> Load(const DatasetConfig& config);
   // From episodes in memory (tests, converters): images[image_keys[c]], lowdim[proprio_keys...].
-  static std::shared_ptr<TrajectoryStore> FromEpisodes(const std::vector<Episode>& episodes, const DatasetConfig& config,
-                                                       const std::string& task);
+  static std::shared_ptr<TrajectoryStore> FromEpisodes(const std::vector<Episode>& episodes,
+                                                       const DatasetConfig& config, const std::string& task);
   ~TrajectoryStore();
 
   size_t size() const { return trajs_.size(); }

@@ -59,10 +59,10 @@ struct EnvSpec {
 struct EnvConfig {
   std::string task;
   bool render = true;
-  int image_size = 84;  // square images; height = width
+  int image_size = 84;               // square images; height = width
   std::vector<std::string> cameras;  // empty: the suite's default views (sawyer corner; panda
                                      // agentview, robot0_eye_in_hand)
-  int max_episode_steps = 0;  // 0: the suite's default (500 for sawyer)
+  int max_episode_steps = 0;         // 0: the suite's default (500 for sawyer)
 
   template <typename Archive>
   void Serialize(Archive* a) {

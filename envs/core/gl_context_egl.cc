@@ -19,9 +19,21 @@ GlContext::GlContext(int width, int height) : s_(new State) {
   EGLint major = 0, minor = 0;
   if (s_->display == EGL_NO_DISPLAY || !eglInitialize(s_->display, &major, &minor))
     throw MujocoError("EGL: cannot initialise the surfaceless display");
-  const EGLint config_attribs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_DEPTH_SIZE, 24,
-                                   EGL_STENCIL_SIZE, 8, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-                                   EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+  const EGLint config_attribs[] = {EGL_RED_SIZE,
+                                   8,
+                                   EGL_GREEN_SIZE,
+                                   8,
+                                   EGL_BLUE_SIZE,
+                                   8,
+                                   EGL_DEPTH_SIZE,
+                                   24,
+                                   EGL_STENCIL_SIZE,
+                                   8,
+                                   EGL_SURFACE_TYPE,
+                                   EGL_PBUFFER_BIT,
+                                   EGL_RENDERABLE_TYPE,
+                                   EGL_OPENGL_BIT,
+                                   EGL_NONE};
   EGLConfig config;
   EGLint n = 0;
   if (!eglChooseConfig(s_->display, config_attribs, &config, 1, &n) || n < 1)

@@ -15,8 +15,15 @@ struct GlContext::State {
 };
 
 GlContext::GlContext(int width, int height) : s_(new State) {
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 8,
-                         OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         24,
+                         OSMESA_STENCIL_BITS,
+                         8,
+                         OSMESA_PROFILE,
+                         OSMESA_COMPAT_PROFILE,
+                         0};
   s_->ctx = OSMesaCreateContextAttribs(attribs, nullptr);
   if (!s_->ctx) {
     delete s_;

@@ -44,8 +44,7 @@ Renderer::~Renderer() {
     gl_->MakeCurrent();
     mjr_freeContext(&context_);
     gl_->Release();
-  } catch (const std::exception&) {
-  }
+  } catch (const std::exception&) {}
   mjv_freeScene(&scene_);
 }
 
@@ -68,8 +67,7 @@ void Renderer::Render(const mjModel* m, mjData* d, int camera_id, int width, int
   out->width = width;
   out->rgb.resize(static_cast<size_t>(width) * height * 3);
   const size_t row = static_cast<size_t>(width) * 3;
-  for (int r = 0; r < height; ++r)
-    std::memcpy(out->rgb.data() + r * row, buffer_.data() + (height - 1 - r) * row, row);
+  for (int r = 0; r < height; ++r) std::memcpy(out->rgb.data() + r * row, buffer_.data() + (height - 1 - r) * row, row);
 }
 
 const char* Renderer::Backend() { return GlContext::Backend(); }

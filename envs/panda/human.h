@@ -20,13 +20,13 @@ namespace plex::envs::panda {
 
 // Episode-level traits of the simulated operator (drawn in Reset()).
 struct OperatorTraits {
-  double speed = 1;          // scales translation and rotation commands, [0.35, 1]
-  double noise = 0;          // OU noise std on translation commands, [0.03, 0.15]
-  double pause_rate = 0;     // chance per coarse step to start a pause, [0, 0.03]
-  int hesitation = 0;        // steps of stillness before a gripper change, [0, 6]
-  double hover = 0.08;       // approach height above a grasp / place target, metres [0.05, 0.14]
-  Vec3 approach{0, 0, 0};    // lateral via-point offset on the way in, metres (|.| <= 0.06)
-  Vec3 misjudge{0, 0, 0};    // initial error of the descent target, corrected when close
+  double speed = 1;        // scales translation and rotation commands, [0.35, 1]
+  double noise = 0;        // OU noise std on translation commands, [0.03, 0.15]
+  double pause_rate = 0;   // chance per coarse step to start a pause, [0, 0.03]
+  int hesitation = 0;      // steps of stillness before a gripper change, [0, 6]
+  double hover = 0.08;     // approach height above a grasp / place target, metres [0.05, 0.14]
+  Vec3 approach{0, 0, 0};  // lateral via-point offset on the way in, metres (|.| <= 0.06)
+  Vec3 misjudge{0, 0, 0};  // initial error of the descent target, corrected when close
 };
 
 // What a task's phase machine wants this step.

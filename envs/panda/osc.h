@@ -19,11 +19,11 @@
 namespace plex::envs::panda {
 
 struct OscConfig {
-  double kp = 150;            // position and orientation stiffness (Robosuite's default)
-  double damping_ratio = 1;   // critically damped
-  double kp_null = 10;        // nullspace posture stiffness
-  double max_dpos = 0.05;     // metres per action unit
-  double max_drot = 0.5;      // radians per action unit
+  double kp = 150;           // position and orientation stiffness (Robosuite's default)
+  double damping_ratio = 1;  // critically damped
+  double kp_null = 10;       // nullspace posture stiffness
+  double max_dpos = 0.05;    // metres per action unit
+  double max_drot = 0.5;     // radians per action unit
 };
 
 class OscPoseController {

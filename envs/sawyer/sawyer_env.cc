@@ -26,7 +26,7 @@ std::string LookAt(const Vec3& pos, const Vec3& target) {
   const double n = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
   for (auto& v : f) v /= n;
   Vec3 x = {f[1] * 1.0 - f[2] * 0.0, f[2] * 0.0 - f[0] * 1.0, 0.0};  // f x up(0,0,1)
-  if (std::abs(x[0]) + std::abs(x[1]) < 1e-9) x = {1, 0, 0};       // looking straight down
+  if (std::abs(x[0]) + std::abs(x[1]) < 1e-9) x = {1, 0, 0};         // looking straight down
   const double nx = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
   for (auto& v : x) v /= nx;
   const Vec3 y = {x[1] * f[2] - x[2] * f[1], x[2] * f[0] - x[0] * f[2], x[0] * f[1] - x[1] * f[0]};  // x x f
@@ -153,8 +153,7 @@ SawyerEnv::SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config)
   mocap_ = model_->body_mocapid[scene_->Body("mocap")];
   weld_ = RequireId(model_.get(), mjOBJ_EQUALITY, "hand_weld", label);
   tcp_site_ = scene_->Site("tcp");
-  for (int i = 0; i < 5; ++i)
-    arm_qpos_[i] = model_->jnt_qposadr[scene_->Joint("arm_j" + std::to_string(i))];
+  for (int i = 0; i < 5; ++i) arm_qpos_[i] = model_->jnt_qposadr[scene_->Joint("arm_j" + std::to_string(i))];
   finger_act_[0] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_l", label);
   finger_act_[1] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_r", label);
   // MuJoCo 2.2 weld data: anchor[0:3], relpos[3:6], relquat[6:10], torquescale[10]. The hand

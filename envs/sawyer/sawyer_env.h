@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "envs/core/camera_rig.h"
 #include "envs/core/env.h"
 #include "envs/core/mujoco_util.h"
-#include "envs/core/camera_rig.h"
 #include "envs/core/rng.h"
 #include "envs/sawyer/task.h"
 

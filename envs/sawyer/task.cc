@@ -6,7 +6,8 @@
 namespace plex::envs::sawyer {
 
 StateView::StateView(const std::vector<double>& s) {
-  if (s.size() != 39) throw std::invalid_argument("sawyer expert: state has " + std::to_string(s.size()) + " values, expected 39");
+  if (s.size() != 39)
+    throw std::invalid_argument("sawyer expert: state has " + std::to_string(s.size()) + " values, expected 39");
   hand = {s[0], s[1], s[2]};
   opening = s[3];
   pos1 = {s[4], s[5], s[6]};

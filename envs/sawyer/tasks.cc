@@ -12,15 +12,51 @@ const std::vector<std::string>& Ml45TestTasks() {
 }
 
 const std::vector<std::string>& Ml45TrainTasks() {
-  static const std::vector<std::string> names{
-      "assembly", "basketball", "button-press-topdown", "button-press-topdown-wall", "button-press",
-      "button-press-wall", "coffee-button", "coffee-pull", "coffee-push", "dial-turn", "disassemble",
-      "door-close", "door-open", "drawer-close", "drawer-open", "faucet-open", "faucet-close", "hammer",
-      "handle-press-side", "handle-press", "handle-pull-side", "handle-pull", "lever-pull", "peg-insert-side",
-      "pick-place-wall", "pick-out-of-hole", "reach", "push-back", "push", "pick-place", "plate-slide",
-      "plate-slide-side", "plate-slide-back", "plate-slide-back-side", "peg-unplug-side", "soccer", "stick-push",
-      "stick-pull", "push-wall", "reach-wall", "shelf-place", "sweep-into", "sweep", "window-open",
-      "window-close"};
+  static const std::vector<std::string> names{"assembly",
+                                              "basketball",
+                                              "button-press-topdown",
+                                              "button-press-topdown-wall",
+                                              "button-press",
+                                              "button-press-wall",
+                                              "coffee-button",
+                                              "coffee-pull",
+                                              "coffee-push",
+                                              "dial-turn",
+                                              "disassemble",
+                                              "door-close",
+                                              "door-open",
+                                              "drawer-close",
+                                              "drawer-open",
+                                              "faucet-open",
+                                              "faucet-close",
+                                              "hammer",
+                                              "handle-press-side",
+                                              "handle-press",
+                                              "handle-pull-side",
+                                              "handle-pull",
+                                              "lever-pull",
+                                              "peg-insert-side",
+                                              "pick-place-wall",
+                                              "pick-out-of-hole",
+                                              "reach",
+                                              "push-back",
+                                              "push",
+                                              "pick-place",
+                                              "plate-slide",
+                                              "plate-slide-side",
+                                              "plate-slide-back",
+                                              "plate-slide-back-side",
+                                              "peg-unplug-side",
+                                              "soccer",
+                                              "stick-push",
+                                              "stick-pull",
+                                              "push-wall",
+                                              "reach-wall",
+                                              "shelf-place",
+                                              "sweep-into",
+                                              "sweep",
+                                              "window-open",
+                                              "window-close"};
   return names;
 }
 
@@ -42,7 +78,8 @@ const std::vector<TaskEntry>& Tasks() {
       if (!rank.count(e.name)) throw std::logic_error("sawyer task table: '" + e.name + "' is not an ML50 task");
       if (seen[e.name]++) throw std::logic_error("sawyer task table: '" + e.name + "' is registered twice");
     }
-    std::sort(all.begin(), all.end(), [&](const TaskEntry& a, const TaskEntry& b) { return rank[a.name] < rank[b.name]; });
+    std::sort(all.begin(), all.end(),
+              [&](const TaskEntry& a, const TaskEntry& b) { return rank[a.name] < rank[b.name]; });
     return all;
   }();
   return table;

@@ -18,11 +18,11 @@ const std::vector<TaskEntry>& Tasks();
 const TaskEntry* FindTask(const std::string& name);
 
 // Task families, one file each under envs/sawyer/tasks/; each appends its entries.
-void AddPickPlaceTasks(std::vector<TaskEntry>* out);    // tasks/pick_place.cc
-void AddToolTasks(std::vector<TaskEntry>* out);         // tasks/tools.cc
-void AddPushTasks(std::vector<TaskEntry>* out);         // tasks/push.cc
-void AddSlideTasks(std::vector<TaskEntry>* out);        // tasks/slide.cc
-void AddDoorDrawerTasks(std::vector<TaskEntry>* out);   // tasks/door_drawer.cc
-void AddButtonHandleTasks(std::vector<TaskEntry>* out); // tasks/button_handle.cc
+void AddPickPlaceTasks(std::vector<TaskEntry>* out);     // tasks/pick_place.cc
+void AddToolTasks(std::vector<TaskEntry>* out);          // tasks/tools.cc
+void AddPushTasks(std::vector<TaskEntry>* out);          // tasks/push.cc
+void AddSlideTasks(std::vector<TaskEntry>* out);         // tasks/slide.cc
+void AddDoorDrawerTasks(std::vector<TaskEntry>* out);    // tasks/door_drawer.cc
+void AddButtonHandleTasks(std::vector<TaskEntry>* out);  // tasks/button_handle.cc
 
 }  // namespace plex::envs::sawyer

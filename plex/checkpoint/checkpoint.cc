@@ -45,30 +45,34 @@ void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta
   std::error_code ec;
   if (fs::is_directory(dir, ec) && !fs::is_empty(dir, ec) && !fs::exists(fs::path(dir) / "meta.json"))
     throw UserError(dir + ": exists and is not a checkpoint directory (no meta.json); refusing to replace it");
-  WriteAtomically(dir, [&](const std::string& tmp) {
-    fs::create_directories(tmp);
-    WriteFileAtomic((fs::path(tmp) / "config.yaml").string(), "model:\n" + Indent(ToYaml(policy.config())));
-    // flat archive under dotted names (named_parameters style), so a reader needs no module
-    torch::serialize::OutputArchive ar;
-    for (const auto& kv : policy.named_parameters()) ar.write(kv.key(), kv.value());
-    for (const auto& kv : policy.named_buffers()) ar.write(kv.key(), kv.value(), /*is_buffer=*/true);
-    ar.save_to((fs::path(tmp) / "model.pt").string());
-    json j = {{"stage", meta.stage},
-              {"iteration", meta.iteration},
-              {"step", meta.step},
-              {"valid_loss", std::isfinite(meta.valid_loss) ? json(meta.valid_loss) : json(nullptr)},
-              {"run_dir", meta.run_dir},
-              {"library", LibraryVersion()}};
-    if (extra) extra(tmp);
-    // meta.json last: it lists the size and hash of every other file, verified on load
-    json files = json::object();
-    for (const auto& e : fs::directory_iterator(tmp)) {
-      if (!e.is_regular_file()) continue;
-      files[e.path().filename().string()] = {{"bytes", e.file_size()}, {"fnv1a64", HashFileFnv1a64(e.path().string())}};
-    }
-    j["files"] = files;
-    WriteFileAtomic((fs::path(tmp) / "meta.json").string(), j.dump(2) + "\n");
-  }, OutputKind::kDirectory);
+  WriteAtomically(
+      dir,
+      [&](const std::string& tmp) {
+        fs::create_directories(tmp);
+        WriteFileAtomic((fs::path(tmp) / "config.yaml").string(), "model:\n" + Indent(ToYaml(policy.config())));
+        // flat archive under dotted names (named_parameters style), so a reader needs no module
+        torch::serialize::OutputArchive ar;
+        for (const auto& kv : policy.named_parameters()) ar.write(kv.key(), kv.value());
+        for (const auto& kv : policy.named_buffers()) ar.write(kv.key(), kv.value(), /*is_buffer=*/true);
+        ar.save_to((fs::path(tmp) / "model.pt").string());
+        json j = {{"stage", meta.stage},
+                  {"iteration", meta.iteration},
+                  {"step", meta.step},
+                  {"valid_loss", std::isfinite(meta.valid_loss) ? json(meta.valid_loss) : json(nullptr)},
+                  {"run_dir", meta.run_dir},
+                  {"library", LibraryVersion()}};
+        if (extra) extra(tmp);
+        // meta.json last: it lists the size and hash of every other file, verified on load
+        json files = json::object();
+        for (const auto& e : fs::directory_iterator(tmp)) {
+          if (!e.is_regular_file()) continue;
+          files[e.path().filename().string()] = {{"bytes", e.file_size()},
+                                                 {"fnv1a64", HashFileFnv1a64(e.path().string())}};
+        }
+        j["files"] = files;
+        WriteFileAtomic((fs::path(tmp) / "meta.json").string(), j.dump(2) + "\n");
+      },
+      OutputKind::kDirectory);
 }
 
 void VerifyCheckpointFile(const std::string& dir, const std::string& name) {
@@ -134,7 +138,8 @@ void LoadWeightsInto(models::PolicyImpl& policy, const std::string& dir) {
   auto load = [&](const std::string& name, torch::Tensor& t, bool is_buffer) {
     torch::Tensor v;
     if (!ar.try_read(name, v, is_buffer))
-      throw UserError(p + ": parameter '" + name + "' is missing (was the checkpoint written by another model config?)");
+      throw UserError(p + ": parameter '" + name +
+                      "' is missing (was the checkpoint written by another model config?)");
     if (v.sizes() != t.sizes())
       throw UserError(p + ": parameter '" + name + "' has shape " + c10::str(v.sizes()) + ", the model expects " +
                       c10::str(t.sizes()));

@@ -21,13 +21,12 @@
 
 namespace plex::checkpoint {
 
-
 struct CheckpointMeta {
-  std::string stage;       // ex | pl | ft | bc (or "" for a bare policy)
-  int iteration = 0;       // iterations completed
-  int64_t step = 0;        // optimiser steps completed
-  double valid_loss = 0;   // validation loss at this checkpoint (NaN if none)
-  std::string run_dir;     // the run that wrote it
+  std::string stage;      // ex | pl | ft | bc (or "" for a bare policy)
+  int iteration = 0;      // iterations completed
+  int64_t step = 0;       // optimiser steps completed
+  double valid_loss = 0;  // validation loss at this checkpoint (NaN if none)
+  std::string run_dir;    // the run that wrote it
 };
 
 // Writes config.yaml, model.pt and meta.json into `dir` (atomically; replaces an existing one).

@@ -35,8 +35,9 @@ int GenData(const plex::datasets::GenDataOptions& o) {
   for (const auto& p : r.written) std::printf("wrote %s\n", p.c_str());
   for (const auto& p : r.skipped) std::printf("skipped %s (complete)\n", p.c_str());
   if (r.episodes > 0)
-    std::printf("%lld episodes, %lld steps, %.1f%% successful, %.1f s (%.0f steps/s)\n", static_cast<long long>(r.episodes),
-                static_cast<long long>(r.steps), 100.0 * r.successes / r.episodes, r.seconds, r.steps / std::max(r.seconds, 1e-9));
+    std::printf("%lld episodes, %lld steps, %.1f%% successful, %.1f s (%.0f steps/s)\n",
+                static_cast<long long>(r.episodes), static_cast<long long>(r.steps), 100.0 * r.successes / r.episodes,
+                r.seconds, r.steps / std::max(r.seconds, 1e-9));
   return 0;
 }
 
@@ -65,8 +66,12 @@ void AddDataCommands(CLI::App& app, std::vector<Command>* out) {
   gen->add_option("--out", o->out_dir, "output directory (DIR/<task>.hdf5)")->required();
   gen->add_option("--threads", o->threads, "worker threads (0: every core)")->check(WholeNumber(0, 1024));
   gen->add_option("--image-size", o->image_size, "square image size")->check(WholeNumber(8, 512));
-  gen->add_option("--cameras", o->cameras, "cameras to record (sawyer: corner (default), topview, behind, side; panda: agentview and robot0_eye_in_hand (default), frontview, birdview)")->delimiter(',');
-  gen->add_option("--max-steps", o->max_episode_steps, "episode horizon (0: the suite's, sawyer 500, panda 700)")->check(WholeNumber(0));
+  gen->add_option("--cameras", o->cameras,
+                  "cameras to record (sawyer: corner (default), topview, behind, side; panda: agentview and "
+                  "robot0_eye_in_hand (default), frontview, birdview)")
+      ->delimiter(',');
+  gen->add_option("--max-steps", o->max_episode_steps, "episode horizon (0: the suite's, sawyer 500, panda 700)")
+      ->check(WholeNumber(0));
   gen->add_option("--valid-fraction", o->valid_fraction, "share of demos in mask/valid")->check(InRange(0.0, 1.0));
   gen->add_option("--gzip", o->gzip, "gzip level, 0 = none")->check(WholeNumber(0, 9));
   gen->add_flag("!--no-next-obs", o->next_obs, "do not write next_obs/ (halves the file)");

@@ -54,7 +54,7 @@ struct TaskResult {
   int successes = 0;
   long steps = 0;
   int episodes = 0;
-  std::vector<int> lengths;  // per episode, for the spread (human-like demos vary widely)
+  std::vector<int> lengths;     // per episode, for the spread (human-like demos vary widely)
   int Length(double q) const {  // the q-quantile of the episode lengths (nearest rank)
     std::vector<int> v = lengths;
     std::sort(v.begin(), v.end());
@@ -156,7 +156,8 @@ struct RenderArgs {
 };
 
 int Render(const RenderArgs& a) {
-  if (a.out_png.empty() && a.out_video.empty()) throw plex::UserError("envs render: give --out FILE.png and/or --video FILE.mp4");
+  if (a.out_png.empty() && a.out_video.empty())
+    throw plex::UserError("envs render: give --out FILE.png and/or --video FILE.mp4");
   if (!a.out_png.empty()) plex::CheckOutputFile(a.out_png, {}, "--out");
   if (!a.out_video.empty()) plex::CheckOutputFile(a.out_video, {}, "--video");
   EnvConfig c;
@@ -223,9 +224,13 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
 
   auto check_args = std::make_shared<CheckArgs>();
   auto* check = envs->add_subcommand("check", "expert success rate and episode length per task");
-  check->add_option("--tasks", check_args->tasks, "task names (comma-separated), ml45-train, ml45-test, sawyer, panda or all");
-  check->add_option("--episodes", check_args->episodes, "episodes per task (seeds seed..seed+N-1)")->check(WholeNumber(1));
-  check->add_option("--noise-std", check_args->noise_std, "Gaussian action noise std (play data: 1.0 in the reference code, 0.5 in the paper's text)")
+  check->add_option("--tasks", check_args->tasks,
+                    "task names (comma-separated), ml45-train, ml45-test, sawyer, panda or all");
+  check->add_option("--episodes", check_args->episodes, "episodes per task (seeds seed..seed+N-1)")
+      ->check(WholeNumber(1));
+  check
+      ->add_option("--noise-std", check_args->noise_std,
+                   "Gaussian action noise std (play data: 1.0 in the reference code, 0.5 in the paper's text)")
       ->check(NonNegative());
   check->add_option("--seed", check_args->seed, "first episode seed")->check(Seed());
   check->add_option("--threads", check_args->threads, "worker threads (0: all cores)")->check(WholeNumber(0, 1024));

@@ -6,12 +6,12 @@
 #include <cstdio>
 #include <memory>
 
-#include "plex/core/runtime.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/core/runtime.h"
 #include "plex/eval/evaluator.h"
-#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::cli {
 namespace {
@@ -37,8 +37,12 @@ std::string ToJson(const eval::EvalResult& r, const EvalArgs& a) {
   j["goal_fallbacks"] = r.goal_fallbacks;
   auto& eps = j["episodes"] = nlohmann::json::array();
   for (const auto& e : r.episodes)
-    eps.push_back({{"episode", e.episode}, {"seed", e.seed}, {"success", e.success}, {"length", e.length},
-                   {"first_success", e.first_success}, {"video", e.video}});
+    eps.push_back({{"episode", e.episode},
+                   {"seed", e.seed},
+                   {"success", e.success},
+                   {"length", e.length},
+                   {"first_success", e.first_success},
+                   {"video", e.video}});
   return j.dump(2) + "\n";
 }
 

@@ -5,10 +5,10 @@
 #include <iostream>
 #include <memory>
 
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/cli/commands.h"
 #include "plex/core/files.h"
 #include "plex/export/torchscript.h"
-#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::cli {
 namespace {

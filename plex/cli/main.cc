@@ -31,8 +31,7 @@ int ModelSummary(const std::string& config_path, bool list) {
   return 0;
 }
 
-int Overfit(const std::string& config_path, const std::string& stage, int steps, int batch, double lr,
-            int threads) {
+int Overfit(const std::string& config_path, const std::string& stage, int steps, int batch, double lr, int threads) {
   torch::set_num_threads(threads);
   plex::SetBlasThreads(threads);
   ModelConfig c = plex::models::LoadModelConfig(config_path);

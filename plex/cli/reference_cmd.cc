@@ -70,23 +70,23 @@ int Import(const ImportOptions& o) {
   }
   CheckOutputDirectory(o.out, o.state_dict);
   std::error_code ec;
-  if (fs::exists(o.out, ec) && !o.overwrite)
-    throw UserError(o.out + ": exists; pass --overwrite to replace it");
+  if (fs::exists(o.out, ec) && !o.overwrite) throw UserError(o.out + ": exists; pass --overwrite to replace it");
   const auto r = exporting::ImportReferenceCheckpoint(file, o.state_dict, config, o.out);
-  std::printf("imported %s (%s format, %zu entries: %zu mapped, %zu aliases checked equal, %zu reference-only kept "
-              "in %s) into %s: %lld parameter values, model %s\n",
-              o.state_dict.c_str(), r.format.c_str(), r.file_keys, r.mapped, r.aliases, r.kept,
-              exporting::kReferenceExtraFile, o.out.c_str(), static_cast<long long>(r.parameters), config.kind.c_str());
+  std::printf(
+      "imported %s (%s format, %zu entries: %zu mapped, %zu aliases checked equal, %zu reference-only kept "
+      "in %s) into %s: %lld parameter values, model %s\n",
+      o.state_dict.c_str(), r.format.c_str(), r.file_keys, r.mapped, r.aliases, r.kept, exporting::kReferenceExtraFile,
+      o.out.c_str(), static_cast<long long>(r.parameters), config.kind.c_str());
   return 0;
 }
 
 int Export(const ExportOptions& o) {
   CheckOutputFile(o.out, {o.checkpoint}, "--out");
   const auto r = exporting::ExportReferenceStateDict(o.checkpoint, o.out, o.strict);
-  std::printf("wrote %s: %zu entries (%zu aliases, %zu reference-only kept from the import, %zu made for --strict); "
-              "load with model.load_state_dict(torch.load(path)%s)\n",
-              o.out.c_str(), r.keys, r.aliases, r.kept, r.synthesized,
-              (o.strict || r.kept > 0) ? "" : ", strict=False");
+  std::printf(
+      "wrote %s: %zu entries (%zu aliases, %zu reference-only kept from the import, %zu made for --strict); "
+      "load with model.load_state_dict(torch.load(path)%s)\n",
+      o.out.c_str(), r.keys, r.aliases, r.kept, r.synthesized, (o.strict || r.kept > 0) ? "" : ", strict=False");
   return 0;
 }
 
@@ -96,12 +96,14 @@ void AddReferenceCommands(CLI::App& app, std::vector<Command>* out) {
   auto im = std::make_shared<ImportOptions>();
   auto* imp = app.add_subcommand("import-reference",
                                  "a state_dict saved by the authors' Python code as a plex checkpoint directory");
-  imp->add_option("state_dict", im->state_dict, "torch.save(model.state_dict()) file (zip or legacy format)")->required();
+  imp->add_option("state_dict", im->state_dict, "torch.save(model.state_dict()) file (zip or legacy format)")
+      ->required();
   imp->add_option("--config", im->config,
                   "model YAML (a `model:` section or a bare model config); without it the config is derived from the "
                   "file's shapes, the rest from --set and the paper's Meta-World defaults");
   imp->add_option("--set", im->sets, "override a model key, e.g. --set 'masked=[action]' (repeatable)");
-  imp->add_option("--out", im->out, "checkpoint directory to write (config.yaml, model.pt, meta.json, reference_extra.pt)")
+  imp->add_option("--out", im->out,
+                  "checkpoint directory to write (config.yaml, model.pt, meta.json, reference_extra.pt)")
       ->required();
   imp->add_flag("--overwrite", im->overwrite, "replace an existing checkpoint directory at --out");
   out->push_back({imp, [im] { return Import(*im); }});
@@ -111,8 +113,9 @@ void AddReferenceCommands(CLI::App& app, std::vector<Command>* out) {
                                  "a plex checkpoint as a state_dict file the authors' load_state_dict accepts");
   exp->add_option("checkpoint", ex->checkpoint, "checkpoint directory")->required();
   exp->add_option("--out", ex->out, "output file, e.g. state_dict.pt")->required();
-  exp->add_flag("--strict", ex->strict,
-                "also make the reference-only tensors (unused parameters, masks) so load_state_dict(strict=True) accepts it");
+  exp->add_flag(
+      "--strict", ex->strict,
+      "also make the reference-only tensors (unused parameters, masks) so load_state_dict(strict=True) accepts it");
   out->push_back({exp, [ex] { return Export(*ex); }});
 }
 

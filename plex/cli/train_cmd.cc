@@ -55,7 +55,8 @@ void AddTrainCommands(CLI::App& app, std::vector<Command>* out) {
   train->add_option("--out", a->out, "run directory (config, metrics, checkpoints)")->required();
   train->add_option("--set", a->sets, "override a key, e.g. --set train.lr=1e-4 (repeatable)");
   train->add_flag("--resume", a->resume, "continue from <out>/checkpoints/latest (exactly, on CPU)");
-  train->add_flag("--overwrite", a->overwrite, "replace the earlier run in a non-empty <out> (its checkpoints, metrics)")
+  train
+      ->add_flag("--overwrite", a->overwrite, "replace the earlier run in a non-empty <out> (its checkpoints, metrics)")
       ->excludes(train->get_option("--resume"));
   train->add_flag("--quiet", a->quiet, "no progress lines");
   train->add_option("--stop-after", a->stop_after, "stop after this many steps in total (to test --resume)")

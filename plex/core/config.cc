@@ -8,8 +8,7 @@
 
 namespace plex {
 
-void YamlReader::Visit(const char* key, std::string* value,
-                       std::initializer_list<const char*> valid) {
+void YamlReader::Visit(const char* key, std::string* value, std::initializer_list<const char*> valid) {
   Visit(key, value);
   for (const char* v : valid)
     if (*value == v) return;
@@ -31,9 +30,7 @@ void YamlReader::CheckNoUnknownKeys() const {
   }
 }
 
-void YamlReader::Fail(const std::string& key, const std::string& why) const {
-  ThrowAt(Join(key), why);
-}
+void YamlReader::Fail(const std::string& key, const std::string& why) const { ThrowAt(Join(key), why); }
 
 void YamlReader::ThrowAt(const std::string& key, const std::string& why) const {
   throw UserError(file_ + ": key '" + key + "': " + why);
@@ -100,8 +97,7 @@ YAML::Node LoadYamlNode(const std::string& file) {
 
 void ApplyYamlOverride(YAML::Node root, const std::string& spec) {
   const auto eq = spec.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw UserError("--set " + spec + ": expected key.path=value");
+  if (eq == std::string::npos || eq == 0) throw UserError("--set " + spec + ": expected key.path=value");
   const std::string path = spec.substr(0, eq), text = spec.substr(eq + 1);
   const YAML::Node value = ParseYaml(text, "--set " + spec + ": the value");
   std::vector<std::string> keys;

@@ -71,8 +71,7 @@ class YamlReader {
 
   template <class T>
   void Read(const YAML::Node& n, const std::string& key, T* value) {
-    if constexpr (std::is_same_v<T, bool> || std::is_arithmetic_v<T> ||
-                  std::is_same_v<T, std::string>) {
+    if constexpr (std::is_same_v<T, bool> || std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
       if (!n.IsScalar()) ThrowAt(key, "expected a scalar");
       try {
         *value = n.as<T>();
@@ -125,9 +124,7 @@ class YamlWriter {
     *out_ << YAML::Key << key << YAML::Value;
     Write(*value);
   }
-  void Visit(const char* key, std::string* value, std::initializer_list<const char*>) {
-    Visit(key, value);
-  }
+  void Visit(const char* key, std::string* value, std::initializer_list<const char*>) { Visit(key, value); }
   template <class T>
   void Visit(const char* key, std::vector<T>* value, NonEmptyList) {
     if (!value->empty()) Visit(key, value);  // the default is the key left out: `[]` would not read back
@@ -136,8 +133,7 @@ class YamlWriter {
  private:
   template <class T>
   void Write(T& v) {
-    if constexpr (std::is_same_v<T, bool> || std::is_arithmetic_v<T> ||
-                  std::is_same_v<T, std::string>) {
+    if constexpr (std::is_same_v<T, bool> || std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
       *out_ << v;
     } else if constexpr (IsVector<T>::value) {
       *out_ << YAML::Flow << YAML::BeginSeq;

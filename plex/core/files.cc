@@ -118,8 +118,7 @@ void WriteAtomically(const std::string& path, const std::function<void(const std
     fs::create_directories(parent, ec);
     if (ec) throw UserError(path + ": cannot create directory " + parent.string() + ": " + ec.message());
     write(tmp);
-    if (!fs::exists(fs::symlink_status(tmp)))
-      throw UserError(path + ": the writer produced nothing at " + tmp);
+    if (!fs::exists(fs::symlink_status(tmp))) throw UserError(path + ": the writer produced nothing at " + tmp);
     SyncTree(tmp, path);
     fault::Point("wrote", path);
     if (fs::is_directory(path)) {

@@ -10,18 +10,30 @@ namespace plex::pickle {
 
 const char* KindName(Kind kind) {
   switch (kind) {
-    case Kind::kNone: return "None";
-    case Kind::kBool: return "bool";
-    case Kind::kInt: return "int";
-    case Kind::kFloat: return "float";
-    case Kind::kString: return "str";
-    case Kind::kBytes: return "bytes";
-    case Kind::kTuple: return "tuple";
-    case Kind::kList: return "list";
-    case Kind::kDict: return "dict";
-    case Kind::kGlobal: return "global";
-    case Kind::kCall: return "call";
-    case Kind::kPersistentId: return "persistent id";
+    case Kind::kNone:
+      return "None";
+    case Kind::kBool:
+      return "bool";
+    case Kind::kInt:
+      return "int";
+    case Kind::kFloat:
+      return "float";
+    case Kind::kString:
+      return "str";
+    case Kind::kBytes:
+      return "bytes";
+    case Kind::kTuple:
+      return "tuple";
+    case Kind::kList:
+      return "list";
+    case Kind::kDict:
+      return "dict";
+    case Kind::kGlobal:
+      return "global";
+    case Kind::kCall:
+      return "call";
+    case Kind::kPersistentId:
+      return "persistent id";
   }
   return "?";
 }
@@ -51,29 +63,59 @@ class Parser {
           if (proto > 5) Fail("pickle protocol " + std::to_string(proto) + " (at most 5 is known)");
           break;
         }
-        case 0x95: Take(8); break;  // FRAME: a length hint only
-        case '.': {                  // STOP
+        case 0x95:
+          Take(8);
+          break;     // FRAME: a length hint only
+        case '.': {  // STOP
           Pickle p;
           p.root = Pop();
           p.objects = std::move(objects_);
           p.end = pos_;
           return p;
         }
-        case '(': stack_.push_back(kMark); break;
-        case '0': Pop(); break;                     // POP
-        case '1': PopMark(); break;                 // POP_MARK
-        case '2': Push(Top()); break;               // DUP
-        case 'N': Push(New(Kind::kNone)); break;
-        case 0x88: PushBool(true); break;           // NEWTRUE
-        case 0x89: PushBool(false); break;          // NEWFALSE
-        case 'J': PushInt(static_cast<int32_t>(LE(4))); break;  // BININT
-        case 'K': PushInt(U8()); break;                          // BININT1
-        case 'M': PushInt(static_cast<int64_t>(LE(2))); break;  // BININT2
-        case 0x8a: PushLong(U8()); break;                        // LONG1
-        case 0x8b: PushLong(Length(LE(4))); break;               // LONG4
-        case 'I': PushTextInt(); break;                          // INT (protocol 0)
-        case 'L': PushTextInt(); break;                          // LONG (protocol 0)
-        case 'G': {                                              // BINFLOAT, big-endian
+        case '(':
+          stack_.push_back(kMark);
+          break;
+        case '0':
+          Pop();
+          break;  // POP
+        case '1':
+          PopMark();
+          break;  // POP_MARK
+        case '2':
+          Push(Top());
+          break;  // DUP
+        case 'N':
+          Push(New(Kind::kNone));
+          break;
+        case 0x88:
+          PushBool(true);
+          break;  // NEWTRUE
+        case 0x89:
+          PushBool(false);
+          break;  // NEWFALSE
+        case 'J':
+          PushInt(static_cast<int32_t>(LE(4)));
+          break;  // BININT
+        case 'K':
+          PushInt(U8());
+          break;  // BININT1
+        case 'M':
+          PushInt(static_cast<int64_t>(LE(2)));
+          break;  // BININT2
+        case 0x8a:
+          PushLong(U8());
+          break;  // LONG1
+        case 0x8b:
+          PushLong(Length(LE(4)));
+          break;  // LONG4
+        case 'I':
+          PushTextInt();
+          break;  // INT (protocol 0)
+        case 'L':
+          PushTextInt();
+          break;     // LONG (protocol 0)
+        case 'G': {  // BINFLOAT, big-endian
           uint64_t bits = 0;
           for (int k = 0; k < 8; ++k) bits = (bits << 8) | U8();
           Object o = Of(Kind::kFloat);
@@ -81,22 +123,52 @@ class Parser {
           Push(Add(std::move(o)));
           break;
         }
-        case 'X': PushText(Kind::kString, Length(LE(4))); break;  // BINUNICODE
-        case 0x8c: PushText(Kind::kString, U8()); break;          // SHORT_BINUNICODE
-        case 0x8d: PushText(Kind::kString, Length(LE(8))); break; // BINUNICODE8
-        case 'T': PushText(Kind::kString, Length(LE(4))); break;  // BINSTRING
-        case 'U': PushText(Kind::kString, U8()); break;           // SHORT_BINSTRING
-        case 'B': PushText(Kind::kBytes, Length(LE(4))); break;   // BINBYTES
-        case 'C': PushText(Kind::kBytes, U8()); break;            // SHORT_BINBYTES
-        case 0x8e: PushText(Kind::kBytes, Length(LE(8))); break;  // BINBYTES8
-        case ')': Push(New(Kind::kTuple)); break;                 // EMPTY_TUPLE
-        case 't': PushSequence(Kind::kTuple, PopMark()); break;   // TUPLE
-        case 0x85: PushTuple(1); break;                           // TUPLE1
-        case 0x86: PushTuple(2); break;                           // TUPLE2
-        case 0x87: PushTuple(3); break;                           // TUPLE3
-        case ']': Push(New(Kind::kList)); break;                  // EMPTY_LIST
-        case 'l': PushSequence(Kind::kList, PopMark()); break;    // LIST
-        case 'a': {                                               // APPEND
+        case 'X':
+          PushText(Kind::kString, Length(LE(4)));
+          break;  // BINUNICODE
+        case 0x8c:
+          PushText(Kind::kString, U8());
+          break;  // SHORT_BINUNICODE
+        case 0x8d:
+          PushText(Kind::kString, Length(LE(8)));
+          break;  // BINUNICODE8
+        case 'T':
+          PushText(Kind::kString, Length(LE(4)));
+          break;  // BINSTRING
+        case 'U':
+          PushText(Kind::kString, U8());
+          break;  // SHORT_BINSTRING
+        case 'B':
+          PushText(Kind::kBytes, Length(LE(4)));
+          break;  // BINBYTES
+        case 'C':
+          PushText(Kind::kBytes, U8());
+          break;  // SHORT_BINBYTES
+        case 0x8e:
+          PushText(Kind::kBytes, Length(LE(8)));
+          break;  // BINBYTES8
+        case ')':
+          Push(New(Kind::kTuple));
+          break;  // EMPTY_TUPLE
+        case 't':
+          PushSequence(Kind::kTuple, PopMark());
+          break;  // TUPLE
+        case 0x85:
+          PushTuple(1);
+          break;  // TUPLE1
+        case 0x86:
+          PushTuple(2);
+          break;  // TUPLE2
+        case 0x87:
+          PushTuple(3);
+          break;  // TUPLE3
+        case ']':
+          Push(New(Kind::kList));
+          break;  // EMPTY_LIST
+        case 'l':
+          PushSequence(Kind::kList, PopMark());
+          break;     // LIST
+        case 'a': {  // APPEND
           const int v = Pop();
           Append(Top(), {v});
           break;
@@ -106,8 +178,10 @@ class Parser {
           Append(Top(), items);
           break;
         }
-        case '}': Push(New(Kind::kDict)); break;  // EMPTY_DICT
-        case 'd': {                               // DICT
+        case '}':
+          Push(New(Kind::kDict));
+          break;     // EMPTY_DICT
+        case 'd': {  // DICT
           std::vector<int> items = PopMark();
           if (items.size() % 2) Fail("DICT with an odd number of items");
           const int dict = New(Kind::kDict);
@@ -137,10 +211,11 @@ class Parser {
           Push(Global(objects_[module].s + "." + objects_[name].s));
           break;
         }
-        case 'R':      // REDUCE
-        case 0x81: {   // NEWOBJ (cls, args): the same record
+        case 'R':     // REDUCE
+        case 0x81: {  // NEWOBJ (cls, args): the same record
           const int args = Pop(), callable = Pop();
-          if (KindOf(args) != Kind::kTuple) Fail("REDUCE/NEWOBJ arguments are a " + std::string(KindName(KindOf(args))) + ", not a tuple");
+          if (KindOf(args) != Kind::kTuple)
+            Fail("REDUCE/NEWOBJ arguments are a " + std::string(KindName(KindOf(args))) + ", not a tuple");
           if (KindOf(callable) == Kind::kGlobal && objects_[callable].s == "collections.OrderedDict") {
             if (!objects_[args].items.empty()) Fail("OrderedDict called with arguments");
             Push(New(Kind::kDict));
@@ -166,11 +241,21 @@ class Parser {
           Push(p);
           break;
         }
-        case 'q': memo_[U8()] = Top(); break;                                   // BINPUT
-        case 'r': memo_[static_cast<uint32_t>(LE(4))] = Top(); break;           // LONG_BINPUT
-        case 0x94: memo_[static_cast<uint32_t>(memo_.size())] = Top(); break;   // MEMOIZE
-        case 'h': Push(Memo(U8())); break;                                      // BINGET
-        case 'j': Push(Memo(static_cast<uint32_t>(LE(4)))); break;              // LONG_BINGET
+        case 'q':
+          memo_[U8()] = Top();
+          break;  // BINPUT
+        case 'r':
+          memo_[static_cast<uint32_t>(LE(4))] = Top();
+          break;  // LONG_BINPUT
+        case 0x94:
+          memo_[static_cast<uint32_t>(memo_.size())] = Top();
+          break;  // MEMOIZE
+        case 'h':
+          Push(Memo(U8()));
+          break;  // BINGET
+        case 'j':
+          Push(Memo(static_cast<uint32_t>(LE(4))));
+          break;  // LONG_BINGET
         default: {
           char hex[8];
           std::snprintf(hex, sizeof(hex), "0x%02x", op);
@@ -202,7 +287,8 @@ class Parser {
   }
   // a claimed length is checked against what is left before anything is allocated
   size_t Length(uint64_t n) {
-    if (n > d_.size() - pos_) Fail("claims " + std::to_string(n) + " bytes, only " + std::to_string(d_.size() - pos_) + " left");
+    if (n > d_.size() - pos_)
+      Fail("claims " + std::to_string(n) + " bytes, only " + std::to_string(d_.size() - pos_) + " left");
     return static_cast<size_t>(n);
   }
   std::string Line() {

@@ -7,8 +7,8 @@ namespace plex {
 
 void KeepFreedMemory() {
   static const bool done = [] {
-    mallopt(M_MMAP_MAX, 0);               // large blocks from the heap too
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);   // keep up to 1 GiB of free heap top
+    mallopt(M_MMAP_MAX, 0);              // large blocks from the heap too
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);  // keep up to 1 GiB of free heap top
     return true;
   }();
   (void)done;

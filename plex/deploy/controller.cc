@@ -6,9 +6,9 @@
 #include <sstream>
 
 #include "datasets/io/returns.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
-#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::deploy {
 namespace {
@@ -35,18 +35,18 @@ struct Controller::Impl {
   // One environment's last K steps (left padded: mask 0, everything else 0).
   struct History {
     bool reset = false;
-    int64_t t = 0;                      // steps since Reset
-    double return_to_go = 0;            // the target, updated by every step's reward
-    TensorMap goal;                     // raw goal: camera -> [3,H,W] uint8, or "state" [F]
-    torch::Tensor goal_token;           // [h] (incremental PLEX)
-    torch::Tensor goal_image;           // [h] (ex_only)
-    TensorMap obs;                      // raw path: camera -> [K,3,H,W] uint8, or "state" [K,F]
-    torch::Tensor proprio;              // raw path: [K,P]
-    torch::Tensor image, integrated;    // incremental path: [K,h]
-    torch::Tensor actions;              // [K,A] the actions returned, 0 at the current step
-    torch::Tensor returns;              // [K,1]
-    torch::Tensor mask;                 // [K] float
-    torch::Tensor timesteps;            // [K] int64
+    int64_t t = 0;                    // steps since Reset
+    double return_to_go = 0;          // the target, updated by every step's reward
+    TensorMap goal;                   // raw goal: camera -> [3,H,W] uint8, or "state" [F]
+    torch::Tensor goal_token;         // [h] (incremental PLEX)
+    torch::Tensor goal_image;         // [h] (ex_only)
+    TensorMap obs;                    // raw path: camera -> [K,3,H,W] uint8, or "state" [K,F]
+    torch::Tensor proprio;            // raw path: [K,P]
+    torch::Tensor image, integrated;  // incremental path: [K,h]
+    torch::Tensor actions;            // [K,A] the actions returned, 0 at the current step
+    torch::Tensor returns;            // [K,1]
+    torch::Tensor mask;               // [K] float
+    torch::Tensor timesteps;          // [K] int64
   };
 
   std::shared_ptr<models::PolicyImpl> model;
@@ -86,8 +86,8 @@ struct Controller::Impl {
       const std::vector<int64_t> got{img.height, img.width, 3};
       if (img.height != image_size || img.width != image_size ||
           img.rgb.size() != static_cast<size_t>(img.height) * img.width * 3)
-        throw UserError("deploy policy: " + what + ": camera '" + cameras[i] + "' image is " + ShapeString(got) +
-                        " (" + std::to_string(img.rgb.size()) + " bytes), the model expects " +
+        throw UserError("deploy policy: " + what + ": camera '" + cameras[i] + "' image is " + ShapeString(got) + " (" +
+                        std::to_string(img.rgb.size()) + " bytes), the model expects " +
                         ShapeString({image_size, image_size, 3}) + " HWC RGB (obs.image.image_size)");
       auto hwc = torch::from_blob(const_cast<uint8_t*>(img.rgb.data()), {img.height, img.width, 3}, torch::kUInt8);
       out[cameras[i]] = hwc.permute({2, 0, 1}).contiguous().to(device);  // [3,H,W]
@@ -115,7 +115,8 @@ struct Controller::Impl {
   }
 };
 
-Controller::Controller(std::shared_ptr<models::PolicyImpl> model, ControllerOptions options) : impl_(std::make_unique<Impl>()) {
+Controller::Controller(std::shared_ptr<models::PolicyImpl> model, ControllerOptions options)
+    : impl_(std::make_unique<Impl>()) {
   auto& s = *impl_;
   if (!model) throw UserError("deploy policy: no model");
   if (!(options.return_scale > 0))
@@ -124,7 +125,8 @@ Controller::Controller(std::shared_ptr<models::PolicyImpl> model, ControllerOpti
     throw UserError("deploy policy: reward_type must be native or sparse, got '" + options.reward_type + "'");
   if (!(options.return_discount > 0 && options.return_discount <= 1))
     throw UserError("deploy policy: return_discount must be in (0, 1], got " + std::to_string(options.return_discount));
-  if (options.num_envs < 1) throw UserError("deploy policy: num_envs must be >= 1, got " + std::to_string(options.num_envs));
+  if (options.num_envs < 1)
+    throw UserError("deploy policy: num_envs must be >= 1, got " + std::to_string(options.num_envs));
   if (options.mode != "plex" && options.mode != "ex_only")
     throw UserError("deploy policy: mode must be plex or ex_only, got '" + options.mode + "'");
   try {
@@ -233,7 +235,7 @@ void Controller::SetTargetReturn(int env, double target_return) {
 }
 
 std::vector<std::vector<double>> Controller::ActBatch(const std::vector<int>& envs,
-                                                  const std::vector<const envs::Observation*>& observations) {
+                                                      const std::vector<const envs::Observation*>& observations) {
   auto& s = *impl_;
   if (envs.size() != observations.size())
     throw UserError("deploy policy: ActBatch got " + std::to_string(envs.size()) + " env indices and " +
@@ -244,7 +246,8 @@ std::vector<std::vector<double>> Controller::ActBatch(const std::vector<int>& en
     if (e < 0 || e >= static_cast<int>(s.histories.size()))
       throw UserError("deploy policy: env " + std::to_string(e) + " is out of range [0, " +
                       std::to_string(s.histories.size()) + ")");
-    if (!seen.insert(e).second) throw UserError("deploy policy: env " + std::to_string(e) + " appears twice in ActBatch");
+    if (!seen.insert(e).second)
+      throw UserError("deploy policy: env " + std::to_string(e) + " appears twice in ActBatch");
     if (!s.histories[e].reset) throw UserError("deploy policy: env " + std::to_string(e) + " acts before Reset");
   }
   torch::NoGradGuard no_grad;
@@ -262,13 +265,13 @@ std::vector<std::vector<double>> Controller::ActBatch(const std::vector<int>& en
 
   if (s.incremental) {
     // one encoder call for the new frames of all envs
-    TensorMap batch_obs = Impl::StackMaps(obs);  // each [n,...]
-    for (auto& [k, v] : batch_obs) v = v.unsqueeze(1);  // [n,1,...]
+    TensorMap batch_obs = Impl::StackMaps(obs);                                                 // each [n,...]
+    for (auto& [k, v] : batch_obs) v = v.unsqueeze(1);                                          // [n,1,...]
     torch::Tensor batch_prop = s.P > 0 ? torch::stack(proprio).unsqueeze(1) : torch::Tensor();  // [n,1,P]
     models::PlexEmbeddings step = s.plex->EmbedSteps(batch_obs, batch_prop, n, 1);
     for (int64_t i = 0; i < n; ++i) {
       auto& hist = s.histories[envs[i]];
-      hist.image = Push(hist.image, step.image[i][0]);            // [K,h]
+      hist.image = Push(hist.image, step.image[i][0]);  // [K,h]
       hist.integrated = Push(hist.integrated, step.integrated[i][0]);
     }
   } else {
@@ -302,11 +305,11 @@ std::vector<std::vector<double>> Controller::ActBatch(const std::vector<int>& en
     return torch::stack(parts);
   };
   const auto& c = s.model->config();
-  torch::Tensor mask = gather(&Impl::History::mask);            // [n,K]
-  torch::Tensor timesteps = gather(&Impl::History::timesteps);  // [n,K]
-  torch::Tensor actions = gather(&Impl::History::actions);      // [n,K,A]
+  torch::Tensor mask = gather(&Impl::History::mask);                                                   // [n,K]
+  torch::Tensor timesteps = gather(&Impl::History::timesteps);                                         // [n,K]
+  torch::Tensor actions = gather(&Impl::History::actions);                                             // [n,K,A]
   torch::Tensor returns = c.condition_on_returns ? gather(&Impl::History::returns) : torch::Tensor();  // [n,K,1]
-  torch::Tensor goal_image;  // [n,h], ex_only
+  torch::Tensor goal_image;                                                                            // [n,h], ex_only
   if (s.ex_only) goal_image = gather(&Impl::History::goal_image);
 
   torch::Tensor act;  // [n,A]
@@ -325,8 +328,8 @@ std::vector<std::vector<double>> Controller::ActBatch(const std::vector<int>& en
       obs_windows.push_back(s.histories[e].obs);
       goals.push_back(s.histories[e].goal);
     }
-    b.obs = Impl::StackMaps(obs_windows);  // [n,K,...]
-    if (s.plex) b.goal = Impl::StackMaps(goals);  // [n,...]
+    b.obs = Impl::StackMaps(obs_windows);                      // [n,K,...]
+    if (s.plex) b.goal = Impl::StackMaps(goals);               // [n,...]
     if (s.P > 0) b.proprio = gather(&Impl::History::proprio);  // [n,K,P]
     b.actions = actions;
     b.returns = returns;

@@ -43,10 +43,10 @@ class PolicyImpl;
 namespace plex::deploy {
 
 struct ControllerOptions {
-  int num_envs = 1;          // independent histories
-  std::string mode = "plex"; // plex | ex_only
-  bool incremental = true;   // reuse the history's embeddings (PLEX only)
-  std::string device = "cpu";   // torch::Device string: cpu, cuda, cuda:1, ...
+  int num_envs = 1;            // independent histories
+  std::string mode = "plex";   // plex | ex_only
+  bool incremental = true;     // reuse the history's embeddings (PLEX only)
+  std::string device = "cpu";  // torch::Device string: cpu, cuda, cuda:1, ...
   // Models with condition_on_returns: the return-to-go at an episode's first step, in reward
   // units (per env: SetTargetReturn). After each step it becomes (R - r) / return_discount,
   // r the step's reward under reward_type (datasets/io/returns.h), the inverse of the training

@@ -174,7 +174,8 @@ Goals ExpertGoals(const EvalConfig& c, envs::EnvConfig env_config, ThreadTeam& t
 Goals DemoGoals(const EvalConfig& c, const models::ModelConfig& mc) {
   datasets::RobomimicReader reader(c.goal_demos);
   if (reader.size() < static_cast<size_t>(c.goal_demos_first + c.goal_demos_count))
-    throw UserError(c.goal_demos + ": " + std::to_string(reader.size()) + " demos, goal_demos_first + goal_demos_count asks for " +
+    throw UserError(c.goal_demos + ": " + std::to_string(reader.size()) +
+                    " demos, goal_demos_first + goal_demos_count asks for " +
                     std::to_string(c.goal_demos_first + c.goal_demos_count));
   datasets::ReadOptions ro;
   ro.require_actions = false;
@@ -202,8 +203,8 @@ Goals DemoGoals(const EvalConfig& c, const models::ModelConfig& mc) {
         const auto& seq = e.images.at(key);
         if (seq.height != mc.obs.image.image_size || seq.width != mc.obs.image.image_size)
           throw UserError(where + ": obs/" + key + " frames are " + std::to_string(seq.height) + "x" +
-                          std::to_string(seq.width) + ", the model expects " +
-                          std::to_string(mc.obs.image.image_size) + "x" + std::to_string(mc.obs.image.image_size));
+                          std::to_string(seq.width) + ", the model expects " + std::to_string(mc.obs.image.image_size) +
+                          "x" + std::to_string(mc.obs.image.image_size));
         envs::Image img;
         img.height = static_cast<int>(seq.height);
         img.width = static_cast<int>(seq.width);
@@ -244,19 +245,22 @@ void EvalConfig::Validate(const std::string& w) const {
     Bad(w, "goal_demos", "is required when goal_source = demos (a Robomimic file of the task)");
   for (int e : video_episodes)
     if (e < 0 || e >= episodes)
-      Bad(w, "video_episodes", "episode " + std::to_string(e) + " is not in [0, episodes=" + std::to_string(episodes) + ")");
+      Bad(w, "video_episodes",
+          "episode " + std::to_string(e) + " is not in [0, episodes=" + std::to_string(episodes) + ")");
   if (!video_episodes.empty() && video_dir.empty()) Bad(w, "video_dir", "is required when video_episodes is set");
   if (!(return_scale > 0)) Bad(w, "return_scale", "must be > 0, got " + std::to_string(return_scale));
   if (target_return_draw != "fixed" && target_return_draw != "uniform")
     Bad(w, "target_return_draw", "must be fixed or uniform, got '" + target_return_draw + "'");
   if (target_return_draw == "uniform" && !(target_return_low <= target_return_high))
-    Bad(w, "target_return_high", "must be >= target_return_low (" + std::to_string(target_return_low) + "), got " +
-                                     std::to_string(target_return_high));
+    Bad(w, "target_return_high",
+        "must be >= target_return_low (" + std::to_string(target_return_low) + "), got " +
+            std::to_string(target_return_high));
   if (reward_type != "native" && reward_type != "sparse")
     Bad(w, "reward_type", "must be native or sparse, got '" + reward_type + "'");
   if (!(return_discount > 0 && return_discount <= 1))
     Bad(w, "return_discount", "must be in (0, 1], got " + std::to_string(return_discount));
-  if (video_size < 16 || video_size > 1024) Bad(w, "video_size", "must be in [16, 1024], got " + std::to_string(video_size));
+  if (video_size < 16 || video_size > 1024)
+    Bad(w, "video_size", "must be in [16, 1024], got " + std::to_string(video_size));
 }
 
 double EpisodeTargetReturn(const EvalConfig& c, uint64_t episode_seed) {
@@ -285,8 +289,7 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     ~DestroyOnOwners() {
       try {
         ForOwned(team, slots, [&](int i) { envs[i].reset(); });
-      } catch (...) {
-      }
+      } catch (...) {}
     }
   } destroy{team, envs, all_slots};
   ForOwned(team, all_slots, [&](int i) { envs[i] = envs::MakeEnv(env_config); });  // UserError: unknown task

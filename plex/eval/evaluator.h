@@ -26,23 +26,23 @@ class PolicyImpl;
 namespace plex::eval {
 
 struct EvalConfig {
-  std::string task;                // suite task name (envs/registry.h)
+  std::string task;  // suite task name (envs/registry.h)
   int episodes = 50;
-  uint64_t seed = 1000;            // env seed of episode 0
-  int max_steps = 0;               // 0: the suite's horizon (500 Meta-World-style, 700 Robosuite-style)
+  uint64_t seed = 1000;  // env seed of episode 0
+  int max_steps = 0;     // 0: the suite's horizon (500 Meta-World-style, 700 Robosuite-style)
   int success_hold = 5;
-  int num_envs = 8;                // environments stepped side by side (batched inference)
-  int threads = 2;                 // env stepping threads
-  std::string mode = "plex";       // plex | ex_only (see plex/deploy/controller.h)
+  int num_envs = 8;                    // environments stepped side by side (batched inference)
+  int threads = 2;                     // env stepping threads
+  std::string mode = "plex";           // plex | ex_only (see plex/deploy/controller.h)
   std::string goal_source = "expert";  // expert: first-success frames of noise-free expert
                                        //   demos run with seeds goal_seed + j; demos: goal_demos
   uint64_t goal_seed = 900000;
-  int goal_demos_count = 10;       // number of distinct goal demos
-  int goal_demos_first = 0;        // goal_source = demos: demos goal_demos_first, +1, ... of the file
-  std::string goal_demos;          // goal_source = demos: a Robomimic file of the task
-  std::vector<int> video_episodes; // episodes to record as MP4 (labelled success / failure)
-  std::string video_dir;           // where videos go (required when video_episodes is set)
-  int video_size = 168;            // rendered size of video frames
+  int goal_demos_count = 10;        // number of distinct goal demos
+  int goal_demos_first = 0;         // goal_source = demos: demos goal_demos_first, +1, ... of the file
+  std::string goal_demos;           // goal_source = demos: a Robomimic file of the task
+  std::vector<int> video_episodes;  // episodes to record as MP4 (labelled success / failure)
+  std::string video_dir;            // where videos go (required when video_episodes is set)
+  int video_size = 168;             // rendered size of video frames
   // models with condition_on_returns: the episode's initial return-to-go (reward units), then
   // (R - r) / return_discount after each step's reward r under reward_type (DT convention at
   // the defaults: it drops by every reward received; plex/deploy/controller.h). return_scale,
@@ -52,8 +52,8 @@ struct EvalConfig {
   double target_return_low = 0;
   double target_return_high = 0;
   double return_scale = 1;
-  std::string reward_type = "native";        // native | sparse
-  double return_discount = 1;                // (0, 1]
+  std::string reward_type = "native";  // native | sparse
+  double return_discount = 1;          // (0, 1]
 
   template <class A>
   void Serialize(A* a) {
@@ -88,19 +88,19 @@ struct EpisodeResult {
   int episode = 0;
   uint64_t seed = 0;
   bool success = false;
-  int length = 0;          // steps taken (an episode ends once success has held)
-  int first_success = -1;  // first step (1-based) with the flag set, -1 if never
-  std::string video;       // path if recorded
+  int length = 0;            // steps taken (an episode ends once success has held)
+  int first_success = -1;    // first step (1-based) with the flag set, -1 if never
+  std::string video;         // path if recorded
   double target_return = 0;  // its initial return-to-go (models with condition_on_returns)
 };
 
 struct EvalResult {
   std::string task;
   std::vector<EpisodeResult> episodes;
-  double success_rate = 0;   // fraction in [0, 1]
+  double success_rate = 0;  // fraction in [0, 1]
   int64_t env_steps = 0;
-  double seconds = 0;        // the episodes' wall time (goal frames and env building excluded)
-  int goal_fallbacks = 0;    // goal demos without a success flag: their last frame is the goal
+  double seconds = 0;      // the episodes' wall time (goal frames and env building excluded)
+  int goal_fallbacks = 0;  // goal demos without a success flag: their last frame is the goal
   double env_steps_per_s() const { return seconds > 0 ? env_steps / seconds : 0; }
 };
 

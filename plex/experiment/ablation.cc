@@ -65,7 +65,8 @@ int AblationConfig::max_ttd() const {
 
 models::ModelConfig AblationModel(const AblationConfig& c, const std::string& variant) {
   if (std::find(kVariants.begin(), kVariants.end(), variant) == kVariants.end())
-    throw UserError("ablation: unknown variant '" + variant + "' (valid: plex_rel, plex_abs, dt_global, dt_global_returns)");
+    throw UserError("ablation: unknown variant '" + variant +
+                    "' (valid: plex_rel, plex_abs, dt_global, dt_global_returns)");
   models::ModelConfig m = IsPlex(variant) ? c.plex_model : c.dt_model;
   // the cameras are the data's
   m.obs.image.cameras = c.data.cameras;
@@ -79,7 +80,8 @@ models::ModelConfig AblationModel(const AblationConfig& c, const std::string& va
   return m;
 }
 
-datasets::DatasetConfig AblationDataset(const AblationConfig& c, const std::string& out, const std::string& task, int n) {
+datasets::DatasetConfig AblationDataset(const AblationConfig& c, const std::string& out, const std::string& task,
+                                        int n) {
   datasets::DatasetConfig d;
   d.path = DataFile(out, task);
   d.modality = "full";
@@ -96,7 +98,9 @@ datasets::DatasetConfig AblationDataset(const AblationConfig& c, const std::stri
 }
 
 void AblationConfig::Validate(const std::string& where) const {
-  auto bad = [&](const std::string& key, const std::string& why) { throw UserError(where + ": key '" + key + "': " + why); };
+  auto bad = [&](const std::string& key, const std::string& why) {
+    throw UserError(where + ": key '" + key + "': " + why);
+  };
   if (seeds.empty()) bad("seeds", "at least one seed");
   if (tasks.empty()) bad("tasks", "at least one task");
   if (ttd_sizes.empty()) bad("ttd_sizes", "at least one size");
@@ -231,7 +235,9 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
     }
   // the paper's two claims, run by run: relative against absolute, and each PLEX against DT;
   // then what returns add to DT
-  ro.paired = {{"plex_rel", "plex_abs"}, {"plex_rel", "dt_global"}, {"plex_abs", "dt_global"},
+  ro.paired = {{"plex_rel", "plex_abs"},
+               {"plex_rel", "dt_global"},
+               {"plex_abs", "dt_global"},
                {"dt_global_returns", "dt_global"}};
   std::vector<ResultRow> rows;
   auto publish = [&] { WriteCurveResults(rows, ro, JoinPath(out, "results")); };
@@ -266,7 +272,8 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
     }
   }
   publish();
-  if (finished_only) Say(std::to_string(rows.size()) + " of " + std::to_string(total) + " runs finished; the results cover those");
+  if (finished_only)
+    Say(std::to_string(rows.size()) + " of " + std::to_string(total) + " runs finished; the results cover those");
   return rows;
 }
 

@@ -44,8 +44,8 @@
 namespace plex::experiment {
 
 struct AblationData {
-  std::string suite = "sawyer";             // gen-data suite: sawyer | panda (when registered)
-  int demos = 85;                           // per task; >= max(ttd_sizes) + eval.goal_demos_count
+  std::string suite = "sawyer";  // gen-data suite: sawyer | panda (when registered)
+  int demos = 85;                // per task; >= max(ttd_sizes) + eval.goal_demos_count
   std::vector<std::string> cameras{"corner"};
   // dataset keys (datasets::DatasetConfig), one image key per camera: empty = <camera>_image
   // (gen-data's); proprio empty = the store's default (proprio); Robosuite-style files:
@@ -53,9 +53,9 @@ struct AblationData {
   std::vector<std::string> image_keys;
   std::vector<std::string> proprio_keys;
   int image_size = 84;
-  int max_episode_steps = 0;                // 0: the suite's horizon
+  int max_episode_steps = 0;  // 0: the suite's horizon
   uint64_t seed = 0;
-  int threads = 0;                          // 0: every core
+  int threads = 0;  // 0: every core
   template <class A>
   void Serialize(A* a) {
     a->Visit("suite", &suite);
@@ -88,7 +88,7 @@ struct AblationConfig {
   // dt_global_returns' evaluation targets: demo_range (uniform in [min, max] of the n training
   // demos' returns, per episode) | best_demo (their max, every episode) | fixed (target_return)
   std::string target_return_mode = "demo_range";
-  double target_return = 0;         // reward units, under sampler.reward_type; only with fixed
+  double target_return = 0;  // reward units, under sampler.reward_type; only with fixed
 
   // stage preset, DT defaults (kind dt, global positions, 4 layers), the reference's returns
   // (sampler.reward_type sparse, sampler.return_discount 0.999: its scripts/exps_on_RR.py)

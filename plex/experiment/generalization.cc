@@ -7,11 +7,11 @@
 
 #include "datasets/io/gen_data.h"
 #include "envs/registry.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
-#include "plex/report/stats.h"
 #include "plex/experiment/protocol.h"
-#include "plex/checkpoint/checkpoint.h"
+#include "plex/report/stats.h"
 
 namespace plex::experiment {
 
@@ -20,7 +20,8 @@ using nlohmann::json;
 
 namespace {
 
-const std::vector<std::string> kConditions{"ex_zero_shot", "plex_zero_shot", "plex_ft_video", "plex_ft_full", "plex_bc"};
+const std::vector<std::string> kConditions{"ex_zero_shot", "plex_zero_shot", "plex_ft_video", "plex_ft_full",
+                                           "plex_bc"};
 
 // The condition's name in tables and figures; `demos` is the target demos per task.
 std::string Label(const std::string& condition, int demos) {
@@ -37,7 +38,9 @@ uint64_t ValidSeed(uint64_t seed) { return seed ^ 0x5EED0F7A11D5ull; }
 
 auto* const P = &JoinPath;
 
-bool Has(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+bool Has(const std::vector<std::string>& v, const std::string& x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
 
 struct Ctx {
   const GeneralizationConfig& cfg;
@@ -45,8 +48,8 @@ struct Ctx {
 };
 
 // One training stage of this experiment's model and windows in `dir`.
-StageSpec Spec(const Ctx& c, const training::TrainConfig& train, std::vector<datasets::DatasetConfig> sets, uint64_t seed,
-               const std::string& dir, const std::string& cache_dir) {
+StageSpec Spec(const Ctx& c, const training::TrainConfig& train, std::vector<datasets::DatasetConfig> sets,
+               uint64_t seed, const std::string& dir, const std::string& cache_dir) {
   StageSpec s;
   s.model = c.cfg.model;
   s.sampler = c.cfg.sampler;
@@ -83,8 +86,11 @@ ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& con
     const std::string stem = record.substr(0, record.size() - 5);  // without ".json"
     const auto res = eval::Evaluate(checkpoint::LoadPolicy(ckpt), EvalFor(c, task, mode, seed, stem + "_videos"));
     eval::WriteEpisodesCsv(res, stem + "_episodes.csv");
-    WriteFileAtomic(record, json({{"success", res.success_rate}, {"episodes", res.episodes.size()},
-                                  {"env_steps_per_s", res.env_steps_per_s()}}).dump(2) + "\n");
+    WriteFileAtomic(record, json({{"success", res.success_rate},
+                                  {"episodes", res.episodes.size()},
+                                  {"env_steps_per_s", res.env_steps_per_s()}})
+                                    .dump(2) +
+                                "\n");
   }
   json j = json::parse(ReadFile(record));
   row.success = j.at("success");
@@ -94,9 +100,9 @@ ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& con
 }
 
 // A finetuning (or BC) run evaluated after every eval_every iterations; the best iteration counts.
-ResultRow Finetuned(const Ctx& c, const std::string& task, const std::string& condition, const training::TrainConfig& train,
-                    const std::string& init, const std::string& modality, uint64_t seed, const std::string& dir,
-                    const std::string& cache_dir) {
+ResultRow Finetuned(const Ctx& c, const std::string& task, const std::string& condition,
+                    const training::TrainConfig& train, const std::string& init, const std::string& modality,
+                    uint64_t seed, const std::string& dir, const std::string& cache_dir) {
   training::TrainConfig t = train;
   t.init = init;
   datasets::DatasetConfig d;
@@ -104,8 +110,8 @@ ResultRow Finetuned(const Ctx& c, const std::string& task, const std::string& co
   d.modality = modality;
   d.max_per_task = c.cfg.data.target_episodes;
   d.split = c.cfg.finetune_on_all_demos ? "train" : "seeded";
-  ResultRow row = TrainEvaluated(Spec(c, t, {d}, seed, dir, cache_dir), EvalFor(c, task, "plex", seed, ""), c.cfg.eval_every,
-                                 task, condition);
+  ResultRow row = TrainEvaluated(Spec(c, t, {d}, seed, dir, cache_dir), EvalFor(c, task, "plex", seed, ""),
+                                 c.cfg.eval_every, task, condition);
   row.demos = c.cfg.data.target_episodes;
   return row;
 }
@@ -136,7 +142,8 @@ void GeneralizationConfig::Validate(const std::string& where) const {
                       "' (valid: ex_zero_shot, plex_zero_shot, plex_ft_video, plex_ft_full, plex_bc)");
   for (auto [t, stage] : {std::pair{&ex, "ex"}, {&pl, "pl"}, {&ft, "ft"}, {&bc, "bc"}}) {
     if (t->stage != stage)
-      throw UserError(where + ": key '" + std::string(stage) + ".stage': must be '" + stage + "', got '" + t->stage + "'");
+      throw UserError(where + ": key '" + std::string(stage) + ".stage': must be '" + stage + "', got '" + t->stage +
+                      "'");
     t->Validate(where);
   }
   if (model.kind != "plex") throw UserError(where + ": key 'model.kind': the generalisation experiment needs plex");
@@ -167,11 +174,12 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
     double noise;
     uint64_t seed;
   };
-  for (const Gen& g : {Gen{"video", "video", d.video_tasks, d.video_episodes, 0.0, d.seed},
-                       Gen{"play", "play", d.target_tasks, d.play_episodes, d.play_noise_std, d.seed},
-                       Gen{"target", "target", d.target_tasks, d.target_episodes, 0.0, d.seed},
-                       Gen{"video", "video_valid", d.video_tasks, d.video_valid_episodes, 0.0, ValidSeed(d.seed)},
-                       Gen{"play", "play_valid", d.target_tasks, d.play_valid_episodes, d.play_noise_std, ValidSeed(d.seed)}}) {
+  for (const Gen& g :
+       {Gen{"video", "video", d.video_tasks, d.video_episodes, 0.0, d.seed},
+        Gen{"play", "play", d.target_tasks, d.play_episodes, d.play_noise_std, d.seed},
+        Gen{"target", "target", d.target_tasks, d.target_episodes, 0.0, d.seed},
+        Gen{"video", "video_valid", d.video_tasks, d.video_valid_episodes, 0.0, ValidSeed(d.seed)},
+        Gen{"play", "play_valid", d.target_tasks, d.play_valid_episodes, d.play_noise_std, ValidSeed(d.seed)}}) {
     if (g.episodes == 0) continue;
     datasets::GenDataOptions o;
     o.tasks = g.tasks;
@@ -213,13 +221,17 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
     }
   // the paper's claims as paired comparisons: PLEX zero-shot over EX-only (C1), FT on video
   // demos over EX-only (C2, at least 2x), full demos against video-only ones (C3)
-  for (auto [a, b] : {std::pair{"plex_zero_shot", "ex_zero_shot"}, {"plex_ft_video", "ex_zero_shot"},
-                      {"plex_ft_video", "plex_zero_shot"}, {"plex_ft_full", "plex_ft_video"}, {"plex_bc", "plex_ft_full"}})
+  for (auto [a, b] : {std::pair{"plex_zero_shot", "ex_zero_shot"},
+                      {"plex_ft_video", "ex_zero_shot"},
+                      {"plex_ft_video", "plex_zero_shot"},
+                      {"plex_ft_full", "plex_ft_video"},
+                      {"plex_bc", "plex_ft_full"}})
     if (Has(cfg.conditions, a) && Has(cfg.conditions, b)) ro.paired.push_back({a, b});
   auto publish = [&] { WriteResults(rows, ro, P(out, "results")); };
 
   // the diagnostics of every pretraining run, one row per seed and stage
-  stats::ResultsTable diag({"seed", "stage", "action_mse", "action_const_mse", "action_r2", "future_mse", "future_copy_mse"});
+  stats::ResultsTable diag(
+      {"seed", "stage", "action_mse", "action_const_mse", "action_r2", "future_mse", "future_copy_mse"});
   auto diagnose = [&](uint64_t seed, const std::string& stage, const std::string& dir) {
     Say(stage + " diagnostics (seed " + std::to_string(seed) + "): " + DiagnosticsLine(dir));
     const std::string f = P(dir, "diagnostics.json");

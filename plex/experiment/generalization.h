@@ -35,23 +35,23 @@
 namespace plex::experiment {
 
 struct GeneralizationData {
-  std::string video_tasks = "ml45-train";   // MTVD tasks
-  std::string target_tasks = "ml45-test";   // held-out target tasks
-  int video_episodes = 100;                 // per video task (paper 100)
-  int play_episodes = 75;                   // per target task (paper 75)
+  std::string video_tasks = "ml45-train";  // MTVD tasks
+  std::string target_tasks = "ml45-test";  // held-out target tasks
+  int video_episodes = 100;                // per video task (paper 100)
+  int play_episodes = 75;                  // per target task (paper 75)
   double play_noise_std = 1.0;
-  int target_episodes = 10;                 // TTD per target task
+  int target_episodes = 10;  // TTD per target task
   // Validation episodes, generated separately (their own seed) so that training uses every
   // play / video episode above: they feed the held-out losses and the diagnostics of EX and
   // PL. 0: no separate set; the pretraining data is then split by sampler.valid_fraction
   // (plex-cpp's earlier protocol).
-  int play_valid_episodes = 5;              // per target task
-  int video_valid_episodes = 2;             // per video task
+  int play_valid_episodes = 5;   // per target task
+  int video_valid_episodes = 2;  // per video task
   int image_size = 84;
   std::vector<std::string> cameras{"corner"};
   uint64_t seed = 0;
-  int threads = 0;                          // 0: every core
-  int max_episode_steps = 0;                // 0: the suite's horizon (tests use short episodes)
+  int threads = 0;            // 0: every core
+  int max_episode_steps = 0;  // 0: the suite's horizon (tests use short episodes)
   template <class A>
   void Serialize(A* a) {
     a->Visit("video_tasks", &video_tasks);
@@ -78,8 +78,8 @@ struct GeneralizationConfig {
   models::ModelConfig model;
   datasets::SamplerConfig sampler;  // windows, goals, batch, loader; `datasets` is filled per stage
   training::TrainConfig ex, pl, ft, bc;
-  eval::EvalConfig eval;            // `task` and `goal_demos` are filled per task
-  int eval_every = 1;               // finetuning / BC: evaluate after every N iterations
+  eval::EvalConfig eval;  // `task` and `goal_demos` are filled per task
+  int eval_every = 1;     // finetuning / BC: evaluate after every N iterations
   // The checkpoint EX hands to PL and PL to finetuning, and the one evaluated zero-shot:
   // latest (the reference's hand-off; the paper evaluates zero-shot at the end of
   // pretraining) | best (lowest validation loss).

@@ -29,7 +29,8 @@ std::string EvalCsv(const std::string& dir, int iteration) {
 std::string HandedOn(const json& done, const std::string& dir, const std::string& handoff) {
   if (handoff == "best") return done.at("checkpoint").get<std::string>();
   if (handoff != "latest") throw UserError("handoff: '" + handoff + "' (valid: latest, best)");
-  return done.contains("latest") ? done.at("latest").get<std::string>() : JoinPath(JoinPath(dir, "checkpoints"), "latest");
+  return done.contains("latest") ? done.at("latest").get<std::string>()
+                                 : JoinPath(JoinPath(dir, "checkpoints"), "latest");
 }
 
 std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationCallback& on_iteration) {
@@ -59,7 +60,9 @@ std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationC
   Say("training " + run.train.stage + " -> " + s.dir);
   training::Trainer trainer(run, s.dir, opt);
   const auto r = trainer.Run();
-  json j = {{"checkpoint", r.best_checkpoint}, {"latest", r.latest_checkpoint}, {"best_iteration", r.best_iteration},
+  json j = {{"checkpoint", r.best_checkpoint},
+            {"latest", r.latest_checkpoint},
+            {"best_iteration", r.best_iteration},
             {"steps_per_s", r.steps_per_s}};
   json scores = json::array();
   for (const auto& it : r.iterations) scores.push_back(it.score ? json(*it.score) : json(nullptr));

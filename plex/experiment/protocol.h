@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "datasets/sampling/config.h"
 #include "datasets/io/gen_data.h"
+#include "datasets/sampling/config.h"
+#include "plex/core/config.h"
 #include "plex/eval/evaluator.h"
 #include "plex/experiment/results.h"
-#include "plex/core/config.h"
 #include "plex/models/config.h"
 #include "plex/training/config.h"
 
@@ -51,8 +51,8 @@ std::string RunStage(const StageSpec& spec);
 // after the last one); the best evaluated iteration is the run's success. Each evaluation
 // writes <dir>/eval_iter_NNN.csv (videos into eval_iter_NNN_videos when eval.video_episodes
 // is set). The row's detail lists the success of every evaluated iteration.
-ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, int eval_every,
-                         const std::string& task, const std::string& condition);
+ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, int eval_every, const std::string& task,
+                         const std::string& condition);
 
 // One line on a finished run's diagnostics.json (training/trainer.h): held-out action MSE
 // against the best constant and R^2 per action dim, future-embedding MSE against copying the

@@ -26,14 +26,15 @@ stats::Summary Clamp(stats::Summary s) {
   return s;
 }
 
-const char* kRunColumns[] = {"task",          "condition", "seed",     "success", "episodes",
+const char* kRunColumns[] = {"task",           "condition",     "seed",  "success", "episodes",
                              "best_iteration", "per_iteration", "demos", "outcomes"};
 
 void WriteRuns(const std::vector<ResultRow>& rows, const std::string& path) {
   stats::ResultsTable runs({std::begin(kRunColumns), std::end(kRunColumns)});
   for (const auto& r : rows)
-    runs.AddRow({r.task, r.condition, std::to_string(r.seed), stats::FormatNumber(r.success, 4), std::to_string(r.episodes),
-                 std::to_string(r.best_iteration), r.detail, std::to_string(r.demos), r.outcomes});
+    runs.AddRow({r.task, r.condition, std::to_string(r.seed), stats::FormatNumber(r.success, 4),
+                 std::to_string(r.episodes), std::to_string(r.best_iteration), r.detail, std::to_string(r.demos),
+                 r.outcomes});
   runs.WriteCsv(path);
 }
 
@@ -64,10 +65,10 @@ std::string PairedSection(const std::vector<ResultRow>& rows, const ResultsOptio
                           const std::vector<std::string>& tasks, const std::string& csv_path) {
   std::map<std::tuple<std::string, std::string, int, uint64_t>, double> at;  // (task, condition, demos, seed) -> %
   for (const auto& r : rows) at[{r.task, r.condition, r.demos, r.seed}] = 100.0 * r.success;
-  stats::ResultsTable md({"comparison (a vs b)", "task", "runs", "a better", "ties", "b better",
-                          "a - b, points [95% t]", "sign test p"});
-  stats::ResultsTable csv({"a", "b", "task", "runs", "a_better", "ties", "b_better", "mean_diff", "ci_low", "ci_high",
-                           "sign_test_p"});
+  stats::ResultsTable md(
+      {"comparison (a vs b)", "task", "runs", "a better", "ties", "b better", "a - b, points [95% t]", "sign test p"});
+  stats::ResultsTable csv(
+      {"a", "b", "task", "runs", "a_better", "ties", "b_better", "mean_diff", "ci_low", "ci_high", "sign_test_p"});
   std::vector<std::string> scopes = tasks;
   scopes.push_back("");  // every task
   for (const auto& [a, b] : o.paired) {
@@ -115,8 +116,8 @@ std::string SeedPairedSection(const std::vector<ResultRow>& rows, const ResultsO
                               const std::vector<std::string>& tasks, const std::string& csv_path) {
   std::map<std::tuple<std::string, uint64_t, std::string>, const ResultRow*> at;  // (condition, seed, task)
   for (const auto& r : rows) at[{r.condition, r.seed, r.task}] = &r;
-  stats::ResultsTable md({"comparison (a vs b)", "seeds", "a - b by seed, points [95% t]", "seeds a better / ties / b better",
-                          "episodes", "a - b by episode, points [95%]", "a / b"});
+  stats::ResultsTable md({"comparison (a vs b)", "seeds", "a - b by seed, points [95% t]",
+                          "seeds a better / ties / b better", "episodes", "a - b by episode, points [95%]", "a / b"});
   stats::ResultsTable csv({"a", "b", "seeds", "seed_mean_diff", "seed_ci_low", "seed_ci_high", "a_better", "ties",
                            "b_better", "episodes", "episode_mean_diff", "episode_ci_low", "episode_ci_high", "mean_a",
                            "mean_b", "ratio"});
@@ -157,13 +158,15 @@ std::string SeedPairedSection(const std::vector<ResultRow>& rows, const ResultsO
       ep = stats::FormatSummary(e);
       ep_n = std::to_string(e.n);
     }
-    md.AddRow({Label(o, a) + " vs " + Label(o, b), std::to_string(s.n), s.n > 1 ? stats::FormatSummary(s) : stats::FormatNumber(s.mean, 1),
+    md.AddRow({Label(o, a) + " vs " + Label(o, b), std::to_string(s.n),
+               s.n > 1 ? stats::FormatSummary(s) : stats::FormatNumber(s.mean, 1),
                std::to_string(a_better) + " / " + std::to_string(ties) + " / " + std::to_string(b_better), ep_n, ep,
                std::isfinite(ratio) ? stats::FormatNumber(ratio, 2) : (mean_a > 0 ? "inf" : "-")});
     csv.AddRow({a, b, std::to_string(s.n), stats::FormatNumber(s.mean, 2), stats::FormatNumber(s.ci_low, 2),
-                stats::FormatNumber(s.ci_high, 2), std::to_string(a_better), std::to_string(ties), std::to_string(b_better),
-                ep_n, stats::FormatNumber(e.mean, 2), stats::FormatNumber(e.ci_low, 2), stats::FormatNumber(e.ci_high, 2),
-                stats::FormatNumber(mean_a, 2), stats::FormatNumber(mean_b, 2), stats::FormatNumber(ratio, 3)});
+                stats::FormatNumber(s.ci_high, 2), std::to_string(a_better), std::to_string(ties),
+                std::to_string(b_better), ep_n, stats::FormatNumber(e.mean, 2), stats::FormatNumber(e.ci_low, 2),
+                stats::FormatNumber(e.ci_high, 2), stats::FormatNumber(mean_a, 2), stats::FormatNumber(mean_b, 2),
+                stats::FormatNumber(ratio, 3)});
   }
   csv.WriteCsv(csv_path);
   if (md.rows().empty()) return "";
@@ -228,8 +231,9 @@ std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOption
       const ResultRow* only = s.n == 1 ? Find(rows, t, c) : nullptr;
       if (only && only->episodes > 0) {
         // one seed: the interval over its episodes (Wilson), so a single run still says how sure it is
-        s = stats::Scaled(stats::SummarizeProportion(static_cast<int>(std::lround(only->success * only->episodes)),
-                                                     only->episodes), 100);
+        s = stats::Scaled(
+            stats::SummarizeProportion(static_cast<int>(std::lround(only->success * only->episodes)), only->episodes),
+            100);
         n = "1 seed, " + std::to_string(only->episodes) + " ep.";
       }
       line.push_back(stats::FormatSummary(s) + " (" + n + ")");
@@ -299,7 +303,7 @@ std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsO
   const std::vector<std::string> tasks = Ordered(o.task_order, rows, &ResultRow::task);
   const std::vector<std::string> conds = Ordered(o.condition_order, rows, &ResultRow::condition);
   std::map<std::tuple<std::string, std::string, int>, std::vector<double>> cell;  // success % per seed
-  std::map<std::string, std::set<int>> demos_of;                                   // per task, ascending
+  std::map<std::string, std::set<int>> demos_of;                                  // per task, ascending
   for (const auto& r : rows) {
     cell[{r.task, r.condition, r.demos}].push_back(100.0 * r.success);
     demos_of[r.task].insert(r.demos);
@@ -322,7 +326,8 @@ std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsO
         const auto s = Clamp(stats::Summarize(it->second));
         line.push_back(stats::FormatSummary(s) + " (n=" + std::to_string(s.n) + ")");
         csv.AddRow({t, conds[k], std::to_string(n), std::to_string(s.n), stats::FormatNumber(s.mean, 2),
-                    stats::FormatNumber(s.ci_low, 2), stats::FormatNumber(s.ci_high, 2), stats::FormatNumber(s.stddev, 2)});
+                    stats::FormatNumber(s.ci_low, 2), stats::FormatNumber(s.ci_high, 2),
+                    stats::FormatNumber(s.stddev, 2)});
         plot::Series& ps = series[k];
         ps.x.push_back(n);
         ps.y.push_back(s.mean);
@@ -344,8 +349,8 @@ std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsO
     plot::LineChart(series, co, panels.back());
   }
   csv.WriteCsv(prefix + ".csv");
-  std::string md = (o.title.empty() ? "" : "**" + o.title + "**\n\n") + std::string(kMdLead) + ".\n\n" +
-                   table.ToMarkdown();
+  std::string md =
+      (o.title.empty() ? "" : "**" + o.title + "**\n\n") + std::string(kMdLead) + ".\n\n" + table.ToMarkdown();
   if (!o.paired.empty()) md += PairedSection(rows, o, tasks, prefix + "_paired.csv");
   WriteFileAtomic(prefix + ".md", md);
   if (!panels.empty()) plot::PanelGrid(panels, 3, prefix + ".png");

@@ -15,13 +15,13 @@ struct ResultRow {
   std::string task;
   std::string condition;
   uint64_t seed = 0;
-  double success = 0;     // success rate in [0, 1] (the best iteration's for finetuning)
+  double success = 0;  // success rate in [0, 1] (the best iteration's for finetuning)
   int episodes = 0;
-  int best_iteration = 0; // 0: no iterations (zero-shot)
-  std::string detail;     // e.g. success per iteration "0.10 0.30 0.25"
-  int demos = 0;          // training demos per task (the ablation's |TTD|); 0: not recorded
-  std::string outcomes;   // per evaluation episode, in episode order, '1' success / '0' not
-                          // (the reported iteration's); "" when not recorded
+  int best_iteration = 0;  // 0: no iterations (zero-shot)
+  std::string detail;      // e.g. success per iteration "0.10 0.30 0.25"
+  int demos = 0;           // training demos per task (the ablation's |TTD|); 0: not recorded
+  std::string outcomes;    // per evaluation episode, in episode order, '1' success / '0' not
+                           // (the reported iteration's); "" when not recorded
 };
 
 // The outcomes string of an evaluation's episodes CSV (eval::WriteEpisodesCsv: the `success`
@@ -30,9 +30,9 @@ std::string ReadOutcomes(const std::string& episodes_csv);
 
 struct ResultsOptions {
   std::string title;
-  std::vector<std::string> task_order;       // groups in this order (default: first seen)
-  std::vector<std::string> condition_order;  // bars in this order
-  std::vector<std::string> condition_labels; // legend names, same order ("" = the id)
+  std::vector<std::string> task_order;        // groups in this order (default: first seen)
+  std::vector<std::string> condition_order;   // bars in this order
+  std::vector<std::string> condition_labels;  // legend names, same order ("" = the id)
   // condition pairs (a, b) compared run by run: wherever both ran on the same task, demos and
   // seed, a's success minus b's (WriteCurveResults; pairs with no such runs are left out)
   std::vector<std::pair<std::string, std::string>> paired;
@@ -46,8 +46,7 @@ struct ResultsOptions {
 // seeds, wins / ties / losses over seeds, the per-episode difference over the episodes both
 // ran (same task, seed and episode: the same initial state and goal) with its interval, and
 // the ratio of the averages. Returns the Markdown.
-std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& options,
-                         const std::string& prefix);
+std::string WriteResults(const std::vector<ResultRow>& rows, const ResultsOptions& options, const std::string& prefix);
 
 // Results over a number of demos (the paper's Figure 3): per task, success against `demos`,
 // one line per condition with its 95% interval over seeds. Writes <prefix>_runs.csv,

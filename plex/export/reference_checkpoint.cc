@@ -4,11 +4,11 @@
 #include <filesystem>
 #include <set>
 
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
 #include "plex/models/reference_interop.h"
 #include "plex/models/registry.h"
-#include "plex/checkpoint/checkpoint.h"
 
 namespace fs = std::filesystem;
 
@@ -21,7 +21,8 @@ namespace {
 std::vector<models::ReferenceName> CoveringNames(const models::PolicyImpl& policy, const std::string& where) {
   const auto names = policy.ReferenceNames();
   if (names.empty())
-    throw UserError(where + ": model kind '" + policy.config().kind + "' has no counterpart in the reference implementation");
+    throw UserError(where + ": model kind '" + policy.config().kind +
+                    "' has no counterpart in the reference implementation");
   std::set<std::string> mapped;
   for (const auto& n : names) mapped.insert(n.ours);
   for (const auto& p : policy.named_parameters())

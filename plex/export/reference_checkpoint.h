@@ -28,12 +28,12 @@ namespace plex::exporting {
 inline constexpr const char* kReferenceExtraFile = "reference_extra.pt";
 
 struct ReferenceImportReport {
-  std::string format;       // "zip" | "legacy"
-  size_t file_keys = 0;     // entries in the file
-  size_t aliases = 0;       // of them, aliases checked equal and dropped
-  size_t mapped = 0;        // copied into our parameters and buffers
-  size_t kept = 0;          // reference-only tensors kept in reference_extra.pt
-  int64_t parameters = 0;   // elements copied into our model
+  std::string format;      // "zip" | "legacy"
+  size_t file_keys = 0;    // entries in the file
+  size_t aliases = 0;      // of them, aliases checked equal and dropped
+  size_t mapped = 0;       // copied into our parameters and buffers
+  size_t kept = 0;         // reference-only tensors kept in reference_extra.pt
+  int64_t parameters = 0;  // elements copied into our model
 };
 
 // Imports `state_dict_path` into a fresh model built from `config` and writes the checkpoint
@@ -46,10 +46,10 @@ ReferenceImportReport ImportReferenceCheckpoint(const models::TensorDictFile& fi
                                                 const models::ModelConfig& config, const std::string& out_dir);
 
 struct ReferenceExportReport {
-  size_t keys = 0;          // entries written
-  size_t aliases = 0;       // of them aliases
-  size_t kept = 0;          // reference-only tensors from reference_extra.pt
-  size_t synthesized = 0;   // reference-only tensors made for `strict`
+  size_t keys = 0;         // entries written
+  size_t aliases = 0;      // of them aliases
+  size_t kept = 0;         // reference-only tensors from reference_extra.pt
+  size_t synthesized = 0;  // reference-only tensors made for `strict`
 };
 
 // Writes the checkpoint at `checkpoint_dir` as a reference state_dict file (atomically).
@@ -57,7 +57,6 @@ struct ReferenceExportReport {
 // reference's constructor makes them (unused parameters zero; masks and frequencies
 // computed), so `load_state_dict(sd, strict=True)` accepts the file; kinds without a
 // reference twin, or options whose reference layout is not known, are a UserError.
-ReferenceExportReport ExportReferenceStateDict(const std::string& checkpoint_dir, const std::string& out,
-                                               bool strict);
+ReferenceExportReport ExportReferenceStateDict(const std::string& checkpoint_dir, const std::string& out, bool strict);
 
 }  // namespace plex::exporting

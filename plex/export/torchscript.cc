@@ -11,12 +11,12 @@
 #include <cstdio>
 #include <sstream>
 
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/models/decision_transformer.h"
 #include "plex/models/plex_model.h"
-#include "plex/checkpoint/checkpoint.h"
 
 namespace plex::exporting {
 namespace {
@@ -58,8 +58,8 @@ void Define(jit::Module& m, const std::string& src) {
     m.define(src);
   } catch (const c10::Error& e) {
     // a bug of this exporter, not of the user's input: show the source that failed
-    TORCH_CHECK(false, "plex export: TorchScript compilation failed for ", m.type()->name()->qualifiedName(),
-                ": ", e.what_without_backtrace(), "\n--- source ---\n", src);
+    TORCH_CHECK(false, "plex export: TorchScript compilation failed for ", m.type()->name()->qualifiedName(), ": ",
+                e.what_without_backtrace(), "\n--- source ---\n", src);
   }
 }
 
@@ -103,8 +103,8 @@ jit::Module Conv2d(const std::string& path, torch::nn::Conv2dImpl& c) {
   }
   const auto s = o.stride(), d = o.dilation();
   Define(m, "def forward(self, x: Tensor) -> Tensor:\n  return torch.conv2d(x, self.weight, " + bias + ", [" +
-                Str(s->at(0)) + ", " + Str(s->at(1)) + "], [" + Str(pad->at(0)) + ", " + Str(pad->at(1)) +
-                "], [" + Str(d->at(0)) + ", " + Str(d->at(1)) + "])\n");
+                Str(s->at(0)) + ", " + Str(s->at(1)) + "], [" + Str(pad->at(0)) + ", " + Str(pad->at(1)) + "], [" +
+                Str(d->at(0)) + ", " + Str(d->at(1)) + "])\n");
   return m;
 }
 
@@ -144,7 +144,8 @@ jit::Module BasicBlock(const std::string& path, models::BasicBlockImpl& b) {
          "def forward(self, x: Tensor) -> Tensor:\n"
          "  y = torch.relu(self.bn1.forward(self.conv1.forward(x)))\n"
          "  y = self.bn2.forward(self.conv2.forward(y))\n"
-         "  return torch.relu(y + " + skip + ")\n");
+         "  return torch.relu(y + " +
+             skip + ")\n");
   return m;
 }
 
@@ -194,11 +195,14 @@ jit::Module SpatialSoftmax(const std::string& path, models::SpatialSoftmaxImpl& 
   Define(m,
          "def forward(self, x: Tensor) -> Tensor:\n"
          "  N = x.size(0)\n"
-         "  f = self.nets.forward(x).reshape([N * " + Str(K) + ", " + Str(HW) + "])\n"   // [N*K,H*W]
-         "  att = torch.softmax(f / self.temperature, -1)\n"
-         "  ex = torch.sum(self.pos_x * att, [1], True)\n"                              // [N*K,1]
-         "  ey = torch.sum(self.pos_y * att, [1], True)\n"
-         "  return torch.cat([ex, ey], 1).view([N, " + Str(2 * K) + "])\n");            // [N,2K]
+         "  f = self.nets.forward(x).reshape([N * " +
+             Str(K) + ", " + Str(HW) +
+             "])\n"  // [N*K,H*W]
+             "  att = torch.softmax(f / self.temperature, -1)\n"
+             "  ex = torch.sum(self.pos_x * att, [1], True)\n"  // [N*K,1]
+             "  ey = torch.sum(self.pos_y * att, [1], True)\n"
+             "  return torch.cat([ex, ey], 1).view([N, " +
+             Str(2 * K) + "])\n");  // [N,2K]
   return m;
 }
 
@@ -216,9 +220,11 @@ jit::Module Camera(const std::string& path, models::CameraEncoderImpl& cam) {
   m.register_module("fc", Linear(path + ".fc", *cam.fc));
   Define(m,
          "def forward(self, x: Tensor) -> Tensor:\n"
-         "  x = x.narrow(2, " + Str(off) + ", " + Str(c) + ").narrow(3, " + Str(off) + ", " + Str(c) + ")\n"
-         "  x = x.to(self.fc.weight.dtype) / 255.0\n"
-         "  return torch.relu(self.fc.forward(self.pool.forward(self.trunk.forward(x))))\n");
+         "  x = x.narrow(2, " +
+             Str(off) + ", " + Str(c) + ").narrow(3, " + Str(off) + ", " + Str(c) +
+             ")\n"
+             "  x = x.to(self.fc.weight.dtype) / 255.0\n"
+             "  return torch.relu(self.fc.forward(self.pool.forward(self.trunk.forward(x))))\n");
   return m;
 }
 
@@ -235,32 +241,50 @@ jit::Module Attention(const std::string& path, models::SelfAttentionImpl& a, int
       "def forward(self, x: Tensor, additive_mask: Tensor, pos_table: Tensor) -> Tensor:\n"
       "  B = x.size(0)\n"
       "  N = x.size(1)\n"
-      "  qkv = self.qkv.forward(x).split(" + Str(H) + ", -1)\n"
-      "  q = qkv[0].view([B, N, " + Str(nh) + ", " + Str(d) + "]).transpose(1, 2)\n"   // [B,nh,N,d]
-      "  k = qkv[1].view([B, N, " + Str(nh) + ", " + Str(d) + "]).transpose(1, 2)\n"
-      "  v = qkv[2].view([B, N, " + Str(nh) + ", " + Str(d) + "]).transpose(1, 2)\n";
+      "  qkv = self.qkv.forward(x).split(" +
+      Str(H) +
+      ", -1)\n"
+      "  q = qkv[0].view([B, N, " +
+      Str(nh) + ", " + Str(d) +
+      "]).transpose(1, 2)\n"  // [B,nh,N,d]
+      "  k = qkv[1].view([B, N, " +
+      Str(nh) + ", " + Str(d) +
+      "]).transpose(1, 2)\n"
+      "  v = qkv[2].view([B, N, " +
+      Str(nh) + ", " + Str(d) + "]).transpose(1, 2)\n";
   if (relative) {
     m.register_module("r_net", Linear(path + ".r_net", *a.r_net));
     m.register_parameter("r_w_bias", Copy(a.r_w_bias), false);
     m.register_parameter("r_r_bias", Copy(a.r_r_bias), false);
     // Transformer-XL terms as in gpt2.cc: content (q+u).k, position (q+v).W_R r(i-j)
-    src +=
-        "  ac = torch.matmul(q + self.r_w_bias.view([1, " + Str(nh) + ", 1, " + Str(d) + "]), k.transpose(-1, -2))\n"
-        "  r = self.r_net.forward(pos_table).view([N, " + Str(nh) + ", " + Str(d) + "]).permute([1, 2, 0])\n"
-        "  bd_raw = torch.matmul(q + self.r_r_bias.view([1, " + Str(nh) + ", 1, " + Str(d) + "]), r)\n"
-        "  i = torch.arange(N, device=x.device).view([N, 1])\n"
-        "  j = torch.arange(N, device=x.device).view([1, N])\n"
-        "  col = (N - 1 - i + j).clamp_max(N - 1).expand([B, " + Str(nh) + ", N, N])\n"
-        "  s = (ac + bd_raw.gather(-1, col)) / " + sqrt_d + "\n";
+    src += "  ac = torch.matmul(q + self.r_w_bias.view([1, " + Str(nh) + ", 1, " + Str(d) +
+           "]), k.transpose(-1, -2))\n"
+           "  r = self.r_net.forward(pos_table).view([N, " +
+           Str(nh) + ", " + Str(d) +
+           "]).permute([1, 2, 0])\n"
+           "  bd_raw = torch.matmul(q + self.r_r_bias.view([1, " +
+           Str(nh) + ", 1, " + Str(d) +
+           "]), r)\n"
+           "  i = torch.arange(N, device=x.device).view([N, 1])\n"
+           "  j = torch.arange(N, device=x.device).view([1, N])\n"
+           "  col = (N - 1 - i + j).clamp_max(N - 1).expand([B, " +
+           Str(nh) +
+           ", N, N])\n"
+           "  s = (ac + bd_raw.gather(-1, col)) / " +
+           sqrt_d + "\n";
   } else {
     src += "  s = torch.matmul(q, k.transpose(-1, -2)) / " + sqrt_d + "\n";
   }
   // causal: future scores replaced by the finite mask value, then the padding mask added
   src +=
       "  causal = torch.ones([N, N], device=x.device).tril()\n"
-      "  s = s.masked_fill(causal < 0.5, " + Lit(models::kMaskValue) + ")\n"
+      "  s = s.masked_fill(causal < 0.5, " +
+      Lit(models::kMaskValue) +
+      ")\n"
       "  s = s + additive_mask\n"
-      "  y = torch.matmul(torch.softmax(s, -1), v).transpose(1, 2).reshape([B, N, " + Str(H) + "])\n"
+      "  y = torch.matmul(torch.softmax(s, -1), v).transpose(1, 2).reshape([B, N, " +
+      Str(H) +
+      "])\n"
       "  return self.proj.forward(y)\n";
   Define(m, src);
   return m;
@@ -288,7 +312,8 @@ jit::Module GPT2(const std::string& path, models::GPT2Impl& g) {
       "def forward(self, tokens: Tensor, mask: Tensor) -> Tensor:\n"
       "  B = tokens.size(0)\n"
       "  N = tokens.size(1)\n"
-      "  additive = ((1.0 - mask.to(tokens.dtype)) * " + Lit(models::kMaskValue) + ").view([B, 1, 1, N])\n";
+      "  additive = ((1.0 - mask.to(tokens.dtype)) * " +
+      Lit(models::kMaskValue) + ").view([B, 1, 1, N])\n";
   if (o.relative()) {
     m.register_buffer("inv_freq", Copy(g.inv_freq));
     // RelativePositionTable: distances N-1 ... 0, sin block then cos block
@@ -302,8 +327,8 @@ jit::Module GPT2(const std::string& path, models::GPT2Impl& g) {
   src += "  x = tokens\n";
   for (size_t l = 0; l < g.blocks->size(); ++l) {
     const std::string name = "block" + Str(static_cast<int64_t>(l));
-    m.register_module(name, Block(path + "." + name, *g.blocks->ptr<models::BlockImpl>(l), o.hidden(), o.heads(),
-                                  o.relative()));
+    m.register_module(
+        name, Block(path + "." + name, *g.blocks->ptr<models::BlockImpl>(l), o.hidden(), o.heads(), o.relative()));
     src += "  x = self." + name + ".forward(x, additive, pos)\n";
   }
   m.register_module("ln_f", LayerNorm(path + ".ln_f", *g.ln_f));
@@ -322,15 +347,19 @@ jit::Module Positions(const std::string& path, models::PositionTableImpl& p, int
            "  B = timesteps.size(0)\n"
            "  T = timesteps.size(1)\n"
            "  pos = torch.arange(T, device=self.weight.device)\n"
-           "  return torch.embedding(self.weight, pos).unsqueeze(0).expand([B, T, " + Str(h) + "])\n");
+           "  return torch.embedding(self.weight, pos).unsqueeze(0).expand([B, T, " +
+               Str(h) + "])\n");
   } else {
     Define(m,
            "def forward(self, timesteps: Tensor) -> Tensor:\n"
-           "  t = timesteps.to(" + Str(kInt64) + ")\n"
-           "  if t.numel() > 0:\n"
-           "    assert int(t.min()) >= 0 and int(t.max()) < " + Str(max_timestep) +
-               ", 'global position encoding: timesteps must be in [0, " + Str(max_timestep) + ")'\n"
-           "  return torch.embedding(self.weight, t)\n");
+           "  t = timesteps.to(" +
+               Str(kInt64) +
+               ")\n"
+               "  if t.numel() > 0:\n"
+               "    assert int(t.min()) >= 0 and int(t.max()) < " +
+               Str(max_timestep) + ", 'global position encoding: timesteps must be in [0, " + Str(max_timestep) +
+               ")'\n"
+               "  return torch.embedding(self.weight, t)\n");
   }
   return m;
 }
@@ -375,7 +404,7 @@ jit::Module Planner(const std::string& path, models::PlannerImpl& p, int64_t max
         "  o = o + p\n";
   }
   src +=
-      "  steps = torch.stack([r, o], 2).reshape([B, 2 * K, H])\n"            // R_0, o_0, R_1, ...
+      "  steps = torch.stack([r, o], 2).reshape([B, 2 * K, H])\n"                     // R_0, o_0, R_1, ...
       "  tokens = self.input_ln.forward(torch.cat([goal.unsqueeze(1), steps], 1))\n"  // [B,1+2K,h]
       "  step_mask = mask.unsqueeze(2).expand([B, K, 2]).reshape([B, 2 * K])\n"
       "  full_mask = torch.cat([mask.new_ones([B, 1]), step_mask], 1)\n"
@@ -396,25 +425,39 @@ jit::Module Executor(const std::string& path, models::ExecutorImpl& e, const Mod
   std::string src =
       "def forward(self, obs: Tensor, targets: Tensor, actions: Tensor, mask: Tensor, timesteps: Tensor) -> Tensor:\n"
       "  B = obs.size(0)\n"
-      "  n = B * " + Str(chunks) + "\n"
-      "  o = obs.reshape([n, " + Str(C) + ", " + Str(H) + "])\n"
-      "  f = targets.reshape([n, " + Str(C) + ", " + Str(H) + "])\n"
-      "  a = actions.reshape([n, " + Str(C) + ", " + Str(H) + "])\n"
-      "  m = mask.reshape([n, " + Str(C) + "])\n";
+      "  n = B * " +
+      Str(chunks) +
+      "\n"
+      "  o = obs.reshape([n, " +
+      Str(C) + ", " + Str(H) +
+      "])\n"
+      "  f = targets.reshape([n, " +
+      Str(C) + ", " + Str(H) +
+      "])\n"
+      "  a = actions.reshape([n, " +
+      Str(C) + ", " + Str(H) +
+      "])\n"
+      "  m = mask.reshape([n, " +
+      Str(C) + "])\n";
   if (e.positions->table) {
     m.register_module("positions", Positions(path + ".positions", *e.positions, c.executor.max_timestep));
-    src +=
-        "  p = self.positions.forward(timesteps.reshape([n, " + Str(C) + "]))\n"
-        "  o = o + p\n"
-        "  a = a + p\n";
+    src += "  p = self.positions.forward(timesteps.reshape([n, " + Str(C) +
+           "]))\n"
+           "  o = o + p\n"
+           "  a = a + p\n";
     if (c.pos_on_predicted) src += "  f = f + p\n";
   }
-  src +=
-      "  tokens = torch.stack([o, f, a], 2).reshape([n, " + Str(3 * C) + ", " + Str(H) + "])\n"
-      "  token_mask = m.unsqueeze(2).expand([n, " + Str(C) + ", 3]).reshape([n, " + Str(3 * C) + "])\n"
-      "  out = self.gpt.forward(tokens, token_mask).reshape([n, " + Str(C) + ", 3, " + Str(H) + "]).select(2, 1)\n"
-      "  raw = self.head.forward(out)\n"
-      "  return raw.reshape([B, " + Str(K) + ", " + Str(P) + "])\n";
+  src += "  tokens = torch.stack([o, f, a], 2).reshape([n, " + Str(3 * C) + ", " + Str(H) +
+         "])\n"
+         "  token_mask = m.unsqueeze(2).expand([n, " +
+         Str(C) + ", 3]).reshape([n, " + Str(3 * C) +
+         "])\n"
+         "  out = self.gpt.forward(tokens, token_mask).reshape([n, " +
+         Str(C) + ", 3, " + Str(H) +
+         "]).select(2, 1)\n"
+         "  raw = self.head.forward(out)\n"
+         "  return raw.reshape([B, " +
+         Str(K) + ", " + Str(P) + "])\n";
   Define(m, src);
   return m;
 }
@@ -451,16 +494,22 @@ std::string WindowSource(const ModelConfig& c) {
   std::string src =
       "def fit_window(self, x: Tensor) -> Tensor:\n"
       "  T = x.size(1)\n"
-      "  if T >= " + Str(K) + ":\n"
-      "    return x.narrow(1, T - " + Str(K) + ", " + Str(K) + ")\n"
+      "  if T >= " +
+      Str(K) +
+      ":\n"
+      "    return x.narrow(1, T - " +
+      Str(K) + ", " + Str(K) +
+      ")\n"
       "  sizes = x.size()\n"
-      "  sizes[1] = " + Str(K) + " - T\n"
+      "  sizes[1] = " +
+      Str(K) +
+      " - T\n"
       "  return torch.cat([x.new_zeros(sizes), x], 1)\n\n"
       "def forward(self, images: List[Tensor], goal: List[Tensor], proprio: Tensor, mask: Tensor, "
       "timesteps: Tensor) -> Tensor:\n"
-      "  assert len(images) == " + Str(nc) + ", 'images: expected " + Str(nc) + " camera tensor(s)'\n";
-  if (UsesGoal(c))
-    src += "  assert len(goal) == " + Str(nc) + ", 'goal: expected " + Str(nc) + " camera tensor(s)'\n";
+      "  assert len(images) == " +
+      Str(nc) + ", 'images: expected " + Str(nc) + " camera tensor(s)'\n";
+  if (UsesGoal(c)) src += "  assert len(goal) == " + Str(nc) + ", 'goal: expected " + Str(nc) + " camera tensor(s)'\n";
   src +=
       "  assert mask.dim() == 2, 'mask must be [B,T]'\n"
       "  B = mask.size(0)\n"
@@ -471,30 +520,33 @@ std::string WindowSource(const ModelConfig& c) {
     src +=
         "  assert timesteps.dim() == 2 and timesteps.size(0) == B and timesteps.size(1) == T, "
         "'timesteps must be [B,T] like mask (global position encoding)'\n"
-        "  ts = self.fit_window(timesteps.to(" + Str(kInt64) + "))\n";
+        "  ts = self.fit_window(timesteps.to(" +
+        Str(kInt64) + "))\n";
   } else {
     src += "  ts = torch.zeros([B, " + Str(K) + "], dtype=" + Str(kInt64) + ", device=mask.device)\n";
   }
   for (int64_t i = 0; i < nc; ++i) {
     const std::string x = "images[" + Str(i) + "]", g = "goal[" + Str(i) + "]", cam = "self.cam" + Str(i);
-    src +=
-        "  assert " + x + ".dim() == 5 and " + x + ".size(0) == B and " + x + ".size(1) == T and " + x +
-        ".size(2) == 3 and " + x + ".size(3) == " + Str(S) + " and " + x + ".size(4) == " + Str(S) +
-        ", 'images[" + Str(i) + "] (camera " + cams[i] + ") must be [B,T,3," + Str(S) + "," + Str(S) + "]'\n"
-        "  f" + Str(i) + " = " + cam + ".forward(self.fit_window(" + x + ").reshape([B * " + Str(K) + ", 3, " +
-        Str(S) + ", " + Str(S) + "])).view([B, " + Str(K) + ", -1])\n";
+    src += "  assert " + x + ".dim() == 5 and " + x + ".size(0) == B and " + x + ".size(1) == T and " + x +
+           ".size(2) == 3 and " + x + ".size(3) == " + Str(S) + " and " + x + ".size(4) == " + Str(S) + ", 'images[" +
+           Str(i) + "] (camera " + cams[i] + ") must be [B,T,3," + Str(S) + "," + Str(S) +
+           "]'\n"
+           "  f" +
+           Str(i) + " = " + cam + ".forward(self.fit_window(" + x + ").reshape([B * " + Str(K) + ", 3, " + Str(S) +
+           ", " + Str(S) + "])).view([B, " + Str(K) + ", -1])\n";
     if (UsesGoal(c))
-      src +=
-          "  assert " + g + ".dim() == 4 and " + g + ".size(0) == B and " + g + ".size(1) == 3 and " + g +
-          ".size(2) == " + Str(S) + " and " + g + ".size(3) == " + Str(S) + ", 'goal[" + Str(i) + "] (camera " +
-          cams[i] + ") must be [B,3," + Str(S) + "," + Str(S) + "]'\n"
-          "  g" + Str(i) + " = " + cam + ".forward(" + g + ")\n";
+      src += "  assert " + g + ".dim() == 4 and " + g + ".size(0) == B and " + g + ".size(1) == 3 and " + g +
+             ".size(2) == " + Str(S) + " and " + g + ".size(3) == " + Str(S) + ", 'goal[" + Str(i) + "] (camera " +
+             cams[i] + ") must be [B,3," + Str(S) + "," + Str(S) +
+             "]'\n"
+             "  g" +
+             Str(i) + " = " + cam + ".forward(" + g + ")\n";
   }
   if (UsesProprio(c))
-    src +=
-        "  assert proprio.dim() == 3 and proprio.size(0) == B and proprio.size(1) == T and proprio.size(2) == " +
-        Str(c.proprio_dim) + ", 'proprio must be [B,T," + Str(c.proprio_dim) + "]'\n"
-        "  prop = self.fit_window(proprio.to(dtype))\n";  // [B,K,P]
+    src += "  assert proprio.dim() == 3 and proprio.size(0) == B and proprio.size(1) == T and proprio.size(2) == " +
+           Str(c.proprio_dim) + ", 'proprio must be [B,T," + Str(c.proprio_dim) +
+           "]'\n"
+           "  prop = self.fit_window(proprio.to(dtype))\n";  // [B,K,P]
   return src;
 }
 
@@ -533,14 +585,20 @@ jit::Module BuildPlex(models::PlexModelImpl& model) {
   // the goal pairs with the proprio placeholder (a goal image has no proprio)
   src +=
       "  obs = self.obs_token.forward(torch.cat([img, e_prop], -1))\n"  // [B,K,h]
-      "  act = " + Tile("missing_action", c) + "\n"
-      "  ret = " + Tile("missing_return", c) + "\n"
-      "  gfeat = torch.cat([" + CameraList(c, "g") + ", self.missing_proprio.view([1, " + Str(h) +
-      "]).expand([B, " + Str(h) + "])], -1)\n"
-      "  goal_token = self.goal_combiner.forward(gfeat)\n"                 // [B,h]
-      "  pred = self.planner.forward(goal_token, ret, img, m, ts)\n"       // [B,K,h]
-      "  raw = self.executor.forward(obs, pred, act, m, ts)\n"             // [B,K,P]
-      "  return self.executor.head.mode(raw.select(1, " + Str(K - 1) + "))\n";  // [B,a]
+      "  act = " +
+      Tile("missing_action", c) +
+      "\n"
+      "  ret = " +
+      Tile("missing_return", c) +
+      "\n"
+      "  gfeat = torch.cat([" +
+      CameraList(c, "g") + ", self.missing_proprio.view([1, " + Str(h) + "]).expand([B, " + Str(h) +
+      "])], -1)\n"
+      "  goal_token = self.goal_combiner.forward(gfeat)\n"            // [B,h]
+      "  pred = self.planner.forward(goal_token, ret, img, m, ts)\n"  // [B,K,h]
+      "  raw = self.executor.forward(obs, pred, act, m, ts)\n"        // [B,K,P]
+      "  return self.executor.head.mode(raw.select(1, " +
+      Str(K - 1) + "))\n";  // [B,a]
   Define(m, src);
   m.eval();
   return m;
@@ -565,22 +623,28 @@ jit::Module BuildDt(models::DecisionTransformerImpl& model) {
   src += "  feat = torch.cat([" + CameraList(c, "f") + (UsesProprio(c) ? ", prop" : "") + "], -1)\n";  // [B,K,F+P]
   src +=
       "  s = self.state_encoder.forward(feat)\n"
-      "  a = " + Tile("missing_action", c) + "\n"
-      "  r = " + Tile("missing_return", c) + "\n";
+      "  a = " +
+      Tile("missing_action", c) +
+      "\n"
+      "  r = " +
+      Tile("missing_return", c) + "\n";
   if (model.timestep_table)  // one vector per step, shared by its three tokens
     src +=
         "  pe = self.positions.forward(ts)\n"
         "  s = s + pe\n"
         "  a = a + pe\n"
         "  r = r + pe\n";
-  src +=
-      "  tokens = self.embed_ln.forward(torch.stack([r, s, a], 2).reshape([B, " + Str(3 * K) + ", " + Str(h) +
-      "]))\n"
-      "  token_mask = m.unsqueeze(2).expand([B, " + Str(K) + ", 3]).reshape([B, " + Str(3 * K) + "])\n"
-      "  x = self.transformer.forward(tokens, token_mask).view([B, " + Str(K) + ", 3, " + Str(h) +
-      "]).select(2, 1)\n"  // [B,K,h] at s_t
-      "  raw = self.head.forward(x)\n"
-      "  return self.head.mode(raw.select(1, " + Str(K - 1) + "))\n";
+  src += "  tokens = self.embed_ln.forward(torch.stack([r, s, a], 2).reshape([B, " + Str(3 * K) + ", " + Str(h) +
+         "]))\n"
+         "  token_mask = m.unsqueeze(2).expand([B, " +
+         Str(K) + ", 3]).reshape([B, " + Str(3 * K) +
+         "])\n"
+         "  x = self.transformer.forward(tokens, token_mask).view([B, " +
+         Str(K) + ", 3, " + Str(h) +
+         "]).select(2, 1)\n"  // [B,K,h] at s_t
+         "  raw = self.head.forward(x)\n"
+         "  return self.head.mode(raw.select(1, " +
+         Str(K - 1) + "))\n";
   Define(m, src);
   m.eval();
   return m;
@@ -630,19 +694,21 @@ std::string DescribeSignature(const ModelConfig& c) {
     << "  images     List[Tensor] of " << c.obs.image.cameras.size() << " (cameras: " << Join(c.obs.image.cameras)
     << "), each [B,T,3," << S << "," << S << "] uint8 or float 0..255\n"
     << "  goal       "
-    << (UsesGoal(c) ? "List[Tensor] of " + Str(c.obs.image.cameras.size()) + ", each [B,3," + S + "," + S + "] goal image"
-                    : std::string("unused (kind ") + c.kind + "): pass an empty list")
+    << (UsesGoal(c)
+            ? "List[Tensor] of " + Str(c.obs.image.cameras.size()) + ", each [B,3," + S + "," + S + "] goal image"
+            : std::string("unused (kind ") + c.kind + "): pass an empty list")
     << "\n"
     << "  proprio    "
-    << (UsesProprio(c) ? "[B,T," + Str(c.proprio_dim) + "] float" : std::string("unused (masked): pass an empty tensor"))
+    << (UsesProprio(c) ? "[B,T," + Str(c.proprio_dim) + "] float"
+                       : std::string("unused (masked): pass an empty tensor"))
     << "\n"
     << "  mask       [B,T] 1 = real step, 0 = left padding\n"
     << "  timesteps  "
     << (UsesTimesteps(c) ? std::string("[B,T] int64 episode timesteps, each < ") + Str(MaxTimestep(c))
                          : std::string("unused (no global position encoding): pass an empty tensor"))
     << "\n"
-    << "  returns    [B," << c.action_dim << "] action of the last step (T is free; windows keep their last "
-    << K << " steps, shorter ones are left-padded)\n";
+    << "  returns    [B," << c.action_dim << "] action of the last step (T is free; windows keep their last " << K
+    << " steps, shorter ones are left-padded)\n";
   return o.str();
 }
 
@@ -661,25 +727,24 @@ void ExportTorchScript(const models::PolicyImpl& policy, const std::string& out_
     TORCH_CHECK(false, "plex export: config kind '", c.kind, "' does not match the policy's class");
   }
 
-  nlohmann::json meta = {
-      {"format", kFormat},
-      {"library", LibraryVersion()},
-      {"kind", c.kind},
-      {"signature", kSignature},
-      {"description", DescribeSignature(c)},
-      {"cameras", c.obs.image.cameras},
-      {"image_size", c.obs.image.image_size},
-      {"context", c.planner.context},
-      {"proprio_dim", c.proprio_dim},
-      {"uses_goal", UsesGoal(c)},
-      {"uses_proprio", UsesProprio(c)},
-      {"uses_timesteps", UsesTimesteps(c)},
-      {"max_timestep", UsesTimesteps(c) ? nlohmann::json(MaxTimestep(c)) : nlohmann::json(nullptr)},
-      {"action_dim", c.action_dim},
-      {"planner_position", c.planner.position},
-      {"executor_position", c.executor.position},
-      {"action_head", c.action_head.kind},
-      {"trunk", c.obs.image.trunk}};
+  nlohmann::json meta = {{"format", kFormat},
+                         {"library", LibraryVersion()},
+                         {"kind", c.kind},
+                         {"signature", kSignature},
+                         {"description", DescribeSignature(c)},
+                         {"cameras", c.obs.image.cameras},
+                         {"image_size", c.obs.image.image_size},
+                         {"context", c.planner.context},
+                         {"proprio_dim", c.proprio_dim},
+                         {"uses_goal", UsesGoal(c)},
+                         {"uses_proprio", UsesProprio(c)},
+                         {"uses_timesteps", UsesTimesteps(c)},
+                         {"max_timestep", UsesTimesteps(c) ? nlohmann::json(MaxTimestep(c)) : nlohmann::json(nullptr)},
+                         {"action_dim", c.action_dim},
+                         {"planner_position", c.planner.position},
+                         {"executor_position", c.executor.position},
+                         {"action_head", c.action_head.kind},
+                         {"trunk", c.obs.image.trunk}};
   jit::ExtraFilesMap extra{{kConfigExtra, "model:\n" + Indent(ToYaml(c))}, {kMetaExtra, meta.dump(2) + "\n"}};
   WriteAtomically(out_path, [&](const std::string& tmp) {
     try {

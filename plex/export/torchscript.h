@@ -4,9 +4,9 @@
 // The module is built by hand (parameters, buffers and submodules registered on
 // torch::jit::Module objects, methods compiled from TorchScript source with define()), so
 // batch size and window length stay dynamic; tracing would bake them in. It reproduces
-// PlexModelImpl::Act (or DecisionTransformerImpl::Act), the deployment forward: eval mode (no dropout, BatchNorm on running
-// statistics), centre crop, the window kept to its last K steps and left-padded to K with
-// zeros (mask 0), planner then executor, the action of the last step.
+// PlexModelImpl::Act (or DecisionTransformerImpl::Act), the deployment forward: eval mode (no dropout, BatchNorm on
+// running statistics), centre crop, the window kept to its last K steps and left-padded to K with zeros (mask 0),
+// planner then executor, the action of the last step.
 //
 // Signature of the exported module (kind plex):
 //

@@ -64,8 +64,8 @@ void CheckBatchTensor(const torch::Tensor& t, torch::IntArrayRef want, const std
 TensorMap FoldTime(const TensorMap& obs, int64_t B, int64_t T, const std::string& model) {
   TensorMap flat;
   for (const auto& [k, v] : obs) {
-    TORCH_CHECK(v.dim() >= 3 && v.size(0) == B && v.size(1) == T, model, " batch: obs '", k,
-                "' must start with [B=", B, ",T=", T, "], got ", v.sizes());
+    TORCH_CHECK(v.dim() >= 3 && v.size(0) == B && v.size(1) == T, model, " batch: obs '", k, "' must start with [B=", B,
+                ",T=", T, "], got ", v.sizes());
     auto sizes = v.sizes().vec();
     sizes.erase(sizes.begin());
     sizes[0] = B * T;

@@ -15,7 +15,7 @@ void CheckShape(const torch::Tensor& t, std::vector<int64_t> want, const char* w
 torch::Tensor ShiftTime(const torch::Tensor& x, const torch::Tensor& shift) {
   const int64_t B = x.size(0), T = x.size(1);
   auto idx = (torch::arange(T, shift.options()).unsqueeze(0) + shift.unsqueeze(1)).remainder(T);  // [B,T]
-  return x.gather(1, idx.unsqueeze(-1).expand({B, T, x.size(2)}));                               // [B,T,D]
+  return x.gather(1, idx.unsqueeze(-1).expand({B, T, x.size(2)}));                                // [B,T,D]
 }
 
 // The window with only its last n steps (tensors with a time axis: obs, proprio, mask).
@@ -53,12 +53,12 @@ torch::Tensor BcRnnImpl::RawActions(const TensorMap& obs, const torch::Tensor& p
     auto real = (mask > 0.5).to(torch::kLong);  // [B,T] 1 = real step
     const bool left_padded =
         T < 2 || (real.index({Slice(), Slice(1, T)}) >= real.index({Slice(), Slice(0, T - 1)})).all().item<bool>();
-    TORCH_CHECK(left_padded,
-                "BC-RNN batch: mask [", B, ",", T, "] must be left padding only (0...0 1...1 in every row)");
-    pad = T - real.sum(1);   // [B] int64
-    x = ShiftTime(x, pad);   // [B,T,D] right-aligned: real steps first
+    TORCH_CHECK(left_padded, "BC-RNN batch: mask [", B, ",", T,
+                "] must be left padding only (0...0 1...1 in every row)");
+    pad = T - real.sum(1);  // [B] int64
+    x = ShiftTime(x, pad);  // [B,T,D] right-aligned: real steps first
   }
-  auto y = std::get<0>(rnn->forward(x));  // [B,T,H] from the zero state
+  auto y = std::get<0>(rnn->forward(x));      // [B,T,H] from the zero state
   if (pad.defined()) y = ShiftTime(y, -pad);  // [B,T,H] back to the window's time axis
   return action_head(y);                      // [B,T,P]
 }

@@ -54,8 +54,8 @@ class BcRnnImpl : public PolicyImpl {
 
   // Raw action-head output [B,T,P] for obs [B,T,...], proprio [B,T,P] (if used) and a
   // left-padding mask [B,T] (undefined = every step real).
-  torch::Tensor RawActions(const TensorMap& obs, const torch::Tensor& proprio, const torch::Tensor& mask,
-                           int64_t B, int64_t T);
+  torch::Tensor RawActions(const TensorMap& obs, const torch::Tensor& proprio, const torch::Tensor& mask, int64_t B,
+                           int64_t T);
 
   ObsEncoder obs_encoder{nullptr};
   torch::nn::LSTM rnn{nullptr};

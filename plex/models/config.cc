@@ -13,8 +13,8 @@ void ImageEncoderConfig::Validate(const std::string& w) const {
   if (cameras.empty()) Bad(w, "obs.image.cameras", "needs at least one camera");
   if (image_size < 8) Bad(w, "obs.image.image_size", "must be >= 8, got " + std::to_string(image_size));
   if (crop_size < 1 || crop_size > image_size)
-    Bad(w, "obs.image.crop_size", "must be in [1, image_size=" + std::to_string(image_size) +
-                                      "], got " + std::to_string(crop_size));
+    Bad(w, "obs.image.crop_size",
+        "must be in [1, image_size=" + std::to_string(image_size) + "], got " + std::to_string(crop_size));
   if (keypoints < 1) Bad(w, "obs.image.keypoints", "must be >= 1");
   if (feature_dim < 1) Bad(w, "obs.image.feature_dim", "must be >= 1");
   if (light_channels < 1) Bad(w, "obs.image.light_channels", "must be >= 1");
@@ -38,8 +38,8 @@ void TransformerConfig::Validate(const std::string& w, int hidden) const {
   if (position == "relative" && hidden % 2 != 0) Bad(w, "position", "relative needs an even hidden size");
   if (context < 1) Bad(w, "context", "must be >= 1, got " + std::to_string(context));
   if (max_timestep < 1) Bad(w, "max_timestep", "must be >= 1");
-  for (auto [k, v] : {std::pair{"resid_dropout", resid_dropout}, {"attn_dropout", attn_dropout},
-                      {"embd_dropout", embd_dropout}})
+  for (auto [k, v] :
+       {std::pair{"resid_dropout", resid_dropout}, {"attn_dropout", attn_dropout}, {"embd_dropout", embd_dropout}})
     if (v < 0 || v >= 1) Bad(w, k, "must be in [0, 1), got " + std::to_string(v));
 }
 
@@ -65,15 +65,15 @@ void ModelConfig::Validate(const std::string& w) const {
   if (proprio_dim < 0) Bad(w, "proprio_dim", "must be >= 0");
   if (action_dim < 1) Bad(w, "action_dim", "must be >= 1");
   for (const auto& m : masked)
-    if (m != "proprio" && m != "action")
-      Bad(w, "masked", "unknown modality '" + m + "' (valid: proprio, action)");
+    if (m != "proprio" && m != "action") Bad(w, "masked", "unknown modality '" + m + "' (valid: proprio, action)");
   if (lookahead < 1) Bad(w, "lookahead", "must be >= 1");
   planner.Validate(w + ": planner", hidden);
   if (kind == "plex") {
     executor.Validate(w + ": executor", hidden);
     if (planner.context % executor.context != 0)
-      Bad(w, "executor.context", "must divide planner.context=" + std::to_string(planner.context) +
-                                     ", got " + std::to_string(executor.context));
+      Bad(w, "executor.context",
+          "must divide planner.context=" + std::to_string(planner.context) + ", got " +
+              std::to_string(executor.context));
   }
   action_head.Validate(w);
   if (kind == "mlp_bc" && mlp_hidden.empty()) Bad(w, "mlp_hidden", "needs at least one layer");
@@ -81,9 +81,9 @@ void ModelConfig::Validate(const std::string& w) const {
     rnn.Validate(w);
     // the trainer's window check and the deploy policy's history both read planner.context
     if (planner.context != rnn.horizon)
-      Bad(w, "planner.context", "must equal rnn.horizon=" + std::to_string(rnn.horizon) +
-                                    " for bc_rnn (the window it trains and deploys on), got " +
-                                    std::to_string(planner.context));
+      Bad(w, "planner.context",
+          "must equal rnn.horizon=" + std::to_string(rnn.horizon) +
+              " for bc_rnn (the window it trains and deploys on), got " + std::to_string(planner.context));
   }
 }
 

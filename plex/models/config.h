@@ -41,11 +41,11 @@ struct ImageEncoderConfig {
 // What turns one time step's observation into the per-step feature vector that
 // image_combiner maps to the hidden size.
 struct ObsEncoderConfig {
-  std::string kind = "image";          // image | lowdim
-  ImageEncoderConfig image;            // kind = image
-  int lowdim_dim = 0;                  // kind = lowdim: state vector size
+  std::string kind = "image";               // image | lowdim
+  ImageEncoderConfig image;                 // kind = image
+  int lowdim_dim = 0;                       // kind = lowdim: state vector size
   std::string lowdim_encoder = "identity";  // identity | mlp (kind = lowdim)
-  std::vector<int> lowdim_hidden{};    // mlp hidden sizes; output size = last entry
+  std::vector<int> lowdim_hidden{};         // mlp hidden sizes; output size = last entry
 
   template <class A>
   void Serialize(A* a) {
@@ -67,7 +67,7 @@ struct TransformerConfig {
   int max_timestep = 2000;            // global: episode timesteps must be < this
   double resid_dropout = 0.2;         // in [0, 1)
   double attn_dropout = 0.2;
-  double embd_dropout = 0.1;          // the reference keeps GPT2Config's 0.1 here
+  double embd_dropout = 0.1;  // the reference keeps GPT2Config's 0.1 here
 
   template <class A>
   void Serialize(A* a) {
@@ -136,23 +136,23 @@ struct TuneConfig {
 };
 
 struct ModelConfig {
-  std::string kind = "plex";            // plex | dt | mlp_bc | bc_rnn (see plex/models/registry.h)
+  std::string kind = "plex";  // plex | dt | mlp_bc | bc_rnn (see plex/models/registry.h)
   int hidden = 256;
   ObsEncoderConfig obs;
-  int proprio_dim = 8;                  // 0 = no proprio
+  int proprio_dim = 8;  // 0 = no proprio
   int action_dim = 4;
   std::vector<std::string> masked{"proprio", "action"};  // subset of proprio, action
-  bool condition_on_returns = false;    // false = BC mode: return tokens are a placeholder
-  int lookahead = 1;                    // L (plex)
-  TransformerConfig planner;            // plex: planner; dt: the transformer
+  bool condition_on_returns = false;                     // false = BC mode: return tokens are a placeholder
+  int lookahead = 1;                                     // L (plex)
+  TransformerConfig planner;                             // plex: planner; dt: the transformer
   TransformerConfig executor;
-  bool pos_on_predicted = true;         // absolute PE also on predicted-path executor input
-                                        // (the reference drops it: a bug; false reproduces it)
+  bool pos_on_predicted = true;  // absolute PE also on predicted-path executor input
+                                 // (the reference drops it: a bug; false reproduces it)
   ActionHeadConfig action_head;
   std::vector<int> mlp_hidden{256, 256};  // mlp_bc
-  RnnConfig rnn;                        // bc_rnn
+  RnnConfig rnn;                          // bc_rnn
   TuneConfig tune;
-  uint64_t seed = 0;                    // parameter init and crop randomness
+  uint64_t seed = 0;  // parameter init and crop randomness
 
   template <class A>
   void Serialize(A* a) {

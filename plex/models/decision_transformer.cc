@@ -31,8 +31,7 @@ DecisionTransformerImpl::DecisionTransformerImpl(const ModelConfig& config) : Po
     action_encoder = register_module("action_encoder", torch::nn::Linear(c.action_dim, h));
   const PositionKind pk = ParsePositionKind(c.planner.position);
   if (pk != PositionKind::kRelative)
-    timestep_table = register_module(
-        "timestep_table", PositionTable(pk, c.planner.context, c.planner.max_timestep, h));
+    timestep_table = register_module("timestep_table", PositionTable(pk, c.planner.context, c.planner.max_timestep, h));
   embed_ln = register_module("embed_ln", torch::nn::LayerNorm(torch::nn::LayerNormOptions({h}).eps(1e-5)));
   transformer = register_module("transformer", GPT2(MakeGPT2Options(c.planner, h)));
   action_head = register_module("action_head", ActionHead(c.action_head, h, c.action_dim));
@@ -43,8 +42,8 @@ torch::Tensor DecisionTransformerImpl::RawActions(const Batch& b) {
   TORCH_CHECK(b.mask.defined() && b.mask.dim() == 2, "Decision Transformer batch: mask must be [B,T], got ",
               b.mask.defined() ? b.mask.sizes() : torch::IntArrayRef{});
   const int64_t B = b.batch_size(), T = b.length(), h = c.hidden;
-  TORCH_CHECK(T >= 1 && T <= c.planner.context, "Decision Transformer: window of ", T,
-              " steps, expected 1..", c.planner.context, " (planner.context)");
+  TORCH_CHECK(T >= 1 && T <= c.planner.context, "Decision Transformer: window of ", T, " steps, expected 1..",
+              c.planner.context, " (planner.context)");
 
   // state tokens
   auto feat = obs_encoder(FoldTime(b.obs, B, T, "Decision Transformer")).view({B, T, -1});  // [B,T,F]
@@ -77,16 +76,16 @@ torch::Tensor DecisionTransformerImpl::RawActions(const Batch& b) {
       CheckShape(ts, {B, T}, "timesteps (global position encoding)");
     else if (!ts.defined())
       ts = torch::zeros({B, T}, b.mask.options().dtype(torch::kLong));  // absolute: values unused
-    auto pe = timestep_table(ts);  // [B,T,h]
+    auto pe = timestep_table(ts);                                       // [B,T,h]
     s = s + pe;
     a = a + pe;
     r = r + pe;
   }
 
-  auto tokens = embed_ln(torch::stack({r, s, a}, 2).reshape({B, 3 * T, h}));  // [B,3T,h] (R,s,a)*T
+  auto tokens = embed_ln(torch::stack({r, s, a}, 2).reshape({B, 3 * T, h}));    // [B,3T,h] (R,s,a)*T
   auto token_mask = b.mask.unsqueeze(2).expand({B, T, 3}).reshape({B, 3 * T});  // [B,3T]
-  auto x = transformer(tokens, token_mask).view({B, T, 3, h}).select(2, 1);    // [B,T,h] at s_t
-  return action_head(x);                                                       // [B,T,P]
+  auto x = transformer(tokens, token_mask).view({B, T, 3, h}).select(2, 1);     // [B,T,h] at s_t
+  return action_head(x);                                                        // [B,T,P]
 }
 
 PolicyOutput DecisionTransformerImpl::Forward(const Batch& b, const LossWeights& w) {
@@ -121,8 +120,8 @@ void DecisionTransformerImpl::ApplyTune(const TuneConfig& t) {
     throw UserError("tune.embeddings: invalid style '" + t.embeddings + "' (valid: all | none)");
   TuneRules rules;
   rules.Encoder(*obs_encoder, "obs_encoder.", t.image_encoder);
-  for (const char* p : {"state_encoder.", "return_encoder.", "action_encoder.", "missing_action",
-                        "missing_return", "timestep_table.", "embed_ln."})
+  for (const char* p : {"state_encoder.", "return_encoder.", "action_encoder.", "missing_action", "missing_return",
+                        "timestep_table.", "embed_ln."})
     rules.Group(p, t.embeddings == "all");
   rules.Transformer("transformer.", "transformer.", config_.planner.layers, {}, {"action_head."}, t.executor);
   if (t.reference_always_trainable)  // the same trajectory-model rule as PLEX's (config.h)

@@ -4,12 +4,11 @@
 
 namespace plex::models {
 
-ExecutorImpl::ExecutorImpl(const TransformerConfig& c, const ActionHeadConfig& head, int64_t hidden,
-                           int64_t action_dim)
+ExecutorImpl::ExecutorImpl(const TransformerConfig& c, const ActionHeadConfig& head, int64_t hidden, int64_t action_dim)
     : context_(c.context) {
   gpt = register_module("gpt", GPT2(MakeGPT2Options(c, hidden)));
-  positions = register_module(
-      "positions", PositionTable(ParsePositionKind(c.position), c.context, c.max_timestep, hidden));
+  positions =
+      register_module("positions", PositionTable(ParsePositionKind(c.position), c.context, c.max_timestep, hidden));
   action_head = register_module("action_head", ActionHead(head, hidden, action_dim));
 }
 
@@ -33,11 +32,11 @@ torch::Tensor ExecutorImpl::forward(const torch::Tensor& obs, const torch::Tenso
     a = a + p;
     if (pos_on_targets) f = f + p;
   }
-  auto tokens = torch::stack({o, f, a}, 2).reshape({n, 3 * C, H});            // [n,3C,h]
-  auto token_mask = m.unsqueeze(2).expand({n, C, 3}).reshape({n, 3 * C});     // [n,3C]
-  auto out = gpt(tokens, token_mask).reshape({n, C, 3, H}).select(2, 1);     // [n,C,h] at f_t
-  auto raw = action_head(out);                                                // [n,C,P]
-  return raw.reshape({B, T, raw.size(-1)});                                   // [B,T,P]
+  auto tokens = torch::stack({o, f, a}, 2).reshape({n, 3 * C, H});         // [n,3C,h]
+  auto token_mask = m.unsqueeze(2).expand({n, C, 3}).reshape({n, 3 * C});  // [n,3C]
+  auto out = gpt(tokens, token_mask).reshape({n, C, 3, H}).select(2, 1);   // [n,C,h] at f_t
+  auto raw = action_head(out);                                             // [n,C,P]
+  return raw.reshape({B, T, raw.size(-1)});                                // [B,T,P]
 }
 
 }  // namespace plex::models

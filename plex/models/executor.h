@@ -19,15 +19,13 @@ namespace plex::models {
 
 class ExecutorImpl : public torch::nn::Module {
  public:
-  ExecutorImpl(const TransformerConfig& c, const ActionHeadConfig& head, int64_t hidden,
-               int64_t action_dim);
+  ExecutorImpl(const TransformerConfig& c, const ActionHeadConfig& head, int64_t hidden, int64_t action_dim);
 
   // obs [B,T,h], targets [B,T,h], actions [B,T,h] (embeddings or placeholders), mask [B,T],
   // timesteps [B,T] -> raw action-head output [B,T,P]. `pos_on_targets` adds the
   // absolute/global table to the target tokens too.
-  torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& targets,
-                        const torch::Tensor& actions, const torch::Tensor& mask,
-                        const torch::Tensor& timesteps, bool pos_on_targets);
+  torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& targets, const torch::Tensor& actions,
+                        const torch::Tensor& mask, const torch::Tensor& timesteps, bool pos_on_targets);
 
   GPT2 gpt{nullptr};
   PositionTable positions{nullptr};

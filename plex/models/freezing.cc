@@ -69,7 +69,10 @@ ParamReport ReportParameters(const torch::nn::Module& m, int depth) {
     size_t pos = 0;
     for (int d = 0; d < depth; ++d) {
       size_t dot = p.key().find('.', pos);
-      if (dot == std::string::npos) { comp = p.key(); break; }
+      if (dot == std::string::npos) {
+        comp = p.key();
+        break;
+      }
       comp = p.key().substr(0, dot);
       pos = dot + 1;
     }
@@ -94,13 +97,14 @@ ParamReport ReportParameters(const torch::nn::Module& m, int depth) {
 std::string FormatParamReport(const ParamReport& r) {
   std::ostringstream o;
   auto pct = [](int64_t a, int64_t b) { return b ? 100.0 * a / b : 0.0; };
-  o << std::left << std::setw(40) << "component" << std::right << std::setw(14) << "parameters"
-    << std::setw(14) << "trainable" << std::setw(9) << "%" << "\n";
+  o << std::left << std::setw(40) << "component" << std::right << std::setw(14) << "parameters" << std::setw(14)
+    << "trainable" << std::setw(9) << "%"
+    << "\n";
   for (const auto& row : r.rows)
     o << std::left << std::setw(40) << row.name << std::right << std::setw(14) << row.total << std::setw(14)
       << row.trainable << std::setw(8) << std::fixed << std::setprecision(2) << pct(row.trainable, row.total) << "%\n";
-  o << std::left << std::setw(40) << "total" << std::right << std::setw(14) << r.total << std::setw(14)
-    << r.trainable << std::setw(8) << std::fixed << std::setprecision(2) << pct(r.trainable, r.total) << "%\n";
+  o << std::left << std::setw(40) << "total" << std::right << std::setw(14) << r.total << std::setw(14) << r.trainable
+    << std::setw(8) << std::fixed << std::setprecision(2) << pct(r.trainable, r.total) << "%\n";
   return o.str();
 }
 

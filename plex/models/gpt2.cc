@@ -26,20 +26,20 @@ SelfAttentionImpl::SelfAttentionImpl(const GPT2Options& o) : o_(o) {
 torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
                                          const torch::Tensor& pos_table, torch::Tensor* scores_out) {
   const int64_t B = x.size(0), N = x.size(1), H = o_.hidden(), nh = o_.heads(), d = H / nh;
-  auto qkv_out = qkv(x).split(H, -1);                         // 3 x [B,N,H]
+  auto qkv_out = qkv(x).split(H, -1);  // 3 x [B,N,H]
   auto heads = [&](const torch::Tensor& t) { return t.view({B, N, nh, d}).transpose(1, 2); };
   auto q = heads(qkv_out[0]), k = heads(qkv_out[1]), v = heads(qkv_out[2]);  // [B,nh,N,d]
 
   torch::Tensor s;  // [B,nh,N,N]
   if (o_.relative()) {
-    TORCH_CHECK(pos_table.defined() && pos_table.size(0) == N,
-                "relative attention needs a position table of ", N, " rows");
+    TORCH_CHECK(pos_table.defined() && pos_table.size(0) == N, "relative attention needs a position table of ", N,
+                " rows");
     // content term (q_i + u) . k_j
     auto ac = torch::matmul(q + r_w_bias.view({1, nh, 1, d}), k.transpose(-1, -2));
     // position term (q_i + v) . r(i - j); table row r holds distance N-1-r, so the entry
     // for (i, j) is column N-1-i+j (only j <= i is kept; the causal mask overwrites the rest)
-    auto r = r_net(pos_table).view({N, nh, d}).permute({1, 2, 0});              // [nh,d,N]
-    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);           // [B,nh,N,N]
+    auto r = r_net(pos_table).view({N, nh, d}).permute({1, 2, 0});     // [nh,d,N]
+    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);  // [B,nh,N,N]
     auto i = torch::arange(N, x.options().dtype(torch::kLong)).view({N, 1});
     auto j = torch::arange(N, x.options().dtype(torch::kLong)).view({1, N});
     auto col = (N - 1 - i + j).clamp_max(N - 1).expand({B, nh, N, N});
@@ -89,12 +89,11 @@ GPT2Impl::GPT2Impl(const GPT2Options& o) : o_(o) {
 
 torch::Tensor GPT2Impl::forward(const torch::Tensor& tokens, const torch::Tensor& mask) {
   const int64_t B = tokens.size(0), N = tokens.size(1);
-  TORCH_CHECK(tokens.dim() == 3 && tokens.size(2) == o_.hidden(), "GPT2 expects tokens [B,N,",
-              o_.hidden(), "], got ", tokens.sizes());
+  TORCH_CHECK(tokens.dim() == 3 && tokens.size(2) == o_.hidden(), "GPT2 expects tokens [B,N,", o_.hidden(), "], got ",
+              tokens.sizes());
   torch::Tensor additive;
   if (mask.defined()) {
-    TORCH_CHECK(mask.sizes() == torch::IntArrayRef({B, N}), "GPT2 mask must be [", B, ",", N,
-                "], got ", mask.sizes());
+    TORCH_CHECK(mask.sizes() == torch::IntArrayRef({B, N}), "GPT2 mask must be [", B, ",", N, "], got ", mask.sizes());
     additive = ((1.0 - mask.to(tokens.dtype())) * kMaskValue).view({B, 1, 1, N});  // [B,1,1,N]
   }
   torch::Tensor pos;

@@ -20,8 +20,7 @@ namespace plex::models {
 constexpr double kMaskValue = -1e4;
 
 struct GPT2Options {
-  GPT2Options(int64_t hidden, int64_t layers, int64_t heads)
-      : hidden_(hidden), layers_(layers), heads_(heads) {}
+  GPT2Options(int64_t hidden, int64_t layers, int64_t heads) : hidden_(hidden), layers_(layers), heads_(heads) {}
   TORCH_ARG(int64_t, hidden);
   TORCH_ARG(int64_t, layers);
   TORCH_ARG(int64_t, heads);
@@ -40,8 +39,8 @@ class SelfAttentionImpl : public torch::nn::Module {
   explicit SelfAttentionImpl(const GPT2Options& o);
   // x [B,N,H]; additive_mask [B,1,1,N] ((1-m)*-1e4) or undefined; pos_table [N,H] (relative
   // only). If scores is non-null it receives the pre-softmax scores [B,heads,N,N].
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
-                        const torch::Tensor& pos_table, torch::Tensor* scores = nullptr);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& additive_mask, const torch::Tensor& pos_table,
+                        torch::Tensor* scores = nullptr);
 
   torch::nn::Linear qkv{nullptr}, proj{nullptr}, r_net{nullptr};
   torch::Tensor r_w_bias, r_r_bias;  // [heads, d]
@@ -55,8 +54,8 @@ TORCH_MODULE(SelfAttention);
 class BlockImpl : public torch::nn::Module {
  public:
   explicit BlockImpl(const GPT2Options& o);
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
-                        const torch::Tensor& pos_table, torch::Tensor* scores = nullptr);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& additive_mask, const torch::Tensor& pos_table,
+                        torch::Tensor* scores = nullptr);
 
   torch::nn::LayerNorm ln_1{nullptr}, ln_2{nullptr};
   SelfAttention attn{nullptr};

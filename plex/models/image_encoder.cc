@@ -15,8 +15,7 @@ int64_t ConvOut(int64_t in, int64_t kernel, int64_t stride, int64_t pad) {
   return (in + 2 * pad - kernel) / stride + 1;
 }
 
-torch::nn::Conv2dOptions Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t pad,
-                              bool bias) {
+torch::nn::Conv2dOptions Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t pad, bool bias) {
   return torch::nn::Conv2dOptions(in, out, k).stride(stride).padding(pad).bias(bias);
 }
 
@@ -36,28 +35,27 @@ std::string Join(const std::vector<std::string>& v) {
 torch::Tensor CropAt(const torch::Tensor& x, const torch::Tensor& offsets, int64_t crop) {
   TORCH_CHECK(x.dim() == 4, "CropAt: expected images [N,C,H,W], got ", x.sizes());
   const int64_t N = x.size(0), C = x.size(1), W = x.size(3);
-  TORCH_CHECK(offsets.dim() == 2 && offsets.size(0) == N && offsets.size(1) == 2,
-              "CropAt: expected offsets [", N, ",2], got ", offsets.sizes());
-  TORCH_CHECK(crop >= 1 && crop <= x.size(2) && crop <= W, "CropAt: crop ", crop,
-              " does not fit images ", x.sizes());
-  auto off = offsets.to(x.device(), torch::kLong);                          // [N,2]
-  auto ar = torch::arange(crop, off.options());                             // [c]
-  auto rows = off.select(1, 0).unsqueeze(1) + ar;                           // [N,c]
-  auto cols = off.select(1, 1).unsqueeze(1) + ar;                           // [N,c]
-  auto by_row = x.gather(2, rows.view({N, 1, crop, 1}).expand({N, C, crop, W}));  // [N,C,c,W]
+  TORCH_CHECK(offsets.dim() == 2 && offsets.size(0) == N && offsets.size(1) == 2, "CropAt: expected offsets [", N,
+              ",2], got ", offsets.sizes());
+  TORCH_CHECK(crop >= 1 && crop <= x.size(2) && crop <= W, "CropAt: crop ", crop, " does not fit images ", x.sizes());
+  auto off = offsets.to(x.device(), torch::kLong);                                 // [N,2]
+  auto ar = torch::arange(crop, off.options());                                    // [c]
+  auto rows = off.select(1, 0).unsqueeze(1) + ar;                                  // [N,c]
+  auto cols = off.select(1, 1).unsqueeze(1) + ar;                                  // [N,c]
+  auto by_row = x.gather(2, rows.view({N, 1, crop, 1}).expand({N, C, crop, W}));   // [N,C,c,W]
   return by_row.gather(3, cols.view({N, 1, 1, crop}).expand({N, C, crop, crop}));  // [N,C,c,c]
 }
 
 CropRandomizerImpl::CropRandomizerImpl(const CropRandomizerOptions& o)
     : o_(o), gen_(at::make_generator<at::CPUGeneratorImpl>(o.seed())) {
-  TORCH_CHECK(o.crop_size() >= 1 && o.crop_size() <= o.image_size(), "CropRandomizer: crop ",
-              o.crop_size(), " must be in [1, image_size=", o.image_size(), "]");
+  TORCH_CHECK(o.crop_size() >= 1 && o.crop_size() <= o.image_size(), "CropRandomizer: crop ", o.crop_size(),
+              " must be in [1, image_size=", o.image_size(), "]");
 }
 
 torch::Tensor CropRandomizerImpl::forward(const torch::Tensor& x) {
   const int64_t S = o_.image_size(), c = o_.crop_size();
-  TORCH_CHECK(x.dim() == 4 && x.size(2) == S && x.size(3) == S,
-              "CropRandomizer: expected images [N,C,", S, ",", S, "], got ", x.sizes());
+  TORCH_CHECK(x.dim() == 4 && x.size(2) == S && x.size(3) == S, "CropRandomizer: expected images [N,C,", S, ",", S,
+              "], got ", x.sizes());
   if (!is_training()) {
     // centre crop; the reference crops at random here too (a bug we do not copy)
     const int64_t o = (S - c) / 2;
@@ -67,7 +65,7 @@ torch::Tensor CropRandomizerImpl::forward(const torch::Tensor& x) {
   // drawn on CPU from our own generator (row offsets for all images, then columns, as the
   // reference does), so the stream does not depend on the device or on other torch users
   auto u = torch::rand({2, N}, gen_, torch::TensorOptions().dtype(torch::kFloat));  // [2,N]
-  auto offsets = (u * static_cast<double>(S - c)).floor().to(torch::kLong).t();      // [N,2]
+  auto offsets = (u * static_cast<double>(S - c)).floor().to(torch::kLong).t();     // [N,2]
   return CropAt(x, offsets, c);                                                     // [N,C,c,c]
 }
 
@@ -80,14 +78,14 @@ BasicBlockImpl::BasicBlockImpl(int64_t in, int64_t out, int64_t stride) {
   bn2 = register_module("bn2", torch::nn::BatchNorm2d(out));
   if (stride != 1 || in != out) {
     downsample = register_module(
-        "downsample", torch::nn::Sequential(torch::nn::Conv2d(Conv(in, out, 1, stride, 0, false)),
-                                            torch::nn::BatchNorm2d(out)));
+        "downsample",
+        torch::nn::Sequential(torch::nn::Conv2d(Conv(in, out, 1, stride, 0, false)), torch::nn::BatchNorm2d(out)));
   }
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
-  auto y = torch::relu(bn1(conv1(x)));                       // [N,out,h',w']
-  y = bn2(conv2(y));                                         // [N,out,h',w']
+  auto y = torch::relu(bn1(conv1(x)));  // [N,out,h',w']
+  y = bn2(conv2(y));                    // [N,out,h',w']
   return torch::relu(y + (downsample ? downsample->forward(x) : x));
 }
 
@@ -108,19 +106,19 @@ ResNet18TrunkImpl::ResNet18TrunkImpl() {
 }
 
 int64_t ResNet18TrunkImpl::OutputSize(int64_t s) {
-  s = ConvOut(s, 7, 2, 3);                                // conv1
-  s = ConvOut(s, 3, 2, 1);                                // maxpool
-  for (int i = 0; i < 3; ++i) s = ConvOut(s, 3, 2, 1);    // layer2..4 (stride-2 conv3x3)
+  s = ConvOut(s, 7, 2, 3);                              // conv1
+  s = ConvOut(s, 3, 2, 1);                              // maxpool
+  for (int i = 0; i < 3; ++i) s = ConvOut(s, 3, 2, 1);  // layer2..4 (stride-2 conv3x3)
   return s;
 }
 
 torch::Tensor ResNet18TrunkImpl::forward(const torch::Tensor& x) {
-  auto y = torch::relu(bn1(conv1(x)));                             // [N,64,S/2,S/2]
+  auto y = torch::relu(bn1(conv1(x)));                              // [N,64,S/2,S/2]
   y = torch::max_pool2d(y, /*kernel=*/3, /*stride=*/2, /*pad=*/1);  // [N,64,S/4,S/4]
-  y = layer1->forward(y);                                          // [N,64,S/4,S/4]
-  y = layer2->forward(y);                                          // [N,128,S/8,S/8]
-  y = layer3->forward(y);                                          // [N,256,S/16,S/16]
-  return layer4->forward(y);                                       // [N,512,S/32,S/32]
+  y = layer1->forward(y);                                           // [N,64,S/4,S/4]
+  y = layer2->forward(y);                                           // [N,128,S/8,S/8]
+  y = layer3->forward(y);                                           // [N,256,S/16,S/16]
+  return layer4->forward(y);                                        // [N,512,S/32,S/32]
 }
 
 LightTrunkImpl::LightTrunkImpl(int64_t channels, int64_t in_channels) : channels_(channels) {
@@ -148,44 +146,40 @@ torch::Tensor LightTrunkImpl::forward(const torch::Tensor& x) {
 SpatialSoftmaxImpl::SpatialSoftmaxImpl(const SpatialSoftmaxOptions& o) : o_(o) {
   const int64_t H = o.in_h(), W = o.in_w();
   TORCH_CHECK(o.in_channels() >= 1 && H >= 1 && W >= 1 && o.keypoints() >= 1,
-              "SpatialSoftmax: bad shape [C=", o.in_channels(), ",H=", H, ",W=", W,
-              "] or keypoints ", o.keypoints());
-  nets = register_module("nets",
-                         torch::nn::Conv2d(torch::nn::Conv2dOptions(o.in_channels(), o.keypoints(), 1)));
+              "SpatialSoftmax: bad shape [C=", o.in_channels(), ",H=", H, ",W=", W, "] or keypoints ", o.keypoints());
+  nets = register_module("nets", torch::nn::Conv2d(torch::nn::Conv2dOptions(o.in_channels(), o.keypoints(), 1)));
   temperature = register_buffer("temperature", torch::ones({1}));
   // np.meshgrid(linspace(-1,1,W), linspace(-1,1,H)) in float64, then cast (as robomimic)
   auto dbl = torch::TensorOptions().dtype(torch::kDouble);
-  auto gx = torch::linspace(-1.0, 1.0, W, dbl).view({1, W}).expand({H, W});  // [H,W]
-  auto gy = torch::linspace(-1.0, 1.0, H, dbl).view({H, 1}).expand({H, W});  // [H,W]
+  auto gx = torch::linspace(-1.0, 1.0, W, dbl).view({1, W}).expand({H, W});    // [H,W]
+  auto gy = torch::linspace(-1.0, 1.0, H, dbl).view({H, 1}).expand({H, W});    // [H,W]
   pos_x = register_buffer("pos_x", gx.reshape({1, H * W}).to(torch::kFloat));  // [1,H*W]
   pos_y = register_buffer("pos_y", gy.reshape({1, H * W}).to(torch::kFloat));  // [1,H*W]
 }
 
 torch::Tensor SpatialSoftmaxImpl::Keypoints(const torch::Tensor& x) {
   const int64_t C = o_.in_channels(), H = o_.in_h(), W = o_.in_w(), K = o_.keypoints();
-  TORCH_CHECK(x.dim() == 4 && x.size(1) == C && x.size(2) == H && x.size(3) == W,
-              "SpatialSoftmax: expected [N,", C, ",", H, ",", W, "], got ", x.sizes());
+  TORCH_CHECK(x.dim() == 4 && x.size(1) == C && x.size(2) == H && x.size(3) == W, "SpatialSoftmax: expected [N,", C,
+              ",", H, ",", W, "], got ", x.sizes());
   const int64_t N = x.size(0);
-  auto f = nets(x).reshape({N * K, H * W});                               // [N*K,H*W]
-  auto att = torch::softmax(f / temperature, -1);                         // [N*K,H*W]
-  auto ex = (pos_x * att).sum(1, /*keepdim=*/true);                       // [N*K,1]
-  auto ey = (pos_y * att).sum(1, /*keepdim=*/true);                       // [N*K,1]
-  return torch::cat({ex, ey}, 1).view({N, K, 2});                         // [N,K,2]
+  auto f = nets(x).reshape({N * K, H * W});          // [N*K,H*W]
+  auto att = torch::softmax(f / temperature, -1);    // [N*K,H*W]
+  auto ex = (pos_x * att).sum(1, /*keepdim=*/true);  // [N*K,1]
+  auto ey = (pos_y * att).sum(1, /*keepdim=*/true);  // [N*K,1]
+  return torch::cat({ex, ey}, 1).view({N, K, 2});    // [N,K,2]
 }
 
 torch::Tensor SpatialSoftmaxImpl::forward(const torch::Tensor& x) {
-  auto kp = Keypoints(x);                // [N,K,2]
-  return kp.reshape({kp.size(0), -1});   // [N,2K] keypoint-major
+  auto kp = Keypoints(x);               // [N,K,2]
+  return kp.reshape({kp.size(0), -1});  // [N,2K] keypoint-major
 }
 
 // ---- one camera --------------------------------------------------------------------------
 
-CameraEncoderImpl::CameraEncoderImpl(const ImageEncoderConfig& cfg, uint64_t seed,
-                                     std::string name)
+CameraEncoderImpl::CameraEncoderImpl(const ImageEncoderConfig& cfg, uint64_t seed, std::string name)
     : cfg_(cfg), name_(std::move(name)) {
   cfg.Validate("camera '" + name_ + "'");
-  crop = register_module(
-      "crop", CropRandomizer(CropRandomizerOptions(cfg.image_size, cfg.crop_size).seed(seed)));
+  crop = register_module("crop", CropRandomizer(CropRandomizerOptions(cfg.image_size, cfg.crop_size).seed(seed)));
   const int64_t c = cfg.crop_size;
 
   if (cfg.trunk == "torchscript") {
@@ -193,11 +187,11 @@ CameraEncoderImpl::CameraEncoderImpl(const ImageEncoderConfig& cfg, uint64_t see
     try {
       script_ = torch::jit::load(cfg.torchscript_path, torch::kCPU);
     } catch (const c10::Error& e) {
-      TORCH_CHECK(false, "camera '", name_, "': cannot load TorchScript encoder '",
-                  cfg.torchscript_path, "': ", e.what_without_backtrace());
+      TORCH_CHECK(false, "camera '", name_, "': cannot load TorchScript encoder '", cfg.torchscript_path,
+                  "': ", e.what_without_backtrace());
     } catch (const std::exception& e) {
-      TORCH_CHECK(false, "camera '", name_, "': cannot load TorchScript encoder '",
-                  cfg.torchscript_path, "': ", e.what());
+      TORCH_CHECK(false, "camera '", name_, "': cannot load TorchScript encoder '", cfg.torchscript_path,
+                  "': ", e.what());
     }
     script_.eval();
     if (cfg.torchscript_dim > 0) {
@@ -221,44 +215,41 @@ CameraEncoderImpl::CameraEncoderImpl(const ImageEncoderConfig& cfg, uint64_t see
     channels = cfg.light_channels;
     side = LightTrunkImpl::OutputSize(c);
   }
-  TORCH_CHECK(side >= 1, "camera '", name_, "': crop ", c, " is too small for the ", cfg.trunk,
-              " trunk");
-  pool = register_module("pool",
-                         SpatialSoftmax(SpatialSoftmaxOptions(channels, side, side, cfg.keypoints)));
+  TORCH_CHECK(side >= 1, "camera '", name_, "': crop ", c, " is too small for the ", cfg.trunk, " trunk");
+  pool = register_module("pool", SpatialSoftmax(SpatialSoftmaxOptions(channels, side, side, cfg.keypoints)));
   fc = register_module("fc", torch::nn::Linear(2 * cfg.keypoints, cfg.feature_dim));
   output_dim_ = cfg.feature_dim;
 }
 
 torch::Tensor CameraEncoderImpl::RunScript(const torch::Tensor& pixels) {
-  TORCH_CHECK(pixels.device() == script_device_, "camera '", name_, "': input on ",
-              pixels.device(), " but the TorchScript encoder is on ", script_device_,
-              " (move the encoder with ->to(device))");
+  TORCH_CHECK(pixels.device() == script_device_, "camera '", name_, "': input on ", pixels.device(),
+              " but the TorchScript encoder is on ", script_device_, " (move the encoder with ->to(device))");
   torch::NoGradGuard no_grad;  // frozen
   c10::IValue out = script_.forward({pixels});
-  TORCH_CHECK(out.isTensor(), "camera '", name_, "': TorchScript encoder '",
-              cfg_.torchscript_path, "' returned ", out.tagKind(), ", expected a tensor [N,D]");
+  TORCH_CHECK(out.isTensor(), "camera '", name_, "': TorchScript encoder '", cfg_.torchscript_path, "' returned ",
+              out.tagKind(), ", expected a tensor [N,D]");
   auto y = out.toTensor();
   const int64_t N = pixels.size(0);
   const bool ok = y.dim() == 2 && y.size(0) == N && (output_dim_ == 0 || y.size(1) == output_dim_);
-  TORCH_CHECK(ok, "camera '", name_, "': TorchScript encoder '", cfg_.torchscript_path,
-              "' mapped input ", pixels.sizes(), " to ", y.sizes(), ", expected [", N, ",",
+  TORCH_CHECK(ok, "camera '", name_, "': TorchScript encoder '", cfg_.torchscript_path, "' mapped input ",
+              pixels.sizes(), " to ", y.sizes(), ", expected [", N, ",",
               output_dim_ == 0 ? std::string("D") : std::to_string(output_dim_), "]");
   return y;
 }
 
 torch::Tensor CameraEncoderImpl::forward(const torch::Tensor& images) {
   const int64_t S = cfg_.image_size;
-  TORCH_CHECK(images.dim() == 4 && images.size(1) == 3 && images.size(2) == S && images.size(3) == S,
-              "camera '", name_, "': expected images [N,3,", S, ",", S, "], got ", images.sizes());
+  TORCH_CHECK(images.dim() == 4 && images.size(1) == 3 && images.size(2) == S && images.size(3) == S, "camera '", name_,
+              "': expected images [N,3,", S, ",", S, "], got ", images.sizes());
   auto cropped = crop(images);  // [N,3,c,c], still in the input dtype (uint8 crops are cheap)
   // uint8 or float, the values are 0..255 pixels
   const auto dtype = scripted_ ? torch::kFloat : fc->weight.scalar_type();
   auto pixels = cropped.to(dtype) / 255.0;  // [N,3,c,c] in [0,1]
-  if (scripted_) return RunScript(pixels);   // [N,D]
+  if (scripted_) return RunScript(pixels);  // [N,D]
 
   auto maps = resnet ? resnet(pixels) : light(pixels);  // [N,C',s,s]
-  auto kp = pool(maps);                                  // [N,2K]
-  return torch::relu(fc(kp));                            // [N,feature_dim]
+  auto kp = pool(maps);                                 // [N,2K]
+  return torch::relu(fc(kp));                           // [N,feature_dim]
 }
 
 void CameraEncoderImpl::to(torch::Device device, torch::Dtype dtype, bool non_blocking) {
@@ -270,9 +261,7 @@ void CameraEncoderImpl::to(torch::Device device, torch::Dtype dtype, bool non_bl
   }
 }
 
-void CameraEncoderImpl::to(torch::Dtype dtype, bool non_blocking) {
-  torch::nn::Module::to(dtype, non_blocking);
-}
+void CameraEncoderImpl::to(torch::Dtype dtype, bool non_blocking) { torch::nn::Module::to(dtype, non_blocking); }
 
 void CameraEncoderImpl::to(torch::Device device, bool non_blocking) {
   torch::nn::Module::to(device, non_blocking);
@@ -291,10 +280,10 @@ ObsEncoderImpl::ObsEncoderImpl(const ObsEncoderConfig& cfg, uint64_t seed) : cfg
     std::set<std::string> seen;
     for (size_t i = 0; i < cfg.image.cameras.size(); ++i) {
       const std::string& cam = cfg.image.cameras[i];
-      TORCH_CHECK(!cam.empty() && cam.find('.') == std::string::npos,
-                  "ObsEncoder: camera name '", cam, "' must be non-empty and contain no '.'");
-      TORCH_CHECK(seen.insert(cam).second, "ObsEncoder: camera '", cam, "' listed twice in [",
-                  Join(cfg.image.cameras), "]");
+      TORCH_CHECK(!cam.empty() && cam.find('.') == std::string::npos, "ObsEncoder: camera name '", cam,
+                  "' must be non-empty and contain no '.'");
+      TORCH_CHECK(seen.insert(cam).second, "ObsEncoder: camera '", cam, "' listed twice in [", Join(cfg.image.cameras),
+                  "]");
       CameraEncoder enc(cfg.image, MixSeed(seed, i), cam);
       cameras->update({{cam, enc.ptr()}});
       ordered_.push_back(enc);
@@ -327,13 +316,12 @@ CameraEncoder ObsEncoderImpl::camera(const std::string& name) const {
 torch::Tensor ObsEncoderImpl::forward(const std::map<std::string, torch::Tensor>& obs) {
   if (cfg_.kind == "lowdim") {
     auto it = obs.find("state");
-    TORCH_CHECK(it != obs.end(), "ObsEncoder: lowdim observation needs key 'state' [N,",
-                cfg_.lowdim_dim, "]");
+    TORCH_CHECK(it != obs.end(), "ObsEncoder: lowdim observation needs key 'state' [N,", cfg_.lowdim_dim, "]");
     const auto& s = it->second;
-    TORCH_CHECK(s.dim() == 2 && s.size(1) == cfg_.lowdim_dim, "ObsEncoder: 'state' expected [N,",
-                cfg_.lowdim_dim, "], got ", s.sizes());
-    if (!mlp) return s;                                           // [N,lowdim_dim]
-    return mlp->forward(s.to(mlp_last_->weight.scalar_type()));   // [N,F]
+    TORCH_CHECK(s.dim() == 2 && s.size(1) == cfg_.lowdim_dim, "ObsEncoder: 'state' expected [N,", cfg_.lowdim_dim,
+                "], got ", s.sizes());
+    if (!mlp) return s;                                          // [N,lowdim_dim]
+    return mlp->forward(s.to(mlp_last_->weight.scalar_type()));  // [N,F]
   }
   std::vector<torch::Tensor> feats;
   int64_t N = -1;
@@ -343,13 +331,12 @@ torch::Tensor ObsEncoderImpl::forward(const std::map<std::string, torch::Tensor>
     if (it == obs.end()) {
       std::vector<std::string> keys;
       for (const auto& kv : obs) keys.push_back(kv.first);
-      TORCH_CHECK(false, "ObsEncoder: observation has no camera '", cam, "' (expected [N,3,",
-                  cfg_.image.image_size, ",", cfg_.image.image_size, "]; keys present: [",
-                  Join(keys), "])");
+      TORCH_CHECK(false, "ObsEncoder: observation has no camera '", cam, "' (expected [N,3,", cfg_.image.image_size,
+                  ",", cfg_.image.image_size, "]; keys present: [", Join(keys), "])");
     }
     const auto& x = it->second;
-    TORCH_CHECK(N < 0 || (x.dim() >= 1 && x.size(0) == N), "ObsEncoder: camera '", cam,
-                "' has shape ", x.sizes(), " but the previous cameras have batch ", N);
+    TORCH_CHECK(N < 0 || (x.dim() >= 1 && x.size(0) == N), "ObsEncoder: camera '", cam, "' has shape ", x.sizes(),
+                " but the previous cameras have batch ", N);
     feats.push_back(enc->forward(x));  // [N,F_cam]
     N = x.size(0);
   }

@@ -34,8 +34,7 @@ namespace plex::models {
 // ---- crop --------------------------------------------------------------------------------
 
 struct CropRandomizerOptions {
-  CropRandomizerOptions(int64_t image_size, int64_t crop_size)
-      : image_size_(image_size), crop_size_(crop_size) {}
+  CropRandomizerOptions(int64_t image_size, int64_t crop_size) : image_size_(image_size), crop_size_(crop_size) {}
   TORCH_ARG(int64_t, image_size);  // input H = W
   TORCH_ARG(int64_t, crop_size);   // output H = W
   TORCH_ARG(uint64_t, seed) = 0;   // seeds the module's own generator
@@ -159,8 +158,7 @@ TORCH_MODULE(SpatialSoftmax);
 class CameraEncoderImpl : public torch::nn::Module {
  public:
   // `name` only labels error messages; `seed` seeds the crop generator.
-  CameraEncoderImpl(const ImageEncoderConfig& cfg, uint64_t seed,
-                    std::string name = "camera");
+  CameraEncoderImpl(const ImageEncoderConfig& cfg, uint64_t seed, std::string name = "camera");
   torch::Tensor forward(const torch::Tensor& images);  // [N,3,S,S] -> [N,output_dim()]
 
   int64_t output_dim() const { return output_dim_; }

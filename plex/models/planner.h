@@ -22,9 +22,8 @@ class PlannerImpl : public torch::nn::Module {
   // goal [B,h], returns [B,K,h] (return tokens: embeddings or placeholders), images [B,K,h],
   // mask [B,K], timesteps [B,K] -> predicted future image embeddings [B,K,h].
   // The absolute/global table is added to image and return tokens, not to the goal token.
-  torch::Tensor forward(const torch::Tensor& goal, const torch::Tensor& returns,
-                        const torch::Tensor& images, const torch::Tensor& mask,
-                        const torch::Tensor& timesteps);
+  torch::Tensor forward(const torch::Tensor& goal, const torch::Tensor& returns, const torch::Tensor& images,
+                        const torch::Tensor& mask, const torch::Tensor& timesteps);
 
   torch::nn::LayerNorm input_ln{nullptr};
   GPT2 gpt{nullptr};

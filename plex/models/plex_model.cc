@@ -42,8 +42,7 @@ torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B,
   return f.to(missing_proprio.dtype());  // [B,T,F]
 }
 
-PlexEmbeddings PlexModelImpl::EmbedSteps(const TensorMap& obs, const torch::Tensor& proprio, int64_t B,
-                                         int64_t T) {
+PlexEmbeddings PlexModelImpl::EmbedSteps(const TensorMap& obs, const torch::Tensor& proprio, int64_t B, int64_t T) {
   const auto& c = config_;
   PlexEmbeddings e;
   e.image = image_combiner(EncodeObservations(obs, B, T));  // [B,T,h]
@@ -77,8 +76,8 @@ torch::Tensor PlexModelImpl::EmbedGoal(const TensorMap& goal, int64_t B, torch::
   const int64_t h = config_.hidden;
   TensorMap g1;
   for (const auto& [k, v] : goal) g1[k] = v.unsqueeze(1);
-  auto g = EncodeObservations(g1, B, 1).squeeze(1);  // [B,F]
-  if (goal_image) *goal_image = image_combiner(g);  // [B,h]
+  auto g = EncodeObservations(g1, B, 1).squeeze(1);                                        // [B,F]
+  if (goal_image) *goal_image = image_combiner(g);                                         // [B,h]
   return goal_combiner(torch::cat({g, missing_proprio.view({1, h}).expand({B, h})}, -1));  // [B,h]
 }
 
@@ -96,8 +95,9 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
   const auto& c = config_;
   TORCH_CHECK(b.mask.defined() && b.mask.dim() == 2, "PLEX batch: mask [B,T] is missing");
   const int64_t B = b.batch_size(), T = b.length(), L = c.lookahead, K = T - L;
-  TORCH_CHECK(K >= 1 && K <= c.planner.context, "PLEX training window must have K + L steps with 1 <= K <= ",
-              c.planner.context, " and L = ", L, ", got ", T, " steps");
+  TORCH_CHECK(K >= 1 && K <= c.planner.context,
+              "PLEX training window must have K + L steps with 1 <= K <= ", c.planner.context, " and L = ", L, ", got ",
+              T, " steps");
   CheckShape(b.mask, {B, T}, "mask");
   torch::Tensor ts = b.timesteps.defined() ? b.timesteps : torch::zeros({B, T}, b.mask.options().dtype(torch::kLong));
   // EX pretraining (grounded loss only) never runs the planner, so it needs no goal
@@ -116,8 +116,8 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
     return b.actions.index({Slice(), now});
   };
   auto executor_loss = [&](const torch::Tensor& f, bool pos_on_f, const std::string& path) {
-    auto raw = executor(e.integrated.index({Slice(), now}), f, e.action.index({Slice(), now}), mask,
-                        steps, pos_on_f);  // [B,K,P]
+    auto raw = executor(e.integrated.index({Slice(), now}), f, e.action.index({Slice(), now}), mask, steps,
+                        pos_on_f);  // [B,K,P]
     out.outputs["actions_" + path + "_path"] = executor->action_head->Mode(raw);
     return MaskedMean(executor->action_head->Loss(raw, act_targets()), action_mask);
   };
@@ -174,11 +174,11 @@ torch::Tensor PlexModelImpl::ActFromEmbeddings(const PlexEmbeddings& e, const to
 void PlexModelImpl::ApplyTune(const TuneConfig& t) {
   TuneRules rules;
   rules.Encoder(*obs_encoder, "obs_encoder.", t.image_encoder);
-  for (const char* p : {"image_combiner.", "proprio_encoder.", "action_encoder.", "return_encoder.",
-                        "obs_token.", "goal_combiner.", "missing_proprio", "missing_action", "missing_return"})
+  for (const char* p : {"image_combiner.", "proprio_encoder.", "action_encoder.", "return_encoder.", "obs_token.",
+                        "goal_combiner.", "missing_proprio", "missing_action", "missing_return"})
     rules.Group(p, t.embeddings == "all");
-  rules.Transformer("planner.", "planner.gpt.", config_.planner.layers, {"planner.input_ln.", "planner.positions."},
-                    {}, t.planner);
+  rules.Transformer("planner.", "planner.gpt.", config_.planner.layers, {"planner.input_ln.", "planner.positions."}, {},
+                    t.planner);
   rules.Transformer("executor.", "executor.gpt.", config_.executor.layers, {"executor.positions."},
                     {"executor.action_head."}, t.executor);
   if (t.reference_always_trainable)

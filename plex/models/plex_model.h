@@ -74,13 +74,12 @@ class PlexModelImpl : public PolicyImpl {
   // that embedding is the executor's target at every step (EX-only; it gets the absolute /
   // global table like the grounded path's targets), and e.goal is not read.
   // Act(window) == ActFromEmbeddings(Embed(PadWindow(window, K)), ...).
-  torch::Tensor ActFromEmbeddings(const PlexEmbeddings& e, const torch::Tensor& mask,
-                                  const torch::Tensor& timesteps,
+  torch::Tensor ActFromEmbeddings(const PlexEmbeddings& e, const torch::Tensor& mask, const torch::Tensor& timesteps,
                                   const torch::Tensor& ex_only_target = {});
 
   ObsEncoder obs_encoder{nullptr};
-  torch::nn::Linear image_combiner{nullptr}, proprio_encoder{nullptr}, action_encoder{nullptr},
-      return_encoder{nullptr}, obs_token{nullptr}, goal_combiner{nullptr};
+  torch::nn::Linear image_combiner{nullptr}, proprio_encoder{nullptr}, action_encoder{nullptr}, return_encoder{nullptr},
+      obs_token{nullptr}, goal_combiner{nullptr};
   torch::Tensor missing_proprio, missing_action, missing_return;
   Planner planner{nullptr};
   Executor executor{nullptr};

@@ -45,10 +45,10 @@ struct ComponentCount {
 // and what the authors' implementation holds for the same component. Rows with an empty
 // prefix are reference-only parameters this implementation does not create.
 struct ComponentSpec {
-  std::string prefix;          // ours, e.g. "planner.gpt"; empty = reference only
-  std::string reference;       // the reference's name for it ("" = none)
-  int64_t reference_extra = 0; // parameters the reference holds there beyond ours
-  std::string note;            // why they differ
+  std::string prefix;           // ours, e.g. "planner.gpt"; empty = reference only
+  std::string reference;        // the reference's name for it ("" = none)
+  int64_t reference_extra = 0;  // parameters the reference holds there beyond ours
+  std::string note;             // why they differ
 };
 
 class PolicyImpl : public torch::nn::Module {

@@ -11,11 +11,9 @@ PositionKind ParsePositionKind(const std::string& name) {
   throw UserError("unknown position encoding '" + name + "' (valid: relative | absolute | global)");
 }
 
-PositionTableImpl::PositionTableImpl(PositionKind kind, int64_t context, int64_t max_timestep,
-                                     int64_t hidden)
+PositionTableImpl::PositionTableImpl(PositionKind kind, int64_t context, int64_t max_timestep, int64_t hidden)
     : kind_(kind), rows_(kind == PositionKind::kAbsolute ? context : max_timestep) {
-  if (kind != PositionKind::kRelative)
-    table = register_module("table", torch::nn::Embedding(rows_, hidden));
+  if (kind != PositionKind::kRelative) table = register_module("table", torch::nn::Embedding(rows_, hidden));
 }
 
 torch::Tensor PositionTableImpl::forward(const torch::Tensor& timesteps) {
@@ -28,8 +26,8 @@ torch::Tensor PositionTableImpl::forward(const torch::Tensor& timesteps) {
   }
   auto t = timesteps.to(torch::kLong);
   TORCH_CHECK(t.numel() == 0 || (t.min().item<int64_t>() >= 0 && t.max().item<int64_t>() < rows_),
-              "global position encoding: timesteps must be in [0, ", rows_, "), got [",
-              t.min().item<int64_t>(), ", ", t.max().item<int64_t>(), "]");
+              "global position encoding: timesteps must be in [0, ", rows_, "), got [", t.min().item<int64_t>(), ", ",
+              t.max().item<int64_t>(), "]");
   return table(t);  // [B,T,h]
 }
 

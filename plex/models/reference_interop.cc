@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <regex>
-#include <sstream>
 #include <set>
+#include <sstream>
 
 #include "plex/core/error.h"
 #include "plex/models/gpt2.h"
@@ -13,14 +13,13 @@
 namespace plex::models {
 
 bool IsIgnorableReferenceKey(const std::string& key) {
-  static const std::regex ignorable(
-      R"((^|.*\.)attn\.(bias|masked_bias)$)"           // causal-mask buffers (recomputed)
-      R"(|.*position_encoder\.inv_freq$)"              // sinusoid frequencies (recomputed)
-      R"(|.*\.wte\.weight$)"                           // unused GPT-2 token table
-      R"(|^predict_(proprio|return)\..*)"              // heads the reference never trains
-      R"(|^embed_inv_d_ln\..*)"                        // executor input LN, never applied
-      R"(|^missing_(context|state|image)_embedding$)"  // placeholders never used
-      R"(|.*num_batches_tracked$)");
+  static const std::regex ignorable(R"((^|.*\.)attn\.(bias|masked_bias)$)"  // causal-mask buffers (recomputed)
+                                    R"(|.*position_encoder\.inv_freq$)"     // sinusoid frequencies (recomputed)
+                                    R"(|.*\.wte\.weight$)"                  // unused GPT-2 token table
+                                    R"(|^predict_(proprio|return)\..*)"     // heads the reference never trains
+                                    R"(|^embed_inv_d_ln\..*)"               // executor input LN, never applied
+                                    R"(|^missing_(context|state|image)_embedding$)"  // placeholders never used
+                                    R"(|.*num_batches_tracked$)");
   return std::regex_match(key, ignorable);
 }
 
@@ -62,7 +61,10 @@ TensorMap ResolveReferenceAliases(const TensorMap& reference, const std::string&
       const std::vector<std::string> originals = AliasOriginals(alias);
       const std::string* original = &originals.front();
       for (const auto& o : originals)
-        if (out.count(o)) { original = &o; break; }
+        if (out.count(o)) {
+          original = &o;
+          break;
+        }
       auto it = out.find(*original);
       if (it == out.end()) {
         out[*original] = out.at(alias);
@@ -70,7 +72,8 @@ TensorMap ResolveReferenceAliases(const TensorMap& reference, const std::string&
         const torch::Tensor& a = out.at(alias);
         const torch::Tensor& o = it->second;
         std::ostringstream m;
-        m << origin << ": '" << alias << "' is an alias of '" << *original << "' (one module saved twice) but differs from it: ";
+        m << origin << ": '" << alias << "' is an alias of '" << *original
+          << "' (one module saved twice) but differs from it: ";
         if (a.scalar_type() != o.scalar_type() || a.sizes() != o.sizes())
           m << a.scalar_type() << " " << a.sizes() << " vs " << o.scalar_type() << " " << o.sizes();
         else
@@ -122,8 +125,8 @@ std::vector<std::string> ImportReference(torch::nn::Module& module, const std::v
     torch::Tensor src = n.transpose ? it->second.t() : it->second;
     if (src.sizes() != dst->sizes()) {
       std::ostringstream m;
-      m << origin << ": reference key '" << n.reference << "' has shape " << it->second.sizes()
-        << ", expected " << (n.transpose ? dst->t().sizes() : dst->sizes()) << " for " << n.ours;
+      m << origin << ": reference key '" << n.reference << "' has shape " << it->second.sizes() << ", expected "
+        << (n.transpose ? dst->t().sizes() : dst->sizes()) << " for " << n.ours;
       throw UserError(m.str());
     }
     dst->copy_(src);
@@ -136,7 +139,8 @@ std::vector<std::string> ImportReference(torch::nn::Module& module, const std::v
   for (const auto& [key, value] : reference) {
     if (used.count(key)) continue;
     if (!known_unused.count(key) && !IsIgnorableReferenceKey(key))
-      throw UserError(origin + ": reference key '" + key + "' has no counterpart in this model "
+      throw UserError(origin + ": reference key '" + key +
+                      "' has no counterpart in this model "
                       "(check the model config: position encoding, dims, cameras)");
     unused.push_back(key);
   }
@@ -181,8 +185,7 @@ void AppendBlockNames(const BlockImpl& block, const std::string& o, const std::s
   add("mlp_proj.bias", "mlp.c_proj.bias");
 }
 
-void AppendGPT2Names(const GPT2Impl& gpt, const std::string& o, const std::string& r,
-                     std::vector<ReferenceName>* out) {
+void AppendGPT2Names(const GPT2Impl& gpt, const std::string& o, const std::string& r, std::vector<ReferenceName>* out) {
   for (size_t l = 0; l < gpt.blocks->size(); ++l) {
     const std::string idx = std::to_string(l);
     AppendBlockNames(*gpt.blocks->ptr(l)->as<BlockImpl>(), o + "blocks." + idx + ".", r + "h." + idx + ".", out);
@@ -197,11 +200,15 @@ namespace {
 // nets.2 = Flatten; nets.3 = Linear)
 std::string RobomimicCameraName(const std::string& ours) {
   static const std::vector<std::pair<std::string, std::string>> rules = {
-      {"trunk.conv1.", "nets.0.nets.0."}, {"trunk.bn1.", "nets.0.nets.1."},
-      {"trunk.layer1.", "nets.0.nets.4."}, {"trunk.layer2.", "nets.0.nets.5."},
-      {"trunk.layer3.", "nets.0.nets.6."}, {"trunk.layer4.", "nets.0.nets.7."},
+      {"trunk.conv1.", "nets.0.nets.0."},
+      {"trunk.bn1.", "nets.0.nets.1."},
+      {"trunk.layer1.", "nets.0.nets.4."},
+      {"trunk.layer2.", "nets.0.nets.5."},
+      {"trunk.layer3.", "nets.0.nets.6."},
+      {"trunk.layer4.", "nets.0.nets.7."},
       {"trunk.", "nets.0."},  // light trunk: our own layout under the backbone slot
-      {"pool.", "nets.1."},   {"fc.", "nets.3."}};
+      {"pool.", "nets.1."},
+      {"fc.", "nets.3."}};
   for (const auto& [from, to] : rules)
     if (ours.compare(0, from.size(), from) == 0) return to + ours.substr(from.size());
   return "";
@@ -246,7 +253,8 @@ TensorMap PlexReferenceOnlyTensors(const PlexModelImpl& model) {
   }
   auto transformer = [&](const std::string& ref, const TransformerConfig& t, int64_t positions) {
     zeros(ref + ".wte.weight", {1, h});
-    const torch::Tensor mask = torch::tril(torch::ones({positions, positions}, torch::kUInt8)).view({1, 1, positions, positions});
+    const torch::Tensor mask =
+        torch::tril(torch::ones({positions, positions}, torch::kUInt8)).view({1, 1, positions, positions});
     for (int l = 0; l < t.layers; ++l) {
       const std::string block = ref + ".h." + std::to_string(l) + ".attn.";
       out[block + "bias"] = mask.clone();
@@ -280,12 +288,15 @@ ModelConfig DeriveReferenceConfig(const TensorMap& ref, const std::vector<std::s
   auto need = [&](const std::string& key, size_t dims) {
     std::vector<int64_t> s = shape(key);
     if (s.size() != dims)
-      throw UserError(origin + ": cannot derive the model config: '" + key + "' " +
-                      (s.empty() ? "is missing" : "has " + std::to_string(s.size()) + " dims, expected " + std::to_string(dims)) +
-                      " (not a state_dict of the authors' PLEX; pass --config)");
+      throw UserError(
+          origin + ": cannot derive the model config: '" + key + "' " +
+          (s.empty() ? "is missing" : "has " + std::to_string(s.size()) + " dims, expected " + std::to_string(dims)) +
+          " (not a state_dict of the authors' PLEX; pass --config)");
     return s;
   };
-  auto note = [&](const std::string& setting, const std::string& from) { notes->push_back(setting + "  (" + from + ")"); };
+  auto note = [&](const std::string& setting, const std::string& from) {
+    notes->push_back(setting + "  (" + from + ")");
+  };
   ModelConfig c = base;
   c.kind = "plex";
   c.hidden = static_cast<int>(need("embed_obs_tr_ln.weight", 1)[0]);
@@ -310,14 +321,16 @@ ModelConfig DeriveReferenceConfig(const TensorMap& ref, const std::vector<std::s
     if (!r.empty()) {
       t->position = "relative";
       t->heads = static_cast<int>(r.at(0));
-      note(name + ": position relative, heads " + std::to_string(t->heads), name + ".h.0.attn.r_w_bias [heads, h/heads]");
+      note(name + ": position relative, heads " + std::to_string(t->heads),
+           name + ".h.0.attn.r_w_bias [heads, h/heads]");
     } else {
       if (tab.size() != 2)
         throw UserError(origin + ": cannot derive " + name + "'s position encoding: neither r_w_bias nor " + table +
                         " is in the file");
       t->position = tab[0] == t->context ? "absolute" : "global";
       if (t->position == "global") t->max_timestep = static_cast<int>(tab[0]);
-      note(name + ": position " + t->position + (t->position == "global" ? " (max_timestep " + std::to_string(tab[0]) + ")" : ""),
+      note(name + ": position " + t->position +
+               (t->position == "global" ? " (max_timestep " + std::to_string(tab[0]) + ")" : ""),
            table + " rows vs K");
       note(name + ": heads " + std::to_string(t->heads), "not in the shapes without relative attention: kept");
     }
@@ -334,14 +347,16 @@ ModelConfig DeriveReferenceConfig(const TensorMap& ref, const std::vector<std::s
     static const std::string context = "context_encoder.";
     const std::string canonical =
         key.compare(0, context.size(), context) == 0 ? "image_encoder." + key.substr(context.size()) : key;
-    if (std::regex_match(canonical, mt, camera_key) && std::find(cameras.begin(), cameras.end(), mt[1].str()) == cameras.end())
+    if (std::regex_match(canonical, mt, camera_key) &&
+        std::find(cameras.begin(), cameras.end(), mt[1].str()) == cameras.end())
       cameras.push_back(mt[1].str());
   }
   if (cameras.empty()) {
     c.obs.kind = "lowdim";
     c.obs.lowdim_encoder = "identity";
     c.obs.lowdim_dim = static_cast<int>(need("image_obs_combiner.weight", 2)[1]);
-    note("obs: lowdim, lowdim_dim " + std::to_string(c.obs.lowdim_dim), "no obs_nets; image_obs_combiner.weight [h, F]");
+    note("obs: lowdim, lowdim_dim " + std::to_string(c.obs.lowdim_dim),
+         "no obs_nets; image_obs_combiner.weight [h, F]");
   } else {
     c.obs.kind = "image";
     c.obs.image.cameras = cameras;
@@ -350,7 +365,8 @@ ModelConfig DeriveReferenceConfig(const TensorMap& ref, const std::vector<std::s
     note("obs: image, cameras [" + list + "]", "image_encoder.obs_nets.<camera>_image, in file order");
     const std::string base_key = "image_encoder.obs_nets." + cameras.front() + "_image.";
     if (!ref.count(base_key + "nets.0.nets.4.0.conv1.weight"))
-      throw UserError(origin + ": cannot derive the trunk: '" + base_key + "nets.0' is not a ResNet-18 layout; pass --config");
+      throw UserError(origin + ": cannot derive the trunk: '" + base_key +
+                      "nets.0' is not a ResNet-18 layout; pass --config");
     c.obs.image.trunk = "resnet18";
     c.obs.image.keypoints = static_cast<int>(need(base_key + "nets.1.nets.weight", 4)[0]);
     c.obs.image.feature_dim = static_cast<int>(need(base_key + "nets.3.weight", 2)[0]);
@@ -365,7 +381,8 @@ ModelConfig DeriveReferenceConfig(const TensorMap& ref, const std::vector<std::s
   note("proprio_dim: " + std::to_string(c.proprio_dim), "proprio_encoder.weight [h, p]");
   int linears = 0;
   while (ref.count("predict_action." + std::to_string(2 * linears) + ".weight")) ++linears;
-  const std::vector<int64_t> out = need("predict_action." + std::to_string(2 * std::max(linears - 1, 0)) + ".weight", 2);
+  const std::vector<int64_t> out =
+      need("predict_action." + std::to_string(2 * std::max(linears - 1, 0)) + ".weight", 2);
   c.action_dim = static_cast<int>(out[0]);
   c.action_head.kind = "deterministic";
   c.action_head.hidden_layers = linears - 1;

@@ -22,10 +22,10 @@ class BlockImpl;
 class ObsEncoderImpl;
 
 struct ReferenceName {
-  std::string ours;       // our parameter/buffer name (named_parameters() style); empty =
-                          // a reference key this configuration knowingly leaves unused
-  std::string reference;  // the reference state_dict key
-  bool transpose = false; // reference stores the transpose (GPT-2 Conv1D)
+  std::string ours;        // our parameter/buffer name (named_parameters() style); empty =
+                           // a reference key this configuration knowingly leaves unused
+  std::string reference;   // the reference state_dict key
+  bool transpose = false;  // reference stores the transpose (GPT-2 Conv1D)
 };
 
 // Reference keys a loader accepts and skips: buffers we recompute (causal masks, inv_freq)
@@ -75,19 +75,18 @@ TensorMap PlexReferenceOnlyTensors(const PlexModelImpl& model);
 // attention, dropout) keeps `base`'s value. `notes` gets one line per setting: its value and
 // where it came from. UserError for a file that is not a reference PLEX state_dict.
 ModelConfig DeriveReferenceConfig(const TensorMap& reference, const std::vector<std::string>& order,
-                                  const ModelConfig& base, const std::string& origin,
-                                  std::vector<std::string>* notes);
+                                  const ModelConfig& base, const std::string& origin, std::vector<std::string>* notes);
 
 // Mapping of one GPT-2 (ours at `ours_prefix`, the reference at `ref_prefix`, prefixes
 // end with '.' or are empty).
-void AppendGPT2Names(const GPT2Impl& gpt, const std::string& ours_prefix,
-                     const std::string& ref_prefix, std::vector<ReferenceName>* out);
-void AppendBlockNames(const BlockImpl& block, const std::string& ours_prefix,
-                      const std::string& ref_prefix, std::vector<ReferenceName>* out);
+void AppendGPT2Names(const GPT2Impl& gpt, const std::string& ours_prefix, const std::string& ref_prefix,
+                     std::vector<ReferenceName>* out);
+void AppendBlockNames(const BlockImpl& block, const std::string& ours_prefix, const std::string& ref_prefix,
+                      std::vector<ReferenceName>* out);
 // Image encoders in robomimic's VisualCore layout (obs_nets.<camera>_image.nets.{0: trunk,
 // 1: spatial softmax, 3: Linear}); the low-dim identity has no parameters.
-void AppendObsEncoderNames(const ObsEncoderImpl& enc, const std::string& ours_prefix,
-                           const std::string& ref_prefix, std::vector<ReferenceName>* out);
+void AppendObsEncoderNames(const ObsEncoderImpl& enc, const std::string& ours_prefix, const std::string& ref_prefix,
+                           std::vector<ReferenceName>* out);
 // Convenience for a lone block (used by the relattn_block parity test).
 void ImportReferenceBlock(BlockImpl& block, const TensorMap& reference, const std::string& ref_prefix);
 

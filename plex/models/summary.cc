@@ -57,19 +57,20 @@ Summary Summarize(const PolicyImpl& policy) {
 std::string FormatSummary(const Summary& s, const std::string& title) {
   std::ostringstream o;
   o << title << "\n";
-  o << std::left << std::setw(36) << "component" << std::right << std::setw(13) << "parameters"
-    << std::setw(13) << "trainable" << "   " << std::left << std::setw(42) << "reference (authors' code)"
-    << std::right << std::setw(13) << "ref params" << "\n";
+  o << std::left << std::setw(36) << "component" << std::right << std::setw(13) << "parameters" << std::setw(13)
+    << "trainable"
+    << "   " << std::left << std::setw(42) << "reference (authors' code)" << std::right << std::setw(13) << "ref params"
+    << "\n";
   o << std::string(36 + 13 + 13 + 3 + 42 + 13, '-') << "\n";
   for (const auto& l : s.lines) {
     o << std::left << std::setw(36) << l.component << std::right << std::setw(13) << Thousands(l.params)
-      << std::setw(13) << Thousands(l.trainable) << "   " << std::left << std::setw(42) << l.reference
-      << std::right << std::setw(13) << (l.reference.empty() ? "" : Thousands(l.reference_params)) << "\n";
+      << std::setw(13) << Thousands(l.trainable) << "   " << std::left << std::setw(42) << l.reference << std::right
+      << std::setw(13) << (l.reference.empty() ? "" : Thousands(l.reference_params)) << "\n";
   }
   o << std::string(36 + 13 + 13 + 3 + 42 + 13, '-') << "\n";
-  o << std::left << std::setw(36) << "total" << std::right << std::setw(13) << Thousands(s.total)
-    << std::setw(13) << Thousands(s.trainable) << "   " << std::left << std::setw(42) << "reference total"
-    << std::right << std::setw(13) << Thousands(s.reference_total) << "\n";
+  o << std::left << std::setw(36) << "total" << std::right << std::setw(13) << Thousands(s.total) << std::setw(13)
+    << Thousands(s.trainable) << "   " << std::left << std::setw(42) << "reference total" << std::right << std::setw(13)
+    << Thousands(s.reference_total) << "\n";
   // subtotals of components split over several rows (e.g. an image encoder's trunk, pool, fc)
   std::vector<std::pair<std::string, std::pair<int64_t, int64_t>>> groups;
   for (const auto& l : s.lines) {
@@ -82,8 +83,9 @@ std::string FormatSummary(const Summary& s, const std::string& title) {
   }
   for (const auto& [g, counts] : groups)
     o << std::left << std::setw(36) << (g + " (all rows)") << std::right << std::setw(13) << Thousands(counts.first)
-      << std::setw(13) << "" << "   " << std::left << std::setw(42) << "image_encoder (total)" << std::right
-      << std::setw(13) << Thousands(counts.second) << "\n";
+      << std::setw(13) << ""
+      << "   " << std::left << std::setw(42) << "image_encoder (total)" << std::right << std::setw(13)
+      << Thousands(counts.second) << "\n";
   char pct[32];
   std::snprintf(pct, sizeof pct, "%.2f%%", s.total ? 100.0 * s.trainable / s.total : 0.0);
   o << "trainable: " << pct << " of this model\n";

@@ -19,11 +19,11 @@ using pickle::Object;
 
 c10::ScalarType StorageType(const std::string& global, const std::string& where) {
   static const std::map<std::string, c10::ScalarType> types = {
-      {"torch.FloatStorage", torch::kFloat32},   {"torch.DoubleStorage", torch::kFloat64},
-      {"torch.HalfStorage", torch::kFloat16},    {"torch.BFloat16Storage", torch::kBFloat16},
-      {"torch.LongStorage", torch::kInt64},      {"torch.IntStorage", torch::kInt32},
-      {"torch.ShortStorage", torch::kInt16},     {"torch.CharStorage", torch::kInt8},
-      {"torch.ByteStorage", torch::kUInt8},      {"torch.BoolStorage", torch::kBool}};
+      {"torch.FloatStorage", torch::kFloat32}, {"torch.DoubleStorage", torch::kFloat64},
+      {"torch.HalfStorage", torch::kFloat16},  {"torch.BFloat16Storage", torch::kBFloat16},
+      {"torch.LongStorage", torch::kInt64},    {"torch.IntStorage", torch::kInt32},
+      {"torch.ShortStorage", torch::kInt16},   {"torch.CharStorage", torch::kInt8},
+      {"torch.ByteStorage", torch::kUInt8},    {"torch.BoolStorage", torch::kBool}};
   auto it = types.find(global);
   if (it == types.end()) throw UserError(where + ": storage type '" + global + "' is not supported");
   return it->second;
@@ -57,7 +57,8 @@ class Interpreter {
   }
   const std::string& Str(int i, const std::string& what) const {
     const Object& o = At(i);
-    if (o.kind != Kind::kString) throw UserError(path_ + ": " + what + " is a " + pickle::KindName(o.kind) + ", expected a str");
+    if (o.kind != Kind::kString)
+      throw UserError(path_ + ": " + what + " is a " + pickle::KindName(o.kind) + ", expected a str");
     return o.s;
   }
   std::vector<int64_t> Ints(int i, const std::string& what) const {
@@ -71,12 +72,14 @@ class Interpreter {
 
   StorageRef Storage(int pid, const std::string& where) const {
     const Object& p = At(pid);
-    if (p.kind != Kind::kPersistentId) throw UserError(path_ + ": " + where + ": the tensor's storage is not a persistent id");
+    if (p.kind != Kind::kPersistentId)
+      throw UserError(path_ + ": " + where + ": the tensor's storage is not a persistent id");
     const Object& id = At(p.items[0]);
     // ('storage', <storage type>, key, location, numel[, view_metadata])
     if (id.kind != Kind::kTuple || id.items.size() < 5 || At(id.items[0]).kind != Kind::kString ||
         At(id.items[0]).s != "storage")
-      throw UserError(path_ + ": " + where + ": unknown persistent id (expected ('storage', type, key, location, numel))");
+      throw UserError(path_ + ": " + where +
+                      ": unknown persistent id (expected ('storage', type, key, location, numel))");
     if (id.items.size() > 5 && At(id.items[5]).kind != Kind::kNone)
       throw UserError(path_ + ": " + where + ": storage views (legacy view_metadata) are not supported");
     const Object& type = At(id.items[1]);
@@ -179,8 +182,7 @@ class ZipSource : public StorageSource {
     }
     const std::string record = "data/" + ref.key;
     const unsigned __int128 bytes = static_cast<unsigned __int128>(ref.numel) * ElementSize(ref.dtype);
-    if (bytes > file_size_)
-      throw UserError(path_ + ": storage '" + ref.key + "' claims more bytes than the file has");
+    if (bytes > file_size_) throw UserError(path_ + ": storage '" + ref.key + "' claims more bytes than the file has");
     if (!reader_.hasRecord(record)) throw UserError(path_ + ": record '" + record + "' is missing from the archive");
     at::DataPtr data;
     size_t size = 0;
@@ -237,7 +239,8 @@ TensorDictFile ReadLegacy(const std::string& path, const std::string& data) {
   pickle::Pickle version = pickle::Parse(data, magic.end, path);
   const Object& v = version.at(version.root);
   if (v.kind != Kind::kInt || v.i != 1001)
-    throw UserError(path + ": legacy protocol version " + (v.kind == Kind::kInt ? std::to_string(v.i) : "?") + ", expected 1001");
+    throw UserError(path + ": legacy protocol version " + (v.kind == Kind::kInt ? std::to_string(v.i) : "?") +
+                    ", expected 1001");
   pickle::Pickle sys_info = pickle::Parse(data, version.end, path);
   const Object& info = sys_info.at(sys_info.root);
   for (size_t k = 0; info.kind == Kind::kDict && k + 1 < info.items.size(); k += 2) {
@@ -274,9 +277,11 @@ TensorDictFile ReadLegacy(const std::string& path, const std::string& data) {
     pos += 8;
     auto ref = refs.find(key);
     if (ref == refs.end()) throw UserError(path + ": storage '" + key + "' is listed but no tensor uses it");
-    const unsigned __int128 bytes = static_cast<unsigned __int128>(numel < 0 ? 0 : numel) * ElementSize(ref->second.dtype);
+    const unsigned __int128 bytes =
+        static_cast<unsigned __int128>(numel < 0 ? 0 : numel) * ElementSize(ref->second.dtype);
     if (numel < 0 || bytes > data.size() - pos)
-      throw UserError(path + ": truncated: storage '" + key + "' claims " + std::to_string(numel) + " elements, more than the file holds");
+      throw UserError(path + ": truncated: storage '" + key + "' claims " + std::to_string(numel) +
+                      " elements, more than the file holds");
     torch::Tensor t = torch::empty({numel}, torch::TensorOptions().dtype(ref->second.dtype));
     if (bytes) std::memcpy(t.data_ptr(), data.data() + pos, static_cast<size_t>(bytes));
     pos += static_cast<size_t>(bytes);
@@ -309,7 +314,8 @@ TensorDictFile ReadTensorDictFile(const std::string& path) {
     } catch (const std::bad_alloc&) {  // the zip directory's claimed size is allocated before it is read
       throw UserError(path + ": data.pkl claims more memory than there is (a corrupt zip directory)");
     }
-    const pickle::Pickle p = pickle::Parse(std::string_view(static_cast<const char*>(pkl.get()), size), 0, path + " (data.pkl)");
+    const pickle::Pickle p =
+        pickle::Parse(std::string_view(static_cast<const char*>(pkl.get()), size), 0, path + " (data.pkl)");
     ZipSource source(*reader, path, file_size);
     try {
       return Interpreter(p, path).Dict(source, "zip");

@@ -474,7 +474,9 @@ ChartLayout LineChart(const std::vector<Series>& series, const ChartOptions& o, 
       for (size_t i = 0; i < s.x.size(); ++i) {
         if (!drawable(s.x[i], s.y[i]) || !drawable(s.x[i], s.y_low[i]) || !drawable(s.x[i], s.y_high[i])) continue;
         const int col = static_cast<int>(std::lround(m.Col(s.x[i])));
-        auto row = [&](double v) { return static_cast<int>(std::lround(std::clamp(m.Row(v), double(m.r.top), double(m.r.bottom)))); };
+        auto row = [&](double v) {
+          return static_cast<int>(std::lround(std::clamp(m.Row(v), double(m.r.top), double(m.r.bottom))));
+        };
         const int lo = row(s.y_low[i]), hi = row(s.y_high[i]);
         cv::line(img, {col, lo}, {col, hi}, c, 1);
         cv::line(img, {col - 4, lo}, {col + 4, lo}, c, 1);
@@ -511,7 +513,8 @@ void PanelGrid(const std::vector<std::string>& pngs, int columns, const std::str
   }
   const int n = static_cast<int>(panels.size()), cols = std::min(columns, n), rows = (n + cols - 1) / cols;
   cv::Mat3b grid(rows * h, cols * w, cv::Vec3b(255, 255, 255));
-  for (int i = 0; i < n; ++i) panels[i].copyTo(grid(cv::Rect((i % cols) * w, (i / cols) * h, panels[i].cols, panels[i].rows)));
+  for (int i = 0; i < n; ++i)
+    panels[i].copyTo(grid(cv::Rect((i % cols) * w, (i / cols) * h, panels[i].cols, panels[i].rows)));
   WriteImage(grid, png);
 }
 

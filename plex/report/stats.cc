@@ -225,7 +225,8 @@ Summary SummarizeProportion(int successes, int trials, double confidence) {
 
 double SignTestP(int a_wins, int b_wins) {
   if (a_wins < 0 || b_wins < 0)
-    throw UserError("sign test: win counts must be >= 0, got " + std::to_string(a_wins) + " and " + std::to_string(b_wins));
+    throw UserError("sign test: win counts must be >= 0, got " + std::to_string(a_wins) + " and " +
+                    std::to_string(b_wins));
   const int m = a_wins + b_wins, k = std::min(a_wins, b_wins);
   if (m == 0 || 2 * k == m) return 1.0;
   // P(X <= k) for X ~ Binomial(m, 1/2) is I_{1/2}(m - k, k + 1)

@@ -42,10 +42,10 @@ class RegressionFit {
   void Add(const float* prediction, const float* target, int dims);
   int dims() const { return static_cast<int>(sse_.size()); }
   int64_t count() const { return n_; }
-  double mse() const;                // mean over samples and dimensions; NaN without samples
-  double constant_mse() const;       // the same for the per-dimension target mean
-  std::vector<double> r2() const;    // per dimension; NaN where the targets do not vary
-  double mean_r2() const;            // over the dimensions whose R^2 is defined; NaN if none
+  double mse() const;              // mean over samples and dimensions; NaN without samples
+  double constant_mse() const;     // the same for the per-dimension target mean
+  std::vector<double> r2() const;  // per dimension; NaN where the targets do not vary
+  double mean_r2() const;          // over the dimensions whose R^2 is defined; NaN if none
 
  private:
   std::vector<double> sse_, sum_, sum_sq_;

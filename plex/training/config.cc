@@ -85,7 +85,6 @@ void TrainConfig::Validate(const std::string& where) const {
   if (log_every < 1) fail("log_every", "must be >= 1" + got(log_every));
   if (threads < 1) fail("threads", "must be >= 1" + got(threads));
   if (device != "cpu" && device.rfind("cuda", 0) != 0) fail("device", "'" + device + "' (valid: cpu, cuda, cuda:N)");
-
 }
 
 void RunConfig::Validate(const std::string& where) const {
@@ -113,7 +112,8 @@ RunConfig LoadRunConfig(const std::string& file, const std::vector<std::string>&
   return Read(LoadYamlNode(file), file, overrides);
 }
 
-RunConfig ParseRunConfig(const std::string& yaml, const std::string& origin, const std::vector<std::string>& overrides) {
+RunConfig ParseRunConfig(const std::string& yaml, const std::string& origin,
+                         const std::vector<std::string>& overrides) {
   return Read(ParseYaml(yaml, origin), origin, overrides);
 }
 

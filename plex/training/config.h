@@ -24,23 +24,23 @@
 namespace plex::training {
 
 struct TrainConfig {
-  std::string stage = "ex";        // ex | pl | ft | bc
-  models::TuneConfig tune;         // preset by stage (see above); keys given here override it
-  std::string init;                // checkpoint directory to start from (PL from EX, FT from PL); "" = fresh
-  double lr = 5e-4;                // AdamW, on trainable parameters only
+  std::string stage = "ex";  // ex | pl | ft | bc
+  models::TuneConfig tune;   // preset by stage (see above); keys given here override it
+  std::string init;          // checkpoint directory to start from (PL from EX, FT from PL); "" = fresh
+  double lr = 5e-4;          // AdamW, on trainable parameters only
   double weight_decay = 1e-5;
-  int warmup_steps = 200;          // linear warmup from lr/warmup to lr, then constant
-  double grad_clip = 0.25;         // global gradient-norm clip (<= 0: off)
-  int iterations = 10;             // the paper's iterations x steps schedule
+  int warmup_steps = 200;   // linear warmup from lr/warmup to lr, then constant
+  double grad_clip = 0.25;  // global gradient-norm clip (<= 0: off)
+  int iterations = 10;      // the paper's iterations x steps schedule
   int steps_per_iteration = 250;
-  int valid_batches = 4;           // validation batches after each iteration (0: none)
-  int log_every = 10;              // progress line and metrics row every N steps
-  bool save_iterations = true;     // keep checkpoints/iter_NNN besides latest and best
+  int valid_batches = 4;                 // validation batches after each iteration (0: none)
+  int log_every = 10;                    // progress line and metrics row every N steps
+  bool save_iterations = true;           // keep checkpoints/iter_NNN besides latest and best
   std::string embedding_cache = "auto";  // auto (when the image encoder is frozen) | on | off
-  std::string cache_dir;           // default: <run>/../cache
-  int threads = 1;                 // torch intra-op threads
-  std::string device = "cpu";      // cpu | cuda | cuda:N (needs a CUDA LibTorch)
-  uint64_t seed = 0;               // dropout stream (parameter init and crops: model.seed; batches: data.seed)
+  std::string cache_dir;                 // default: <run>/../cache
+  int threads = 1;                       // torch intra-op threads
+  std::string device = "cpu";            // cpu | cuda | cuda:N (needs a CUDA LibTorch)
+  uint64_t seed = 0;                     // dropout stream (parameter init and crops: model.seed; batches: data.seed)
 
   template <class A>
   void Serialize(A* a) {

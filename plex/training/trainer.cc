@@ -17,13 +17,13 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/hash.h"
-#include "plex/report/plot.h"
 #include "plex/core/runtime.h"
-#include "plex/report/stats.h"
 #include "plex/models/freezing.h"
 #include "plex/models/image_encoder.h"
 #include "plex/models/plex_model.h"
 #include "plex/models/registry.h"
+#include "plex/report/plot.h"
+#include "plex/report/stats.h"
 
 namespace plex::training {
 
@@ -38,9 +38,12 @@ namespace {
 std::string Duration(double s) {
   char b[32];
   if (!std::isfinite(s) || s < 0) return "?";
-  if (s >= 3600) std::snprintf(b, sizeof b, "%dh%02dm", int(s / 3600), int(std::fmod(s, 3600) / 60));
-  else if (s >= 60) std::snprintf(b, sizeof b, "%dm%02ds", int(s / 60), int(std::fmod(s, 60)));
-  else std::snprintf(b, sizeof b, "%.0fs", s);
+  if (s >= 3600)
+    std::snprintf(b, sizeof b, "%dh%02dm", int(s / 3600), int(std::fmod(s, 3600) / 60));
+  else if (s >= 60)
+    std::snprintf(b, sizeof b, "%dm%02ds", int(s / 60), int(std::fmod(s, 60)));
+  else
+    std::snprintf(b, sizeof b, "%.0fs", s);
   return b;
 }
 
@@ -113,8 +116,8 @@ void CheckDataFitsModel(const datasets::WindowSampler& sampler, const RunConfig&
       if (std::find(first.cameras().begin(), first.cameras().end(), cam) == first.cameras().end()) {
         std::string have;
         for (const auto& c : first.cameras()) have += (have.empty() ? "" : ", ") + c;
-        throw UserError(where + ": model.obs.image.cameras names '" + cam + "', but " + data + " has cameras [" +
-                        have + "] (data's image_keys / camera_names)");
+        throw UserError(where + ": model.obs.image.cameras names '" + cam + "', but " + data + " has cameras [" + have +
+                        "] (data's image_keys / camera_names)");
       }
   }
   if (m.proprio_dim > 0 && sampler.proprio_dim() > 0 && sampler.proprio_dim() != m.proprio_dim)
@@ -223,8 +226,7 @@ void Trainer::State::Setup() {
     throw UserError("train.embedding_cache: on needs a PLEX model with image observations");
   }
   if (cache) {
-    const std::string cache_dir =
-        t.cache_dir.empty() ? (fs::path(dir).parent_path() / "cache").string() : t.cache_dir;
+    const std::string cache_dir = t.cache_dir.empty() ? (fs::path(dir).parent_path() / "cache").string() : t.cache_dir;
     std::vector<std::shared_ptr<const datasets::EmbeddingTable>> tables;
     for (const auto& st : sampler->stores()) {
       bool built = false;
@@ -252,8 +254,8 @@ void Trainer::State::PrepareRunDirectory() {
     throw UserError(dir + ": the run directory is a file; give a directory path");
   if (!fs::is_directory(dir, ec) || fs::is_empty(dir, ec)) return;
   if (opt.overwrite) {
-    for (const char* name : {"checkpoints", "config.yaml", "run.json", "metrics.csv", "metrics.json", "loss.png",
-                             "diagnostics.json"})
+    for (const char* name :
+         {"checkpoints", "config.yaml", "run.json", "metrics.csv", "metrics.json", "loss.png", "diagnostics.json"})
       fs::remove_all(fs::path(dir) / name, ec);
     return;
   }
@@ -291,12 +293,14 @@ void Trainer::State::WriteRunRecord() const {
 void Trainer::State::Resume() {
   const std::string latest = Ckpt("latest");
   if (!fs::exists(fs::path(latest) / "trainer.json")) {
-    if (opt.progress) std::printf("[%s] --resume: no checkpoint in %s, starting fresh\n", cfg.train.stage.c_str(), latest.c_str());
+    if (opt.progress)
+      std::printf("[%s] --resume: no checkpoint in %s, starting fresh\n", cfg.train.stage.c_str(), latest.c_str());
     return;
   }
   const std::string saved = ReadFile((fs::path(dir) / "config.yaml").string());
   if (saved != ToYaml(cfg))
-    throw UserError(dir + "/config.yaml: --resume with a different config; resume with the same config and --set values");
+    throw UserError(dir +
+                    "/config.yaml: --resume with a different config; resume with the same config and --set values");
   for (const char* name : {"optimizer.pt", "rng.pt", "trainer.json"}) checkpoint::VerifyCheckpointFile(latest, name);
   checkpoint::LoadWeightsInto(*policy, latest);
   const std::string optim_file = (fs::path(latest) / "optimizer.pt").string();
@@ -405,7 +409,8 @@ std::map<std::string, double> Trainer::State::Validate(std::map<std::string, dou
   std::map<std::string, double> sums;
   diagnostics->clear();
   bool any = false;
-  for (size_t d = 0; d < cfg.data.datasets.size(); ++d) any = any || !sampler->Indices(datasets::Split::kValid, d).empty();
+  for (size_t d = 0; d < cfg.data.datasets.size(); ++d)
+    any = any || !sampler->Indices(datasets::Split::kValid, d).empty();
   if (cfg.train.valid_batches == 0 || !any) return sums;
   policy->eval();
   torch::NoGradGuard no_grad;
@@ -453,7 +458,8 @@ std::map<std::string, double> Trainer::State::Validate(std::map<std::string, dou
 }
 
 void Trainer::State::SaveLatest() const {
-  checkpoint::CheckpointMeta meta{cfg.train.stage, iteration, step, reports.empty() ? NAN : reports.back().valid_loss, dir};
+  checkpoint::CheckpointMeta meta{cfg.train.stage, iteration, step, reports.empty() ? NAN : reports.back().valid_loss,
+                                  dir};
   checkpoint::SavePolicyCheckpoint(*policy, meta, Ckpt("latest"), [&](const std::string& tmp) {
     torch::save(*optim, (fs::path(tmp) / "optimizer.pt").string());
     torch::serialize::OutputArchive rng;
@@ -497,8 +503,10 @@ void Trainer::State::WriteMetrics() const {
     for (size_t i = 0; i < cols.size(); ++i) {
       if (i) csv << ",";
       if (!r.contains(cols[i]) || r[cols[i]].is_null()) continue;
-      if (r[cols[i]].is_string()) csv << r[cols[i]].get<std::string>();
-      else csv << r[cols[i]].dump();
+      if (r[cols[i]].is_string())
+        csv << r[cols[i]].get<std::string>();
+      else
+        csv << r[cols[i]].dump();
     }
     csv << "\n";
   }
@@ -557,7 +565,8 @@ TrainResult Trainer::Run() {
     const int64_t it_end = int64_t(it) * t.steps_per_iteration;
     while (s.step < it_end) {
       if (s.opt.stop_after_steps >= 0 && s.step >= s.opt.stop_after_steps) {
-        if (s.opt.progress) std::printf("[%s] stopped after step %lld (as asked)\n", t.stage.c_str(), static_cast<long long>(s.step));
+        if (s.opt.progress)
+          std::printf("[%s] stopped after step %lld (as asked)\n", t.stage.c_str(), static_cast<long long>(s.step));
         return finish();
       }
       models::LossWeights w;
@@ -572,7 +581,8 @@ TrainResult Trainer::Run() {
       ++s.step;
       const double loss = out.losses.at("total").item<double>();
       if (!std::isfinite(loss))
-        throw std::runtime_error("training diverged: loss " + std::to_string(loss) + " at step " + std::to_string(s.step));
+        throw std::runtime_error("training diverged: loss " + std::to_string(loss) + " at step " +
+                                 std::to_string(s.step));
       loss_sum += loss;
       ++loss_n;
       for (const auto& [k, v] : out.losses) window[k] += v.item<double>();
@@ -580,8 +590,12 @@ TrainResult Trainer::Run() {
       if (s.step % t.log_every == 0 || s.step == it_end) {
         const double el = std::chrono::duration<double>(Clock::now() - t_log).count();
         const double rate = el > 0 ? (s.step - log_from) / el : 0;
-        json row = {{"step", s.step}, {"iteration", it}, {"split", "train"}, {"lr", lr},
-                    {"loss", window["total"] / window_n}, {"steps_per_s", rate}};
+        json row = {{"step", s.step},
+                    {"iteration", it},
+                    {"split", "train"},
+                    {"lr", lr},
+                    {"loss", window["total"] / window_n},
+                    {"steps_per_s", rate}};
         for (const auto& [k, v] : window)
           if (k != "total") row["loss_" + k] = v / window_n;
         s.rows.push_back(row);
@@ -590,7 +604,8 @@ TrainResult Trainer::Run() {
                       static_cast<long long>(s.step), static_cast<long long>(total), window["total"] / window_n);
           for (const auto& [k, v] : window)
             if (k != "total") std::printf(" %s %.4f", k.c_str(), v / window_n);
-          std::printf(" lr %.1e | %.2f steps/s ETA %s\n", lr, rate, Duration(rate > 0 ? (total - s.step) / rate : NAN).c_str());
+          std::printf(" lr %.1e | %.2f steps/s ETA %s\n", lr, rate,
+                      Duration(rate > 0 ? (total - s.step) / rate : NAN).c_str());
           std::fflush(stdout);
         }
         window.clear();

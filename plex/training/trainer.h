@@ -52,7 +52,7 @@ struct IterationReport {
   //   future_mse, future_copy_mse (predicting "the next frame looks like this one"),
   //   future_steps                                                              (planner stages)
   std::map<std::string, double> diagnostics;
-  std::string checkpoint;   // checkpoints/iter_NNN (or latest when iterations are not kept)
+  std::string checkpoint;       // checkpoints/iter_NNN (or latest when iterations are not kept)
   std::optional<double> score;  // from the callback (e.g. evaluation success rate)
 };
 
@@ -60,15 +60,15 @@ struct TrainResult {
   std::vector<IterationReport> iterations;
   int best_iteration = 0;
   std::string best_checkpoint, latest_checkpoint;
-  double steps_per_s = 0;   // optimiser steps per second over this process's steps
+  double steps_per_s = 0;  // optimiser steps per second over this process's steps
 };
 
 struct TrainerOptions {
-  bool resume = false;      // continue from <run>/checkpoints/latest if it exists
-  bool overwrite = false;   // a non-empty run directory is cleared first (else it needs resume)
-  bool progress = true;     // progress lines on stdout
+  bool resume = false;            // continue from <run>/checkpoints/latest if it exists
+  bool overwrite = false;         // a non-empty run directory is cleared first (else it needs resume)
+  bool progress = true;           // progress lines on stdout
   int64_t stop_after_steps = -1;  // stop (as if interrupted) after this many steps in total; -1: never
-  std::string command;      // recorded in run.json
+  std::string command;            // recorded in run.json
   // Called after each iteration's checkpoint with the policy in eval mode; a returned value
   // is the iteration's score and "best" then means the highest score (the paper picks the
   // best finetuning iteration by success rate).

@@ -53,18 +53,21 @@ TEST(Files, AFileIsNeverWrittenOverADirectory) {
 TEST(Files, ADirectoryReplacesADirectoryButNeverAFile) {
   TempDir d;
   auto write_dir = [&](const std::string& text) {
-    WriteAtomically(d / "ck", [&](const std::string& tmp) {
-      fs::create_directories(tmp);
-      std::ofstream(fs::path(tmp) / "f") << text;
-    }, OutputKind::kDirectory);
+    WriteAtomically(
+        d / "ck",
+        [&](const std::string& tmp) {
+          fs::create_directories(tmp);
+          std::ofstream(fs::path(tmp) / "f") << text;
+        },
+        OutputKind::kDirectory);
   };
   write_dir("1");
   write_dir("2");
   EXPECT_EQ(ReadFile(d / "ck/f"), "2");
   EXPECT_FALSE(fs::exists(d / ("ck.old-" + std::to_string(::getpid()))));
   Touch(d / "file");
-  EXPECT_THROW(WriteAtomically(d / "file", [](const std::string& tmp) { fs::create_directories(tmp); },
-                               OutputKind::kDirectory),
+  EXPECT_THROW(WriteAtomically(
+                   d / "file", [](const std::string& tmp) { fs::create_directories(tmp); }, OutputKind::kDirectory),
                UserError);
   EXPECT_EQ(ReadFile(d / "file"), "x");
 }
@@ -72,10 +75,11 @@ TEST(Files, ADirectoryReplacesADirectoryButNeverAFile) {
 TEST(Files, AFailedWriteLeavesThePreviousVersionAndNoTemporary) {
   TempDir d;
   WriteFileAtomic(d / "a", "old");
-  EXPECT_THROW(WriteAtomically(d / "a", [](const std::string& tmp) {
-                 std::ofstream(tmp) << "half";
-                 throw UserError("disk full");
-               }),
+  EXPECT_THROW(WriteAtomically(d / "a",
+                               [](const std::string& tmp) {
+                                 std::ofstream(tmp) << "half";
+                                 throw UserError("disk full");
+                               }),
                UserError);
   EXPECT_EQ(ReadFile(d / "a"), "old");
   EXPECT_EQ(std::distance(fs::directory_iterator(d.path()), fs::directory_iterator()), 1);

@@ -26,7 +26,8 @@ std::string ErrorOf(const std::string& data) {
 TEST(Pickle, OrderedDictBecomesADictAndBuildIsRecordedNotRun) {
   // PROTO 2; GLOBAL collections OrderedDict; EMPTY_TUPLE; REDUCE; MARK 'k' BININT1 5 SETITEMS;
   // EMPTY_DICT BUILD; STOP
-  std::string d = P({0x80, 2}) + "ccollections\nOrderedDict\n" + P({')', 'R', '(', 'X', 1, 0, 0, 0, 'k', 'K', 5, 'u', '}', 'b', '.'});
+  std::string d = P({0x80, 2}) + "ccollections\nOrderedDict\n" +
+                  P({')', 'R', '(', 'X', 1, 0, 0, 0, 'k', 'K', 5, 'u', '}', 'b', '.'});
   Pickle p = Parse(d);
   const Object& root = p.at(p.root);
   ASSERT_EQ(root.kind, Kind::kDict);
@@ -52,8 +53,8 @@ TEST(Pickle, CallsAndPersistentIdsAreRecords) {
 
 TEST(Pickle, IntegersFloatsAndMemo) {
   // BININT -2; LONG1 2 bytes 0xff7f; BINFLOAT 1.5; MARK ... TUPLE; BINPUT 0; BINGET 0; TUPLE2
-  std::string d = P({'(', 'J', 0xfe, 0xff, 0xff, 0xff, 0x8a, 2, 0xff, 0x7f, 'G', 0x3f, 0xf8, 0, 0, 0, 0, 0, 0, 't',
-                     'q', 0, 'h', 0, 0x86, '.'});
+  std::string d = P({'(', 'J', 0xfe, 0xff, 0xff, 0xff, 0x8a, 2,   0xff, 0x7f, 'G', 0x3f, 0xf8,
+                     0,   0,   0,    0,    0,    0,    't',  'q', 0,    'h',  0,   0x86, '.'});
   Pickle p = Parse(d);
   const Object& pair = p.at(p.root);
   ASSERT_EQ(pair.items.size(), 2u);

@@ -44,7 +44,8 @@ TEST(EmbeddingCache, BuildsOnceReloadsAndFeedsPlannerBatches) {
   enc->eval();
   torch::NoGradGuard ng;
   const auto& fr = store->traj(1).frames[0];
-  torch::Tensor img = torch::from_blob(const_cast<uint8_t*>(fr.data()), {14, 16, 16, 3}, torch::kUInt8).permute({0, 3, 1, 2});
+  torch::Tensor img =
+      torch::from_blob(const_cast<uint8_t*>(fr.data()), {14, 16, 16, 3}, torch::kUInt8).permute({0, 3, 1, 2});
   torch::Tensor want = enc->forward({{"corner", img.contiguous()}});  // [14, 8]
   torch::Tensor got = torch::from_blob(const_cast<float*>(table->traj[1].data()), {14, 8}, torch::kFloat32);
   EXPECT_TRUE(torch::allclose(got, want, 1e-5, 1e-6));

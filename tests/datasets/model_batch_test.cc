@@ -34,8 +34,8 @@ TEST(SamplerWithModel, PlexTrainsOnSampledBatchesAtEveryStage) {
   sc.lookahead = 1;
   sc.batch_size = 3;
   sc.valid_fraction = 0;
-  for (const auto& [modality, stage] : std::vector<std::pair<std::string, std::string>>{
-           {"visuomotor", "ex"}, {"video", "pl"}, {"full", "ft"}}) {
+  for (const auto& [modality, stage] :
+       std::vector<std::pair<std::string, std::string>>{{"visuomotor", "ex"}, {"video", "pl"}, {"full", "ft"}}) {
     DatasetConfig dc;
     dc.path = "(memory)";
     dc.modality = modality;

@@ -18,7 +18,8 @@ namespace {
 using plex::testing::TempDir;
 using plex::testing::TinyEpisode;
 
-const char* kEnvArgs = R"({"env_name": "reach", "env_version": "test", "type": 100, "env_kwargs": {"suite": "sawyer"}})";
+const char* kEnvArgs =
+    R"({"env_name": "reach", "env_version": "test", "type": 100, "env_kwargs": {"suite": "sawyer"}})";
 
 std::string WriteTiny(const TempDir& dir, const std::string& name = "tiny.hdf5") {
   WriterOptions o;
@@ -94,7 +95,8 @@ TEST(Robomimic, RoundTripKeepsEveryArrayAndNumericOrder) {
   const Episode want = TinyEpisode("demo_2", 7, 6, 8, 3, 2);
   EXPECT_TRUE(std::equal(frames.begin(), frames.end(), want.images.at("corner_image").data.begin() + 3 * 6 * 8 * 3));
   const std::string text = FormatInspect(r.info());
-  for (const char* s : {"demos: 3", "obs/corner_image  (4, 6, 8, 3)  uint8", "mask train: 2 demos", "env_name", "demo_10=5"})
+  for (const char* s :
+       {"demos: 3", "obs/corner_image  (4, 6, 8, 3)  uint8", "mask train: 2 demos", "env_name", "demo_10=5"})
     EXPECT_NE(text.find(s), std::string::npos) << s << "\n" << text;
 }
 

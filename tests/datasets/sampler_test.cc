@@ -36,7 +36,9 @@ SamplerConfig Config(int K, int L, int B) {
 }
 
 // Pixel (t, y, x, c) of TinyEpisode.
-uint8_t Pixel(int64_t t, int y, int x, int c, int salt) { return static_cast<uint8_t>((t * 7 + y * 3 + x + c * 50 + salt) % 251); }
+uint8_t Pixel(int64_t t, int y, int x, int c, int salt) {
+  return static_cast<uint8_t>((t * 7 + y * 3 + x + c * 50 + salt) % 251);
+}
 
 TEST(Sampler, WindowsAreLeftPaddedWithAbsoluteTimesteps) {
   auto store = Store({TinyEpisode("demo_0", 3, 6, 8, 1, 0), TinyEpisode("demo_1", 20, 6, 8, 5, 1)});
@@ -62,8 +64,7 @@ TEST(Sampler, WindowsAreLeftPaddedWithAbsoluteTimesteps) {
       ASSERT_EQ(b.timesteps[i][k].item<int64_t>(), real ? step : 0);
       ASSERT_EQ(b.proprio[i][k][1].item<float>(), real ? step + 0.25f + salt : 0.f);
       ASSERT_FLOAT_EQ(b.actions[i][k][0].item<float>(), real ? -0.5f + 0.01f * step : 0.f);
-      for (int c = 0; c < 3; ++c)
-        ASSERT_EQ(img[i][k][c][2][5], real ? Pixel(step, 2, 5, c, salt) : 0) << i << " " << k;
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(img[i][k][c][2][5], real ? Pixel(step, 2, 5, c, salt) : 0) << i << " " << k;
     }
   }
   EXPECT_TRUE(saw_padding);
@@ -100,8 +101,10 @@ TEST(Sampler, GoalStyles) {
   }
   for (const auto& r : draw("first-success", "same")) ASSERT_EQ(r.goal_traj, r.traj);
   for (const auto& r : draw("random-success", "other")) {
-    if (firsts[r.goal_traj] >= 0) ASSERT_GE(r.goal_step, firsts[r.goal_traj]);
-    else ASSERT_EQ(r.goal_step, lengths[r.goal_traj] - 1);
+    if (firsts[r.goal_traj] >= 0)
+      ASSERT_GE(r.goal_step, firsts[r.goal_traj]);
+    else
+      ASSERT_EQ(r.goal_step, lengths[r.goal_traj] - 1);
   }
   for (const auto& r : draw("random-last", "other")) {
     ASSERT_GE(r.goal_step, lengths[r.goal_traj] - 4);
@@ -140,11 +143,13 @@ TEST(Sampler, ModalitiesAndMixtureWeights) {
   DatasetConfig va = a, pb = b;
   va.modality = "video";
   pb.modality = "visuomotor";
-  auto v2 = TrajectoryStore::FromEpisodes({TinyEpisode("demo_0", 10, 6, 8, 3, 0), TinyEpisode("demo_1", 10, 6, 8, 3, 1)}, va, "reach");
+  auto v2 = TrajectoryStore::FromEpisodes(
+      {TinyEpisode("demo_0", 10, 6, 8, 3, 0), TinyEpisode("demo_1", 10, 6, 8, 3, 1)}, va, "reach");
   auto p2 = TrajectoryStore::FromEpisodes({TinyEpisode("demo_0", 10, 6, 8, 3, 5)}, pb, "door-lock");
   WindowSampler s(c, {v2, p2});
   double video_share = 0;
-  for (uint64_t i = 1; i <= 5; ++i) video_share += (1.0 - s.Sample(Split::kTrain, i).dataset.to(torch::kFloat32).mean().item<double>()) / 5;
+  for (uint64_t i = 1; i <= 5; ++i)
+    video_share += (1.0 - s.Sample(Split::kTrain, i).dataset.to(torch::kFloat32).mean().item<double>()) / 5;
   EXPECT_NEAR(video_share, 0.75, 0.03);  // 2000 draws: std 0.01
   const SampledBatch sb = s.Sample(Split::kTrain, 0);
   for (int i = 0; i < 400; ++i) {
@@ -273,13 +278,15 @@ TEST(Sampler, SeededSplitCapsAndDeterminism) {
   EXPECT_NE(WindowSampler(c, {store}).Indices(Split::kValid, 0), valid);
   for (const auto& r : s.Draw(Split::kValid, 0)) EXPECT_TRUE(std::count(valid.begin(), valid.end(), r.traj));
   // the same batch index gives the same batch; loaders agree whatever their thread count
-  auto shared = std::make_shared<WindowSampler>(Config(2, 1, 8), std::vector<std::shared_ptr<const TrajectoryStore>>{store});
+  auto shared =
+      std::make_shared<WindowSampler>(Config(2, 1, 8), std::vector<std::shared_ptr<const TrajectoryStore>>{store});
   std::vector<torch::Tensor> ref;
   for (uint64_t i = 0; i < 5; ++i) ref.push_back(shared->Sample(Split::kTrain, i).batch.obs.at("corner"));
   EXPECT_FALSE(torch::equal(ref[0], ref[1]));
   for (int threads : {0, 1, 3}) {
     BatchLoader loader(shared, Split::kTrain, threads, 2);
-    for (uint64_t i = 0; i < 5; ++i) EXPECT_TRUE(torch::equal(loader.Next().batch.obs.at("corner"), ref[i])) << threads << " " << i;
+    for (uint64_t i = 0; i < 5; ++i)
+      EXPECT_TRUE(torch::equal(loader.Next().batch.obs.at("corner"), ref[i])) << threads << " " << i;
   }
 }
 
@@ -297,7 +304,8 @@ TEST(Sampler, TrainAndValidSplitsUseWholeDatasets) {
   valid_dc.split = "valid";
   SamplerConfig c = Config(2, 1, 16);
   c.valid_fraction = 0.5;  // ignored by both splits
-  WindowSampler s(c, {TrajectoryStore::FromEpisodes(a, train_dc, "reach"), TrajectoryStore::FromEpisodes(b, valid_dc, "reach")});
+  WindowSampler s(
+      c, {TrajectoryStore::FromEpisodes(a, train_dc, "reach"), TrajectoryStore::FromEpisodes(b, valid_dc, "reach")});
   EXPECT_EQ(s.Indices(Split::kTrain, 0).size(), 10u);
   EXPECT_TRUE(s.Indices(Split::kValid, 0).empty());
   EXPECT_TRUE(s.Indices(Split::kTrain, 1).empty());
@@ -400,14 +408,16 @@ TEST(Sampler, ReadsTheAuthorsMetaWorldLayout) {
 
 TEST(Sampler, ConfigIsStrict) {
   TempDir dir;
-  std::ofstream(dir / "d.yaml") << "data:\n  context: 10\n  goal_style: random-last\n  datasets:\n    - {path: a.hdf5, modality: video, wieght: 2}\n";
+  std::ofstream(dir / "d.yaml") << "data:\n  context: 10\n  goal_style: random-last\n  datasets:\n    - {path: a.hdf5, "
+                                   "modality: video, wieght: 2}\n";
   try {
     LoadSamplerConfig(dir / "d.yaml");
     FAIL();
   } catch (const plex::UserError& e) {
     EXPECT_NE(std::string(e.what()).find("wieght"), std::string::npos) << e.what();
   }
-  std::ofstream(dir / "e.yaml") << "data:\n  context: 10\n  goal_style: random-last\n  goal_n: 5\n  datasets:\n    - {path: a.hdf5, modality: video, weight: 2}\n";
+  std::ofstream(dir / "e.yaml") << "data:\n  context: 10\n  goal_style: random-last\n  goal_n: 5\n  datasets:\n    - "
+                                   "{path: a.hdf5, modality: video, weight: 2}\n";
   const SamplerConfig c = LoadSamplerConfig(dir / "e.yaml");
   EXPECT_EQ(c.context, 10);
   EXPECT_EQ(c.goal_n, 5);

@@ -52,7 +52,8 @@ inline datasets::Episode TinyEpisode(const std::string& name, int64_t n, int h =
 
 // "/usr/bin/python3" when it imports h5py, "" otherwise.
 inline std::string PythonWithH5py() {
-  static const std::string p = std::system("/usr/bin/python3 -c 'import h5py, numpy' > /dev/null 2>&1") == 0 ? "/usr/bin/python3" : "";
+  static const std::string p =
+      std::system("/usr/bin/python3 -c 'import h5py, numpy' > /dev/null 2>&1") == 0 ? "/usr/bin/python3" : "";
   return p;
 }
 

@@ -9,10 +9,10 @@
 #include <random>
 
 #include "datasets/io/returns.h"
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
 #include "plex/models/registry.h"
-#include "plex/checkpoint/checkpoint.h"
 #include "tests/golden.h"
 #include "tests/tiny_configs.h"
 
@@ -98,7 +98,6 @@ class RawWindow {
   std::vector<torch::Tensor> images_, proprio_, actions_;
 };
 
-
 class IncrementalTest : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
 
 // incremental == incremental:false == PlexModelImpl::Act on the raw window, over more than K
@@ -134,8 +133,7 @@ TEST_P(IncrementalTest, MatchesReencodingTheRawWindow) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Positions, IncrementalTest,
-                         ::testing::Combine(::testing::Values("relative", "absolute", "global"),
-                                            ::testing::Bool()));
+                         ::testing::Combine(::testing::Values("relative", "absolute", "global"), ::testing::Bool()));
 
 // one batched model call per step == one policy per env, also when envs skip steps
 TEST(DeployPolicy, BatchedHistoriesAreIndependent) {

@@ -145,8 +145,10 @@ TEST(PandaEnv, SameSeedSameEpisode) {
   auto a = MakeEnv(Config("Lift")), b = MakeEnv(Config("Lift"));
   auto ea = MakeExpert("Lift"), eb = MakeExpert("Lift");
   std::vector<double> sa, sb;
-  RunExpertEpisode(*a, *ea, 7, {}, [&](const RecordedStep& s) { sa.insert(sa.end(), s.obs->state.begin(), s.obs->state.end()); });
-  RunExpertEpisode(*b, *eb, 7, {}, [&](const RecordedStep& s) { sb.insert(sb.end(), s.obs->state.begin(), s.obs->state.end()); });
+  RunExpertEpisode(*a, *ea, 7, {},
+                   [&](const RecordedStep& s) { sa.insert(sa.end(), s.obs->state.begin(), s.obs->state.end()); });
+  RunExpertEpisode(*b, *eb, 7, {},
+                   [&](const RecordedStep& s) { sb.insert(sb.end(), s.obs->state.begin(), s.obs->state.end()); });
   EXPECT_EQ(sa, sb);
   EXPECT_NE(a->Reset(7).state, a->Reset(8).state);
 }

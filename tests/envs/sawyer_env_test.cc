@@ -181,7 +181,7 @@ TEST(SawyerEnv, ImagesAreUprightAndNotMirrored) {
       }
     ASSERT_GT(n, 0) << "goal marker not visible, seed " << seed;
     EXPECT_EQ(sc / n > img.width / 2.0, gx > 0) << "mirrored? seed " << seed;
-    EXPECT_EQ(sr / n < img.height / 2.0, gy > 0.68) << "upside down? seed " << seed;
+    EXPECT_EQ(sr / n<img.height / 2.0, gy> 0.68) << "upside down? seed " << seed;
     ++checked;
   }
   EXPECT_GE(checked, 2);
@@ -215,9 +215,12 @@ TEST(Rollout, NoiseIsSeededAndChangesTheEpisode) {
   RolloutOptions noisy;
   noisy.noise_std = 1.0;
   std::vector<double> a1, a2, a3;
-  RunExpertEpisode(*env, *expert, 4, noisy, [&](const RecordedStep& s) { a1.insert(a1.end(), s.action->begin(), s.action->end()); });
-  RunExpertEpisode(*env, *expert, 4, noisy, [&](const RecordedStep& s) { a2.insert(a2.end(), s.action->begin(), s.action->end()); });
-  RunExpertEpisode(*env, *expert, 4, {}, [&](const RecordedStep& s) { a3.insert(a3.end(), s.action->begin(), s.action->end()); });
+  RunExpertEpisode(*env, *expert, 4, noisy,
+                   [&](const RecordedStep& s) { a1.insert(a1.end(), s.action->begin(), s.action->end()); });
+  RunExpertEpisode(*env, *expert, 4, noisy,
+                   [&](const RecordedStep& s) { a2.insert(a2.end(), s.action->begin(), s.action->end()); });
+  RunExpertEpisode(*env, *expert, 4, {},
+                   [&](const RecordedStep& s) { a3.insert(a3.end(), s.action->begin(), s.action->end()); });
   EXPECT_EQ(a1, a2);
   EXPECT_NE(a1, a3);
   for (double v : a1) EXPECT_LT(std::abs(v), 1.0);

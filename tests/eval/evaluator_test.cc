@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <unistd.h>
+#include <filesystem>
 
 #include <fstream>
 #include <set>
@@ -174,8 +174,7 @@ TEST(Evaluator, DetectsSuccessAndEndsTheEpisode) {
   EXPECT_GT(lengths.size(), 1u) << "seeds give different goal positions";
   c.success_hold = 2;
   const auto quick = Evaluate(Oracle(true), c);
-  for (size_t i = 0; i < quick.episodes.size(); ++i)
-    EXPECT_EQ(quick.episodes[i].length, moving.episodes[i].length - 3);
+  for (size_t i = 0; i < quick.episodes.size(); ++i) EXPECT_EQ(quick.episodes[i].length, moving.episodes[i].length - 3);
   c.success_hold = 5;
   c.num_envs = 3;
   c.threads = 2;

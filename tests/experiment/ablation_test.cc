@@ -69,10 +69,10 @@ TEST(Ablation, RunsEveryCombinationWritesResultsAndResumes) {
     for (int n : {2, 3})
       for (const char* v : {"plex_rel", "dt_global_returns"})
         EXPECT_TRUE(seen.count({task, n, v})) << task << " " << n << " " << v;
-  for (const char* f : {"results.md", "results.csv", "results_runs.csv", "results.png", "results_door-lock.png",
-                        "results_reach.png", "data/door-lock.hdf5", "data/reach.hdf5",
-                        "seed_5/reach/n3/dt_global_returns/done.json",
-                        "seed_5/door-lock/n2/plex_rel/eval_iter_002.csv"})
+  for (const char* f :
+       {"results.md", "results.csv", "results_runs.csv", "results.png", "results_door-lock.png", "results_reach.png",
+        "data/door-lock.hdf5", "data/reach.hdf5", "seed_5/reach/n3/dt_global_returns/done.json",
+        "seed_5/door-lock/n2/plex_rel/eval_iter_002.csv"})
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   // the variants' models: relative PLEX, returns-conditioned DT with global positions
   const std::string plex_yaml = ReadFile(out + "/seed_5/reach/n2/plex_rel/config.yaml");
@@ -209,7 +209,8 @@ TEST(Ablation, ConfigErrorsNameTheKey) {
   };
   auto c = Tiny();
   c.variants = {"plex_rel", "dt_relative"};
-  EXPECT_NE(message(c).find("abl.yaml: key 'variants': unknown variant 'dt_relative'"), std::string::npos) << message(c);
+  EXPECT_NE(message(c).find("abl.yaml: key 'variants': unknown variant 'dt_relative'"), std::string::npos)
+      << message(c);
   c = Tiny();
   c.data.demos = 4;  // 3 training + 2 goals do not fit
   EXPECT_NE(message(c).find("key 'data.demos'"), std::string::npos) << message(c);

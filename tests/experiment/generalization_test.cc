@@ -78,7 +78,7 @@ TEST(Generalization, RunsEveryConditionWritesResultsAndResumes) {
   EXPECT_NE(md.find("PLEX FT 3 video demos"), std::string::npos) << md;
   EXPECT_EQ(md.find("10 video demos"), std::string::npos) << md;
   EXPECT_NE(md.find("PLEX zero-shot vs EX-only zero-shot"), std::string::npos) << md;
-  EXPECT_NE(md.find("1 seed, 2 ep."), std::string::npos) << md;  // one seed: the interval over episodes
+  EXPECT_NE(md.find("1 seed, 2 ep."), std::string::npos) << md;                // one seed: the interval over episodes
   for (const auto& r : rows) EXPECT_EQ(r.outcomes.size(), 2u) << r.condition;  // per-episode outcomes
 
   // the protocol's hand-offs: PL starts from EX's latest checkpoint, FT from PL's latest

@@ -117,10 +117,10 @@ TEST(Results, SeedPairedComparisonsAndOneSeedIntervals) {
   ASSERT_EQ(csv.size(), 2u) << md;
   const auto& f = csv[1];
   EXPECT_EQ(f[0], "plex");
-  EXPECT_EQ(f[2], "2");                        // seeds 0 and 1
-  EXPECT_DOUBLE_EQ(std::stod(f[3]), 25.0);     // by seed
-  EXPECT_EQ(f[6] + f[7] + f[8], "200");        // both seeds favour plex
-  EXPECT_EQ(f[9], "20");                       // 5 pairs of 4 matched episodes
+  EXPECT_EQ(f[2], "2");                     // seeds 0 and 1
+  EXPECT_DOUBLE_EQ(std::stod(f[3]), 25.0);  // by seed
+  EXPECT_EQ(f[6] + f[7] + f[8], "200");     // both seeds favour plex
+  EXPECT_EQ(f[9], "20");                    // 5 pairs of 4 matched episodes
   // by episode: +1 +1 0 0, 0 0 0 0, +1 0 0 0, 0 +1 0 0, +1 +1 +1 +1 -> 8 of 20
   EXPECT_DOUBLE_EQ(std::stod(f[10]), 100.0 * 8 / 20);
   EXPECT_NEAR(std::stod(f[15]), (75 + 0 + 25 + 50 + 100) / 5.0 / ((25 + 0 + 0 + 25 + 0) / 5.0), 1e-3);  // ratio

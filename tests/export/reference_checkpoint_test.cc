@@ -9,11 +9,11 @@
 
 #include <filesystem>
 
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/models/reference_interop.h"
 #include "plex/models/registry.h"
-#include "plex/checkpoint/checkpoint.h"
 #include "tests/temp_dir.h"
 #include "tests/tiny_configs.h"
 
@@ -71,8 +71,7 @@ void ExpectRoundTrip(const ModelConfig& c, bool strict) {
   EXPECT_EQ(imported.aliases, exported.aliases);
   models::Policy back = checkpoint::LoadPolicy(dir / "imported");
   auto want = original->named_parameters();
-  for (const auto& p : back->named_parameters())
-    EXPECT_TRUE(torch::equal(p.value(), *want.find(p.key()))) << p.key();
+  for (const auto& p : back->named_parameters()) EXPECT_TRUE(torch::equal(p.value(), *want.find(p.key()))) << p.key();
   // export of the import gives the same file content
   ExportReferenceStateDict(dir / "imported", dir / "sd2.pt", strict);
   const models::TensorMap sd2 = models::LoadTensorDict(dir / "sd2.pt");
@@ -80,7 +79,9 @@ void ExpectRoundTrip(const ModelConfig& c, bool strict) {
   for (const auto& [k, t] : sd) EXPECT_TRUE(torch::equal(sd2.at(k), t)) << k;
 }
 
-TEST(ReferenceCheckpoint, PlexTwoCamerasProprioRelativeStrict) { ExpectRoundTrip(Tiny("plex", "relative", {"agentview", "robot0_eye_in_hand"}), true); }
+TEST(ReferenceCheckpoint, PlexTwoCamerasProprioRelativeStrict) {
+  ExpectRoundTrip(Tiny("plex", "relative", {"agentview", "robot0_eye_in_hand"}), true);
+}
 TEST(ReferenceCheckpoint, PlexAbsolute) { ExpectRoundTrip(Tiny("plex", "absolute", {"corner"}), false); }
 TEST(ReferenceCheckpoint, DecisionTransformerFullState) { ExpectRoundTrip(TinyFullStateDt(), false); }
 
@@ -128,8 +129,8 @@ TEST(ReferenceCheckpoint, ConfigDerivedFromShapes) {
   base.obs.image.light_channels = c.obs.image.light_channels;
   base.masked = c.masked;
   std::vector<std::string> notes;
-  const ModelConfig derived =
-      models::DeriveReferenceConfig(models::ResolveReferenceAliases(file.tensors, "sd.pt"), file.order, base, "sd.pt", &notes);
+  const ModelConfig derived = models::DeriveReferenceConfig(models::ResolveReferenceAliases(file.tensors, "sd.pt"),
+                                                            file.order, base, "sd.pt", &notes);
   EXPECT_EQ(ToYaml(derived), ToYaml(c));
   EXPECT_FALSE(notes.empty());
   // a light trunk has no reference layout: refused by name

@@ -3,20 +3,20 @@
 #include "plex/export/torchscript.h"
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <torch/script.h>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
+#include "plex/checkpoint/checkpoint.h"
 #include "plex/core/config.h"
 #include "plex/core/error.h"
 #include "plex/models/plex_model.h"
 #include "plex/models/reference_interop.h"
 #include "plex/models/registry.h"
-#include "plex/checkpoint/checkpoint.h"
 #include "tests/datasets/test_util.h"
 #include "tests/tiny_configs.h"
 
@@ -118,8 +118,9 @@ torch::Tensor RunExport(torch::jit::Module& m, const ModelConfig& c, const Batch
   const bool global = c.planner.position == "global" || (c.kind == "plex" && c.executor.position == "global");
   torch::Tensor empty = torch::empty({0});
   if (c.kind == "dt" && !pass_unused) goal = c10::List<torch::Tensor>();
-  return m.forward({images, goal, proprio || pass_unused ? w.proprio : empty, w.mask,
-                    global || pass_unused ? w.timesteps : empty})
+  return m
+      .forward({images, goal, proprio || pass_unused ? w.proprio : empty, w.mask,
+                global || pass_unused ? w.timesteps : empty})
       .toTensor();
 }
 
@@ -161,7 +162,7 @@ void ExpectParity(const Case& k) {
   const double image_effect = (RunExport(module, c, inverted) - before).abs().max().item<double>();
   policy->named_parameters()["obs_encoder.cameras." + cam + ".fc.bias"].add_(0.1);
   const double weight_effect = (policy->Act(w) - before).abs().max().item<double>();
-  EXPECT_GT(image_effect, 10 * 1e-5);  // measured 9e-4 .. 0.2 over the cases
+  EXPECT_GT(image_effect, 10 * 1e-5);    // measured 9e-4 .. 0.2 over the cases
   EXPECT_GT(weight_effect, 100 * 1e-5);  // measured 2.6e-3 .. 0.2
 }
 

@@ -82,20 +82,19 @@ void Run(const std::string& yaml, const std::vector<std::string>& overrides) {
       __builtin_trap();  // what we write must read back
     }
     if (plex::ToYaml(again) != saved) __builtin_trap();
-  } catch (const plex::UserError&) {
-  }
-  const std::string file = plex::fuzz::WriteInput("config.yaml", reinterpret_cast<const uint8_t*>(yaml.data()), yaml.size());
+  } catch (const plex::UserError&) {}
+  const std::string file =
+      plex::fuzz::WriteInput("config.yaml", reinterpret_cast<const uint8_t*>(yaml.data()), yaml.size());
   try {
     (void)plex::training::LoadRunConfig(file, overrides);
-  } catch (const plex::UserError&) {
-  }
+  } catch (const plex::UserError&) {}
   // a model config alone, then through a checkpoint's config.yaml, then with `--set`
   // the way `plex import-reference` applies them
   try {
     const plex::models::ModelConfig m = plex::models::LoadModelConfig(file);
     CheckFinite(m);
-    const std::string ckpt = plex::fuzz::WriteInput("ckpt.yaml", reinterpret_cast<const uint8_t*>(CheckpointYaml(m).data()),
-                                                    CheckpointYaml(m).size());
+    const std::string ckpt = plex::fuzz::WriteInput(
+        "ckpt.yaml", reinterpret_cast<const uint8_t*>(CheckpointYaml(m).data()), CheckpointYaml(m).size());
     plex::models::ModelConfig again;
     try {
       again = plex::models::LoadModelConfig(ckpt);
@@ -110,14 +109,11 @@ void Run(const std::string& yaml, const std::vector<std::string>& overrides) {
       plex::LoadYamlString(YAML::Dump(root), "fuzz with --set", &out);
       out.Validate("fuzz with --set");
       CheckFinite(out);
-    } catch (const plex::UserError&) {
-    }
-  } catch (const plex::UserError&) {
-  }
+    } catch (const plex::UserError&) {}
+  } catch (const plex::UserError&) {}
   try {
     CheckFinite(plex::datasets::LoadSamplerConfig(file));
-  } catch (const plex::UserError&) {
-  }
+  } catch (const plex::UserError&) {}
 }
 
 }  // namespace

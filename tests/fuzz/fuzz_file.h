@@ -18,7 +18,8 @@ namespace plex::fuzz {
 inline const std::string& TempDir() {
   // never destroyed: the atexit handler below runs after the static destructors
   static const std::string& dir = *[] {
-    std::string base = std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : std::filesystem::temp_directory_path().string();
+    std::string base =
+        std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : std::filesystem::temp_directory_path().string();
     auto* templ = new std::string(base + "/plex-fuzz-XXXXXX");
     if (!mkdtemp(templ->data())) __builtin_trap();
     std::atexit([] {

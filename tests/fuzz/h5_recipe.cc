@@ -16,13 +16,54 @@ namespace {
 
 // Names the readers look for, so that mutations hit them; tests/fuzz/h5_recipe.py has the
 // same table (keep them in step).
-const char* const kNames[] = {
-    "data", "mask", "demo_0", "demo_1", "demo_2", "demo_10", "demo_", "demo_x1",
-    "obs", "next_obs", "actions", "rewards", "dones", "successes", "states", "corner_image",
-    "agentview_image", "proprio", "train", "valid", "num_samples", "total", "env_args", "model_file",
-    "ep_meta", "success", "observations", "proprio_states", "terminals", "full_states", "infos", "goal",
-    "metadata", "traj_0", "traj_1", "traj_10", "articulated", "state", "demo_99999999999999999999", ".",
-    "image_convention", "plex_gen", "robot0_eef_pos", "traj_", "x", "y", "z", "w"};
+const char* const kNames[] = {"data",
+                              "mask",
+                              "demo_0",
+                              "demo_1",
+                              "demo_2",
+                              "demo_10",
+                              "demo_",
+                              "demo_x1",
+                              "obs",
+                              "next_obs",
+                              "actions",
+                              "rewards",
+                              "dones",
+                              "successes",
+                              "states",
+                              "corner_image",
+                              "agentview_image",
+                              "proprio",
+                              "train",
+                              "valid",
+                              "num_samples",
+                              "total",
+                              "env_args",
+                              "model_file",
+                              "ep_meta",
+                              "success",
+                              "observations",
+                              "proprio_states",
+                              "terminals",
+                              "full_states",
+                              "infos",
+                              "goal",
+                              "metadata",
+                              "traj_0",
+                              "traj_1",
+                              "traj_10",
+                              "articulated",
+                              "state",
+                              "demo_99999999999999999999",
+                              ".",
+                              "image_convention",
+                              "plex_gen",
+                              "robot0_eef_pos",
+                              "traj_",
+                              "x",
+                              "y",
+                              "z",
+                              "w"};
 constexpr size_t kNumNames = sizeof(kNames) / sizeof(kNames[0]);
 
 class Cursor {
@@ -64,8 +105,8 @@ std::string String(Cursor& c) {
 }
 
 hsize_t Dim(Cursor& c) {
-  static const hsize_t big[] = {1000, 65536, (1ull << 31) - 1, 1ull << 32, 1ull << 40, 1ull << 62, 1ull << 63,
-                                ~0ull - 1};
+  static const hsize_t big[] = {1000,       65536,      (1ull << 31) - 1, 1ull << 32,
+                                1ull << 40, 1ull << 62, 1ull << 63,       ~0ull - 1};
   const uint8_t b = c.U8();
   return b < 0xf8 ? b : big[b - 0xf8];
 }
@@ -79,31 +120,72 @@ struct Id {
   ~Id() {
     if (id < 0) return;
     switch (H5Iget_type(id)) {
-      case H5I_FILE: H5Fclose(id); break;
-      case H5I_GROUP: H5Gclose(id); break;
-      case H5I_DATASET: H5Dclose(id); break;
-      case H5I_DATASPACE: H5Sclose(id); break;
-      case H5I_DATATYPE: H5Tclose(id); break;
-      case H5I_ATTR: H5Aclose(id); break;
-      case H5I_GENPROP_LST: H5Pclose(id); break;
-      default: break;
+      case H5I_FILE:
+        H5Fclose(id);
+        break;
+      case H5I_GROUP:
+        H5Gclose(id);
+        break;
+      case H5I_DATASET:
+        H5Dclose(id);
+        break;
+      case H5I_DATASPACE:
+        H5Sclose(id);
+        break;
+      case H5I_DATATYPE:
+        H5Tclose(id);
+        break;
+      case H5I_ATTR:
+        H5Aclose(id);
+        break;
+      case H5I_GENPROP_LST:
+        H5Pclose(id);
+        break;
+      default:
+        break;
     }
   }
 };
 
-enum TypeCode { kU8, kI8, kI16, kI32, kI64, kU64, kF32, kF64, kBool, kEnum, kFixedStr, kVlenStr, kCompound, kArray,
-                kI32Be, kF64Be, kVlenInt, kNumTypes };
+enum TypeCode {
+  kU8,
+  kI8,
+  kI16,
+  kI32,
+  kI64,
+  kU64,
+  kF32,
+  kF64,
+  kBool,
+  kEnum,
+  kFixedStr,
+  kVlenStr,
+  kCompound,
+  kArray,
+  kI32Be,
+  kF64Be,
+  kVlenInt,
+  kNumTypes
+};
 
 hid_t MakeType(int code, Cursor& c) {
   switch (code) {
-    case kU8: return H5Tcopy(H5T_STD_U8LE);
-    case kI8: return H5Tcopy(H5T_STD_I8LE);
-    case kI16: return H5Tcopy(H5T_STD_I16LE);
-    case kI32: return H5Tcopy(H5T_STD_I32LE);
-    case kI64: return H5Tcopy(H5T_STD_I64LE);
-    case kU64: return H5Tcopy(H5T_STD_U64LE);
-    case kF32: return H5Tcopy(H5T_IEEE_F32LE);
-    case kF64: return H5Tcopy(H5T_IEEE_F64LE);
+    case kU8:
+      return H5Tcopy(H5T_STD_U8LE);
+    case kI8:
+      return H5Tcopy(H5T_STD_I8LE);
+    case kI16:
+      return H5Tcopy(H5T_STD_I16LE);
+    case kI32:
+      return H5Tcopy(H5T_STD_I32LE);
+    case kI64:
+      return H5Tcopy(H5T_STD_I64LE);
+    case kU64:
+      return H5Tcopy(H5T_STD_U64LE);
+    case kF32:
+      return H5Tcopy(H5T_IEEE_F32LE);
+    case kF64:
+      return H5Tcopy(H5T_IEEE_F64LE);
     case kBool:
     case kEnum: {
       hid_t t = H5Tenum_create(code == kBool ? H5T_NATIVE_INT8 : H5T_NATIVE_INT32);
@@ -140,9 +222,12 @@ hid_t MakeType(int code, Cursor& c) {
       const hsize_t two = 2;
       return H5Tarray_create2(H5T_STD_I32LE, 1, &two);
     }
-    case kI32Be: return H5Tcopy(H5T_STD_I32BE);
-    case kF64Be: return H5Tcopy(H5T_IEEE_F64BE);
-    default: return H5Tvlen_create(H5T_STD_I32LE);
+    case kI32Be:
+      return H5Tcopy(H5T_STD_I32BE);
+    case kF64Be:
+      return H5Tcopy(H5T_IEEE_F64BE);
+    default:
+      return H5Tvlen_create(H5T_STD_I32LE);
   }
 }
 
@@ -242,8 +327,12 @@ void BuildHdf5(const uint8_t* recipe, size_t size, const std::string& path) {
         Id g(H5Gcreate2(file.id, p.c_str(), lcpl.id, H5P_DEFAULT, H5P_DEFAULT));
         break;
       }
-      case 1: Dataset(file.id, c); break;
-      case 2: Attribute(file.id, c); break;
+      case 1:
+        Dataset(file.id, c);
+        break;
+      case 2:
+        Attribute(file.id, c);
+        break;
       case 3: {
         const std::string p = Path(c), target = Path(c);
         Id lcpl(LinkPlist());

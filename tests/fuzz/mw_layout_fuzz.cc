@@ -75,8 +75,7 @@ void CheckEpisode(const plex::datasets::MwLayoutReader& r, size_t i, const Episo
 void Run(const std::string& path) {
   try {
     (void)plex::datasets::IsMwLayout(path);
-  } catch (const plex::UserError&) {
-  }
+  } catch (const plex::UserError&) {}
   try {
     plex::datasets::MwLayoutReader r(path);
     if (r.size() == 0 || r.names().size() != r.size()) __builtin_trap();
@@ -95,8 +94,7 @@ void Run(const std::string& path) {
         const Episode e = r.Read(i, frames);
         if (b.lowdim_overflow || (frames && b.frames_overflow)) __builtin_trap();  // must be refused, not allocated
         CheckEpisode(r, i, e, frames);
-      } catch (const plex::UserError&) {
-      }
+      } catch (const plex::UserError&) {}
       // frames on demand (lazy stores): the first, the last, and one past the end
       if (DeclaredBytes({r.height(), r.width(), 3}, 1) > kReadBudget) continue;
       std::vector<uint8_t> frame(static_cast<size_t>(r.height() * r.width() * 3));
@@ -104,12 +102,10 @@ void Run(const std::string& path) {
         try {
           r.ReadFrames(i, start, 1, frame.data());
           if (start < 0 || start >= r.length(i)) __builtin_trap();  // out of range must be refused
-        } catch (const plex::UserError&) {
-        }
+        } catch (const plex::UserError&) {}
       }
     }
-  } catch (const plex::UserError&) {
-  }
+  } catch (const plex::UserError&) {}
 }
 
 }  // namespace

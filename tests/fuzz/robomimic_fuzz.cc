@@ -34,7 +34,9 @@ using plex::datasets::KeyInfo;
 using plex::fuzz::DeclaredBytes;
 using plex::fuzz::kReadBudget;
 
-uint64_t ItemBytes(const KeyInfo& k) { return k.dtype == "uint8" ? 1 : 8; }  // images stay bytes, the rest become doubles
+uint64_t ItemBytes(const KeyInfo& k) {
+  return k.dtype == "uint8" ? 1 : 8;
+}  // images stay bytes, the rest become doubles
 
 bool IsImageKey(const KeyInfo& k) {
   return k.path.rfind("obs/", 0) == 0 && k.dtype == "uint8" && k.shape.size() == 4 && k.shape[3] == 3;
@@ -84,8 +86,7 @@ void ReadDemo(const plex::datasets::RobomimicReader& r, size_t i) {
       const Episode e = r.Read(i, o);
       if (overflow) __builtin_trap();  // a byte count past int64 must be refused, not allocated
       CheckEpisode(e, d, true);
-    } catch (const plex::UserError&) {
-    }
+    } catch (const plex::UserError&) {}
   }
   // the trainer's defaults (a lazy store: frames stay on disk): the camera must be an
   // image, actions are required
@@ -105,8 +106,7 @@ void ReadDemo(const plex::datasets::RobomimicReader& r, size_t i) {
       const Episode e = r.Read(i, t);
       if (trainer_overflow) __builtin_trap();
       CheckEpisode(e, d, false);
-    } catch (const plex::UserError&) {
-    }
+    } catch (const plex::UserError&) {}
   }
   // frames on demand (lazy stores): the first, the last, and one past the end
   for (const KeyInfo& k : d.keys) {
@@ -116,8 +116,7 @@ void ReadDemo(const plex::datasets::RobomimicReader& r, size_t i) {
       try {
         r.ReadFrames(i, k.path.substr(4), start, 1, frame.data());
         if (start < 0 || start >= d.num_samples) __builtin_trap();  // out of range must be refused
-      } catch (const plex::UserError&) {
-      }
+      } catch (const plex::UserError&) {}
     }
   }
 }
@@ -125,8 +124,7 @@ void ReadDemo(const plex::datasets::RobomimicReader& r, size_t i) {
 void Run(const std::string& path) {
   try {
     if (plex::datasets::IsMwLayout(path)) return;  // `plex data inspect` hands it to MwLayoutReader (mw_layout_fuzz.cc)
-  } catch (const plex::UserError&) {
-  }
+  } catch (const plex::UserError&) {}
   try {
     plex::datasets::RobomimicReader r(path);
     const auto& info = r.info();
@@ -146,11 +144,9 @@ void Run(const std::string& path) {
       try {
         r.MaskIndices("no-such-mask");
         __builtin_trap();
-      } catch (const plex::UserError&) {
-      }
+      } catch (const plex::UserError&) {}
     }
-  } catch (const plex::UserError&) {
-  }
+  } catch (const plex::UserError&) {}
 }
 
 }  // namespace

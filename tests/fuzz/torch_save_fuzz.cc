@@ -47,7 +47,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       Touch(t, first);
       Touch(t, last);
     }
-  } catch (const plex::UserError&) {
-  }
+  } catch (const plex::UserError&) {}
   return 0;
 }

@@ -27,8 +27,8 @@ TEST(ActionHead, RawDimsAndParameterNames) {
   ActionHead det(Head("deterministic", 2), 8, 3);
   EXPECT_EQ(det->raw_dim(), 3);
   auto names = det->named_parameters().keys();
-  EXPECT_EQ(names, (std::vector<std::string>{"mlp.0.weight", "mlp.0.bias", "mlp.2.weight", "mlp.2.bias",
-                                             "out.weight", "out.bias"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"mlp.0.weight", "mlp.0.bias", "mlp.2.weight", "mlp.2.bias", "out.weight",
+                                             "out.bias"}));
   EXPECT_EQ(ActionHead(Head("gaussian"), 8, 3)->raw_dim(), 6);
   EXPECT_EQ(ActionHead(Head("gmm", 1, 5), 8, 3)->raw_dim(), 5 * 7);
   ActionHead bare(Head("deterministic", 0), 8, 3);  // DT head: the output Linear only

@@ -55,10 +55,9 @@ TEST(BcRnn, ShapesAndParameterNames) {
   BcRnn m(SmallConfig());
   auto names = m->named_parameters().keys();
   // lowdim identity: the observation encoder has no parameters; PyTorch's LSTM names
-  EXPECT_EQ(names, (std::vector<std::string>{"rnn.weight_ih_l0", "rnn.weight_hh_l0", "rnn.bias_ih_l0",
-                                             "rnn.bias_hh_l0", "rnn.weight_ih_l1", "rnn.weight_hh_l1",
-                                             "rnn.bias_ih_l1", "rnn.bias_hh_l1", "action_head.out.weight",
-                                             "action_head.out.bias"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"rnn.weight_ih_l0", "rnn.weight_hh_l0", "rnn.bias_ih_l0", "rnn.bias_hh_l0",
+                                             "rnn.weight_ih_l1", "rnn.weight_hh_l1", "rnn.bias_ih_l1", "rnn.bias_hh_l1",
+                                             "action_head.out.weight", "action_head.out.bias"}));
   EXPECT_EQ(m->named_parameters()["rnn.weight_ih_l0"].sizes(), torch::IntArrayRef({4 * 8, 5 + 3}));  // obs + proprio
   EXPECT_EQ(m->named_parameters()["action_head.out.weight"].sizes(), torch::IntArrayRef({2, 8}));
   EXPECT_TRUE(m->ReferenceNames().empty());

@@ -76,7 +76,7 @@ TEST(DecisionTransformer, GoldenForwardLossAndGradients) {
     EXPECT_TRUE(AllClose(grad, it->second, 1e-6, 1e-4)) << n.ours << " [" << n.reference << "]";
     ++checked;
   }
-  EXPECT_EQ(checked, 13);  // every grad/ entry except the timestep table slice
+  EXPECT_EQ(checked, 13);                                          // every grad/ entry except the timestep table slice
   auto table_grad = params["timestep_table.table.weight"].grad();  // [2000,64]
   EXPECT_TRUE(AllClose(table_grad.index({Slice(0, 64)}), g.at("grad/embed_timestep.weight[0:64]"), 1e-6, 1e-4));
   EXPECT_EQ(table_grad.index({Slice(64)}).abs().max().item<float>(), 0.0f);
@@ -87,10 +87,10 @@ TEST(DecisionTransformer, GoldenDeploymentPath) {
   auto dt = GoldenDT();
   // one episode with three steps so far; Act pads it to K = 5 (mask [0,0,1,1,1])
   Batch w;
-  w.obs["state"] = g.at("eval/states").unsqueeze(0);            // [1,3,10]
-  w.actions = g.at("eval/actions").unsqueeze(0);                // [1,3,4]
-  w.returns = g.at("eval/returns_to_go").view({1, 3, 1});       // [1,3,1]
-  w.timesteps = g.at("eval/timesteps").unsqueeze(0);            // [1,3]
+  w.obs["state"] = g.at("eval/states").unsqueeze(0);       // [1,3,10]
+  w.actions = g.at("eval/actions").unsqueeze(0);           // [1,3,4]
+  w.returns = g.at("eval/returns_to_go").view({1, 3, 1});  // [1,3,1]
+  w.timesteps = g.at("eval/timesteps").unsqueeze(0);       // [1,3]
   w.mask = torch::ones({1, 3});
   torch::NoGradGuard ng;
   auto a = dt->Act(w);

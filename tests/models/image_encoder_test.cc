@@ -39,9 +39,7 @@ ImageEncoderConfig LightConfig(std::vector<std::string> cameras) {
 }
 
 std::string TempPath(const std::string& stem) {
-  return (std::filesystem::temp_directory_path() /
-          (stem + "_" + std::to_string(::getpid()) + ".pt"))
-      .string();
+  return (std::filesystem::temp_directory_path() / (stem + "_" + std::to_string(::getpid()) + ".pt")).string();
 }
 
 std::string ThrownMessage(const std::function<void()>& f) {
@@ -98,8 +96,7 @@ TEST(ResNet18Trunk, ParameterCountNamesAndShape) {
   auto params = trunk->named_parameters();
   auto buffers = trunk->named_buffers();
   for (const char* k : {"conv1.weight", "bn1.weight", "layer1.0.conv1.weight", "layer1.1.bn2.bias",
-                        "layer2.0.downsample.0.weight", "layer2.0.downsample.1.weight",
-                        "layer4.1.conv2.weight"})
+                        "layer2.0.downsample.0.weight", "layer2.0.downsample.1.weight", "layer4.1.conv2.weight"})
     EXPECT_TRUE(params.contains(k)) << k;
   EXPECT_TRUE(buffers.contains("layer3.0.downsample.1.running_mean"));
   EXPECT_FALSE(params.contains("layer1.0.downsample.0.weight"));
@@ -147,7 +144,7 @@ TEST(CropRandomizer, EvalIsCentreCrop) {
 TEST(CropRandomizer, CropAtMatchesNarrowPerImage) {
   auto x = torch::randn({3, 2, 10, 10});
   auto off = torch::tensor({0, 3, 5, 1, 2, 2}, torch::kLong).view({3, 2});  // (row, col)
-  auto y = CropAt(x, off, 4);                                                 // [3,2,4,4]
+  auto y = CropAt(x, off, 4);                                               // [3,2,4,4]
   for (int64_t n = 0; n < 3; ++n) {
     auto want = x[n].narrow(1, off[n][0].item<int64_t>(), 4).narrow(2, off[n][1].item<int64_t>(), 4);
     EXPECT_TRUE(torch::equal(y[n], want)) << "image " << n;
@@ -158,7 +155,7 @@ TEST(CropRandomizer, TrainOffsetsInRangeAndCoverEnds) {
   CropRandomizer crop(CropRandomizerOptions(84, 76).seed(1));
   crop->train();
   const int64_t N = 512;
-  auto y = crop->forward(PositionCoded(N, 84));  // [N,1,76,76]
+  auto y = crop->forward(PositionCoded(N, 84));                             // [N,1,76,76]
   auto corner = y.select(1, 0).select(1, 0).select(1, 0).to(torch::kLong);  // [N]
   auto row = corner.div(84, "floor"), col = corner.remainder(84);
   for (const auto& o : {row, col}) {
@@ -167,8 +164,7 @@ TEST(CropRandomizer, TrainOffsetsInRangeAndCoverEnds) {
   }
   // each crop is a contiguous 76x76 window at its corner
   auto grid = (torch::arange(76).view({76, 1}) * 84 + torch::arange(76).view({1, 76})).to(torch::kFloat);
-  EXPECT_TRUE(torch::equal(y.select(1, 0) - corner.to(torch::kFloat).view({N, 1, 1}),
-                           grid.expand({N, 76, 76})));
+  EXPECT_TRUE(torch::equal(y.select(1, 0) - corner.to(torch::kFloat).view({N, 1, 1}), grid.expand({N, 76, 76})));
 }
 
 TEST(CropRandomizer, TrainCropsDifferAcrossImagesAndFollowSeed) {
@@ -223,8 +219,7 @@ TEST(ObsEncoder, CameraOrderMattersAndFeaturesConcatenateInConfigOrder) {
   auto b = torch::randint(0, 256, {2, 3, 84, 84}, torch::kUInt8);
   torch::NoGradGuard ng;
   auto y = enc->forward({{"left", a}, {"right", b}});  // [2,12]
-  EXPECT_TRUE(AllClose(y, torch::cat({enc->camera("left")->forward(a),
-                                      enc->camera("right")->forward(b)}, 1), 0.0));
+  EXPECT_TRUE(AllClose(y, torch::cat({enc->camera("left")->forward(a), enc->camera("right")->forward(b)}, 1), 0.0));
   auto swapped = enc->forward({{"left", b}, {"right", a}});
   EXPECT_FALSE(AllClose(y, swapped, 1e-6));
   // weights are per camera, registered under cameras.<cam>
@@ -328,9 +323,9 @@ TEST_F(TorchScriptEncoder, MatchesHandComputationOnCentreCropAndIsFrozen) {
   EXPECT_TRUE(enc->camera("corner")->is_torchscript());
   enc->eval();
   auto img = torch::randint(0, 256, {2, 3, 84, 84}, torch::kUInt8);
-  auto y = enc->forward({{"corner", img}});  // [2,D]
+  auto y = enc->forward({{"corner", img}});                                       // [2,D]
   auto centre = img.narrow(2, 4, 76).narrow(3, 4, 76).to(torch::kFloat) / 255.0;  // [2,3,76,76]
-  auto want = torch::matmul(centre.mean({2, 3}), w_.t());                          // [2,D]
+  auto want = torch::matmul(centre.mean({2, 3}), w_.t());                         // [2,D]
   EXPECT_TRUE(AllClose(y, want, 1e-6));
   EXPECT_FALSE(y.requires_grad());
   // training mode only changes the crop; the script still gets [N,3,76,76]

@@ -61,7 +61,8 @@ std::vector<double> TrainCurve(PolicyImpl& m, const Batch& b, const LossWeights&
 double GradNorm(const torch::nn::Module& m, const std::string& prefix) {
   double sum = 0;
   for (const auto& p : m.named_parameters(true))
-    if (p.key().rfind(prefix, 0) == 0 && p.value().grad().defined()) sum += p.value().grad().pow(2).sum().item<double>();
+    if (p.key().rfind(prefix, 0) == 0 && p.value().grad().defined())
+      sum += p.value().grad().pow(2).sum().item<double>();
   return std::sqrt(sum);
 }
 
@@ -134,7 +135,8 @@ TEST(PlexBehaviour, CausalityAndPaddingContentIndependence) {
       EXPECT_TRUE(AllClose(changed.at(k).index({Slice(), Slice(0, 4)}) * real,
                            base.at(k).index({Slice(), Slice(0, 4)}) * real, 1e-6))
           << pos << " " << k;
-      EXPECT_FALSE(AllClose(changed.at(k).index({Slice(), 4}), base.at(k).index({Slice(), 4}), 1e-6)) << pos << " " << k;
+      EXPECT_FALSE(AllClose(changed.at(k).index({Slice(), 4}), base.at(k).index({Slice(), 4}), 1e-6))
+          << pos << " " << k;
     }
     // garbage in the padded slots of row 2 changes none of its real outputs
     auto p = b;
@@ -144,7 +146,8 @@ TEST(PlexBehaviour, CausalityAndPaddingContentIndependence) {
     p.actions.index_put_({2, Slice(0, 2)}, torch::randn({2, 2}));
     auto padded = m->Forward(p, LossWeights{}).outputs;
     for (const char* k : {"pred_obs_emb", "actions_predicted_path", "actions_grounded_path"})
-      EXPECT_TRUE(AllClose(padded.at(k).index({2, Slice(2)}), base.at(k).index({2, Slice(2)}), 1e-5)) << pos << " " << k;
+      EXPECT_TRUE(AllClose(padded.at(k).index({2, Slice(2)}), base.at(k).index({2, Slice(2)}), 1e-5))
+          << pos << " " << k;
   }
 }
 

@@ -224,9 +224,9 @@ TEST(PlexGolden, ImportRejectsWrongShapesAndUnknownKeys) {
   extra["obs_transformer.h.2.ln_1.weight"] = torch::zeros({64});
   EXPECT_THROW(ImportReference(*m, m->ReferenceNames(), extra, "extra.pt"), UserError);
   // an absolute-encoding checkpoint into a relative model: missing r_net keys
-  EXPECT_THROW(ImportReference(*m, m->ReferenceNames(), WithPrefix(Golden("plex_absolute_lowdim"), "state_dict"),
-                               "abs.pt"),
-               UserError);
+  EXPECT_THROW(
+      ImportReference(*m, m->ReferenceNames(), WithPrefix(Golden("plex_absolute_lowdim"), "state_dict"), "abs.pt"),
+      UserError);
 }
 
 }  // namespace

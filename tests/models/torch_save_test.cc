@@ -45,7 +45,8 @@ TEST(TorchSave, ReadsOrderedDictStateDictZipAndLegacy) {
   ExpectFixture(legacy);
   ExpectFixture(ReadTensorDictFile(kDir + "plain_dict.pt"));
   // nn.Parameter values (torch._utils._rebuild_parameter) are read as tensors
-  EXPECT_TRUE(torch::equal(LoadTensorDict(kDir + "parameter.pt").at("p"), torch::arange(6, torch::kFloat32).view({2, 3}) / 4));
+  EXPECT_TRUE(
+      torch::equal(LoadTensorDict(kDir + "parameter.pt").at("p"), torch::arange(6, torch::kFloat32).view({2, 3}) / 4));
 }
 
 std::string ErrorOf(const std::string& path) {
@@ -58,8 +59,9 @@ std::string ErrorOf(const std::string& path) {
 }
 
 TEST(TorchSave, OtherObjectsAreNamedErrors) {
-  EXPECT_NE(ErrorOf(kDir + "training_checkpoint.pt").find("entry 'model' is a dict, not a tensor (a training checkpoint?"),
-            std::string::npos)
+  EXPECT_NE(
+      ErrorOf(kDir + "training_checkpoint.pt").find("entry 'model' is a dict, not a tensor (a training checkpoint?"),
+      std::string::npos)
       << ErrorOf(kDir + "training_checkpoint.pt");
   EXPECT_NE(ErrorOf(kDir + "list.pt").find("holds a list, expected a dict of tensors"), std::string::npos);
   EXPECT_NE(ErrorOf(kDir + "no_such_file.pt").find("no_such_file.pt"), std::string::npos);

@@ -225,13 +225,14 @@ TEST_F(PlotTest, LineIntervalsSpanTheirEndsAndPanelsTile) {
   Series s{"PLEX", {0, 10, 20}, {50, 60, 70}, {nan, 30, nan}, {nan, 80, nan}};  // an interval at x = 10 only
   const ChartLayout l = LineChart({s}, o, Path("ci.png"));
   const cv::Mat3b img = Read(Path("ci.png"));
-  const int col = static_cast<int>(std::lround(l.plot.left + (10 - l.x_lo) / (l.x_hi - l.x_lo) * (l.plot.right - l.plot.left)));
+  const int col =
+      static_cast<int>(std::lround(l.plot.left + (10 - l.x_lo) / (l.x_hi - l.x_lo) * (l.plot.right - l.plot.left)));
   const double h = l.plot.bottom - l.plot.top;
   auto row = [&](double v) { return static_cast<int>(std::lround(l.plot.bottom - v / 100 * h)); };
-  EXPECT_EQ(At(img, row(75), col), SeriesColor(0));      // on the bar, above the curve
-  EXPECT_EQ(At(img, row(35), col), SeriesColor(0));      // and below it
-  EXPECT_EQ(At(img, row(80), col + 3), SeriesColor(0));  // its cap
-  EXPECT_NE(At(img, row(80) - 3, col), SeriesColor(0));  // nothing above the interval
+  EXPECT_EQ(At(img, row(75), col), SeriesColor(0));              // on the bar, above the curve
+  EXPECT_EQ(At(img, row(35), col), SeriesColor(0));              // and below it
+  EXPECT_EQ(At(img, row(80), col + 3), SeriesColor(0));          // its cap
+  EXPECT_NE(At(img, row(80) - 3, col), SeriesColor(0));          // nothing above the interval
   EXPECT_NE(At(img, row(75), l.plot.left + 2), SeriesColor(0));  // no bar where the ends are NaN
   s.y_high.pop_back();
   EXPECT_THROW(LineChart({s}, o, Path("bad.png")), UserError);

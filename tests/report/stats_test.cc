@@ -5,14 +5,14 @@
 
 #include <array>
 #include <cmath>
-#include <random>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <random>
 
 #include "plex/core/error.h"
-#include "tests/temp_dir.h"
 #include "plex/core/files.h"
+#include "tests/temp_dir.h"
 
 namespace plex::stats {
 namespace {
@@ -109,9 +109,9 @@ TEST(Stats, IncompleteBetaKnownValues) {
 
 TEST(Stats, SignTestMatchesBinomialSums) {
   EXPECT_NEAR(SignTestP(8, 2), 2.0 * 56.0 / 1024.0, 1e-12);  // 2 P(X <= 2), X ~ B(10, 1/2)
-  EXPECT_NEAR(SignTestP(2, 8), SignTestP(8, 2), 1e-15);       // symmetric
+  EXPECT_NEAR(SignTestP(2, 8), SignTestP(8, 2), 1e-15);      // symmetric
   EXPECT_NEAR(SignTestP(6, 0), 2.0 / 64.0, 1e-12);
-  EXPECT_NEAR(SignTestP(7, 5), 3172.0 / 4096.0, 1e-12);      // 2 P(X <= 5), X ~ B(12, 1/2)
+  EXPECT_NEAR(SignTestP(7, 5), 3172.0 / 4096.0, 1e-12);  // 2 P(X <= 5), X ~ B(12, 1/2)
   EXPECT_EQ(SignTestP(3, 3), 1.0);
   EXPECT_EQ(SignTestP(0, 0), 1.0);
   EXPECT_THROW(SignTestP(-1, 2), UserError);

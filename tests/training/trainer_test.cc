@@ -6,9 +6,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <random>
-#include <fstream>
 #include <sstream>
 
 #include "datasets/io/robomimic.h"
@@ -50,9 +50,11 @@ data:
   batch_size: 3
   valid_fraction: 0.34
   threads: 1
-  datasets: [{path: )" + data + ", modality: " + modality + R"(, proprio_keys: [proprio]}]
+  datasets: [{path: )" +
+         data + ", modality: " + modality + R"(, proprio_keys: [proprio]}]
 train:
-  stage: )" + stage + R"(
+  stage: )" +
+         stage + R"(
   iterations: 3
   steps_per_iteration: 4
   warmup_steps: 3
@@ -94,7 +96,9 @@ TEST(TrainConfig, StagePresetsAndOverrides) {
     ParseRunConfig(RunYaml(data, "ex"), "run.yaml", {"train.lrr=1"});
     FAIL();
   } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("run.yaml (with --set train.lrr=1): key 'train.lrr': unknown key"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("run.yaml (with --set train.lrr=1): key 'train.lrr': unknown key"),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"train.stage=xx"}), UserError);
   EXPECT_THROW(ParseRunConfig(RunYaml(data, "ex"), "r", {"train.iterations=0"}), UserError);
@@ -142,8 +146,8 @@ TEST(Trainer, WritesCheckpointsMetricsAndRunRecord) {
   Trainer t(ParseRunConfig(RunYaml(data, "ex"), "run.yaml"), d / "run", quiet);
   const auto r = t.Run();
   for (const char* f : {"config.yaml", "run.json", "metrics.csv", "metrics.json", "checkpoints/latest/model.pt",
-                        "checkpoints/latest/optimizer.pt", "checkpoints/best/config.yaml", "checkpoints/iter_001/model.pt",
-                        "checkpoints/iter_003/meta.json"})
+                        "checkpoints/latest/optimizer.pt", "checkpoints/best/config.yaml",
+                        "checkpoints/iter_001/model.pt", "checkpoints/iter_003/meta.json"})
     EXPECT_TRUE(fs::exists(d / ("run/" + std::string(f)))) << f;
   EXPECT_NE(ReadFile(d / "run/run.json").find(FileHash(data)), std::string::npos);
   const std::string csv = ReadFile(d / "run/metrics.csv");
@@ -204,12 +208,13 @@ TEST(Trainer, DiagnosticsSeparateAnExecutorThatLearnedFromOneThatDidNot) {
   auto run = [&](const std::string& dir, int steps) {
     TrainerOptions quiet;
     quiet.progress = false;
-    Trainer t(ParseRunConfig(RunYaml(data, "ex", "visuomotor"), "run.yaml",
-                             {"model.obs.image.crop_size=16", "data.batch_size=16", "data.valid_fraction=0.25",
-                              "train.iterations=1", "train.steps_per_iteration=" + std::to_string(steps), "train.lr=2e-3",
-                              "train.warmup_steps=20", "train.valid_batches=4", "model.executor.resid_dropout=0",
-                              "model.executor.attn_dropout=0", "model.executor.embd_dropout=0"}),
-              d / dir, quiet);
+    Trainer t(
+        ParseRunConfig(RunYaml(data, "ex", "visuomotor"), "run.yaml",
+                       {"model.obs.image.crop_size=16", "data.batch_size=16", "data.valid_fraction=0.25",
+                        "train.iterations=1", "train.steps_per_iteration=" + std::to_string(steps), "train.lr=2e-3",
+                        "train.warmup_steps=20", "train.valid_batches=4", "model.executor.resid_dropout=0",
+                        "model.executor.attn_dropout=0", "model.executor.embd_dropout=0"}),
+        d / dir, quiet);
     return t.Run().iterations.back().diagnostics;
   };
   const auto learned = run("learned", 300);
@@ -350,8 +355,9 @@ TEST(Checkpoint, ADirectoryThatIsNotACheckpointIsNeverReplaced) {
   TempDir d;
   WriteFileAtomic(d / "results/mine.txt", "user data");
   auto p = models::MakePolicy(ParseRunConfig(RunYaml("x.hdf5", "bc"), "r").model);
-  EXPECT_NE(ErrorOf([&] { checkpoint::SavePolicyCheckpoint(*p, {}, d / "results"); }).find("not a checkpoint directory"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { checkpoint::SavePolicyCheckpoint(*p, {}, d / "results"); }).find("not a checkpoint directory"),
+      std::string::npos);
   EXPECT_EQ(ReadFile(d / "results/mine.txt"), "user data");
 }
 
@@ -431,8 +437,9 @@ TEST(Trainer, DataThatDoesNotFitTheModelIsNamedBeforeTraining) {
   quiet.progress = false;
   cfg.model.obs.image.image_size = 32;
   cfg.model.obs.image.crop_size = 28;
-  EXPECT_NE(ErrorOf([&] { Trainer(cfg, d / "r1", quiet); }).find("images are 16x16, but model.obs.image.image_size is 32"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { Trainer(cfg, d / "r1", quiet); }).find("images are 16x16, but model.obs.image.image_size is 32"),
+      std::string::npos);
   cfg = ParseRunConfig(RunYaml(data, "bc"), "run.yaml");
   cfg.model.obs.image.cameras = {"agentview"};
   EXPECT_NE(ErrorOf([&] { Trainer(cfg, d / "r2", quiet); }).find("cameras names 'agentview'"), std::string::npos);

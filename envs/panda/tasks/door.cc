@@ -113,7 +113,7 @@ Vec3 RotZ(double a, const Vec3& v) {
 struct DoorView {
   double heading = 0;  // the leaf's yaw: the frame's yaw plus the hinge angle
   double hinge = 0, lever = 0;
-  Vec3 origin{};       // the door body's origin (on the hinge line)
+  Vec3 origin{};  // the door body's origin (on the hinge line)
   Vec3 handle{};
 
   explicit DoorView(const StateView& s) {
@@ -196,8 +196,10 @@ class DoorExpert : public HumanLikeExpert {
         Orient(s, d.Yaw(d.hinge), want, &in);
         in.action[6] = 1;
         in.fine = true;
-        if (!holding) phase_ = kLetGo, timer_ = 0;
-        else if (d.lever > press_to_ - 0.04) phase_ = kPull;
+        if (!holding)
+          phase_ = kLetGo, timer_ = 0;
+        else if (d.lever > press_to_ - 0.04)
+          phase_ = kPull;
         break;
       }
       case kPull: {  // swing the door open along the handle's arc, the lever held down
@@ -227,8 +229,8 @@ class DoorExpert : public HumanLikeExpert {
     const Vec3 across = RotZ(yaw, {0, 1, 0});
     // the lever turns about -across: the approach axis (down) tilts with it
     const Vec3 z = RotateAbout({0, 0, -1}, Scale(across, -1.0), lever);
-    const Mat3 current = FromColumns(Rotate(s.eef_quat, {1, 0, 0}), Rotate(s.eef_quat, {0, 1, 0}),
-                                     Rotate(s.eef_quat, {0, 0, 1}));
+    const Mat3 current =
+        FromColumns(Rotate(s.eef_quat, {1, 0, 0}), Rotate(s.eef_quat, {0, 1, 0}), Rotate(s.eef_quat, {0, 0, 1}));
     auto target = [&](double sign) {
       const Vec3 y = Scale(across, sign);
       return FromColumns(Cross(y, z), y, z);

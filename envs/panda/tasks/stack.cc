@@ -115,8 +115,10 @@ class StackExpert : public HumanLikeExpert {
       case kLift: {  // straight up to the carrying height; a missed grasp starts over
         MoveTo(s.eef, {s.eef[0], s.eef[1], stack_z + carry_}, 15.0, &in);
         in.action[6] = 1;
-        if (!holding) phase_ = kApproach;
-        else if (s.eef[2] > stack_z + carry_ - 0.02) phase_ = kCarry;
+        if (!holding)
+          phase_ = kApproach;
+        else if (s.eef[2] > stack_z + carry_ - 0.02)
+          phase_ = kCarry;
         break;
       }
       case kCarry: {  // over cubeB, turning cubeA to line up with it
@@ -124,8 +126,10 @@ class StackExpert : public HumanLikeExpert {
         MoveTo(s.eef, target, 15.0, &in);
         AlignCubes(s, &in);
         in.action[6] = 1;
-        if (!holding) phase_ = kApproach;
-        else if (DistXY(a, b) < 0.01) phase_ = kLower;
+        if (!holding)
+          phase_ = kApproach;
+        else if (DistXY(a, b) < 0.01)
+          phase_ = kLower;
         break;
       }
       case kLower: {  // down onto cubeB, cubeA's centre over cubeB's
@@ -134,9 +138,12 @@ class StackExpert : public HumanLikeExpert {
         AlignCubes(s, &in);
         in.action[6] = 1;
         in.fine = true;
-        if (!holding) phase_ = kApproach;
-        else if (DistXY(a, b) > 0.02) phase_ = kCarry;
-        else if (a[2] < stack_z + 0.003) phase_ = kRelease, timer_ = 0;
+        if (!holding)
+          phase_ = kApproach;
+        else if (DistXY(a, b) > 0.02)
+          phase_ = kCarry;
+        else if (a[2] < stack_z + 0.003)
+          phase_ = kRelease, timer_ = 0;
         break;
       }
       case kRelease:

@@ -99,9 +99,7 @@ class Button : public Task {
     goal_ = Add(Add(p, g_.cap), Scale(g_.press, kButtonTravel));
     s.SetGoalMarker(goal_);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, button_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, button_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return s.Qpos(slide_) > kButtonTravel - kButtonSuccess; }
 

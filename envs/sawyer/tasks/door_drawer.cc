@@ -122,10 +122,10 @@ std::vector<double> DoorLockExpert(const StateView& o, bool unlock) {
   // approach points >= 0.035 m off the lever line: the pads (0.016 half-width) and the bar
   // (0.01 radius) stay apart anywhere within 0.02 m of them
   const Vec3 pre = unlock ? LockPolar(hinge, 0.06, theta + 0.9) : LockPolar(hinge, 0.065, theta - 0.6);
-  const Vec3 push = unlock ? Vec3{hinge[0] - 0.04, hinge[1], hinge[2] - 0.095}
-                           : Vec3{hinge[0] - 0.03, hinge[1], hinge[2] - 0.06};
-  const bool pushing_side = unlock ? (phi > theta + 0.05 && rho > 0.03 && rho < 0.13)
-                                   : (phi < theta - 0.05 && rho > 0.03 && rho < 0.11);
+  const Vec3 push =
+      unlock ? Vec3{hinge[0] - 0.04, hinge[1], hinge[2] - 0.095} : Vec3{hinge[0] - 0.03, hinge[1], hinge[2] - 0.06};
+  const bool pushing_side =
+      unlock ? (phi > theta + 0.05 && rho > 0.03 && rho < 0.13) : (phi < theta - 0.05 && rho > 0.03 && rho < 0.11);
   const bool y_in = std::abs(o.hand[1] - hinge[1]) < 0.015;
   if (y_in && pushing_side) return MoveTo(o.hand, push, kP, kClose);
   const bool xz_at_pre = std::hypot(o.hand[0] - pre[0], o.hand[2] - pre[2]) < 0.02;
@@ -146,7 +146,7 @@ std::vector<double> UnlockExpert(const StateView& o) { return DoorLockExpert(o, 
 
 const Vec3 kDoorGrip{-0.2, -0.06, 0.215};  // handle site (the post's middle) in the leaf frame, as in the MJCF
 const Vec3 kDoorAxis{0, 0, 1};
-constexpr double kDoorSafeZ = 0.3;        // the hand's travel height, above the post
+constexpr double kDoorSafeZ = 0.3;  // the hand's travel height, above the post
 
 std::string DoorXml() {
   return R"(    <body name="door_frame" pos="0 0.9 0">
@@ -254,8 +254,8 @@ std::vector<double> DrawerOpenExpert(const StateView& o) {
 
 std::vector<double> DrawerCloseExpert(const StateView& o) {
   const Vec3& h = o.pos1;
-  const bool in_front = std::abs(o.hand[0] - h[0]) < 0.02 && o.hand[1] < h[1] - 0.015 &&
-                        std::abs(o.hand[2] - h[2]) < 0.02;
+  const bool in_front =
+      std::abs(o.hand[0] - h[0]) < 0.02 && o.hand[1] < h[1] - 0.015 && std::abs(o.hand[2] - h[2]) < 0.02;
   if (!in_front) return MoveTo(o.hand, {h[0], h[1] - 0.03, h[2]}, kP, kClose);
   return MoveTo(o.hand, {o.goal[0], o.goal[1] - 0.018, h[2]}, kP, kClose);
 }

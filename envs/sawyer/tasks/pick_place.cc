@@ -34,10 +34,10 @@ std::string BlockXml(const std::string& name, const Vec3& pos, const char* rgba)
 // A box geom in a body frame given by its corners (lo, hi); for MJCF text.
 std::string BoxGeom(const std::string& name, const Vec3& lo, const Vec3& hi, const char* rgba) {
   char buf[384];
-  std::snprintf(buf, sizeof(buf), "      <geom%s%s%s type=\"box\" pos=\"%.4f %.4f %.4f\" size=\"%.4f %.4f %.4f\" rgba=\"%s\"/>\n",
-                name.empty() ? "" : " name=\"", name.c_str(), name.empty() ? "" : "\"", (lo[0] + hi[0]) / 2,
-                (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2, (hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, (hi[2] - lo[2]) / 2,
-                rgba);
+  std::snprintf(
+      buf, sizeof(buf), "      <geom%s%s%s type=\"box\" pos=\"%.4f %.4f %.4f\" size=\"%.4f %.4f %.4f\" rgba=\"%s\"/>\n",
+      name.empty() ? "" : " name=\"", name.c_str(), name.empty() ? "" : "\"", (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
+      (lo[2] + hi[2]) / 2, (hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, (hi[2] - lo[2]) / 2, rgba);
   return buf;
 }
 
@@ -104,9 +104,7 @@ void SampleApart(Rng& rng, const Vec3& obj_lo, const Vec3& obj_hi, const Vec3& g
 // Base for the tasks whose object 1 is one free body and whose goal is a fixed point per episode.
 class FreeObjectTask : public Task {
  public:
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, body_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
 
  protected:
@@ -234,8 +232,7 @@ class PickPlaceWall : public FreeObjectTask {
   void Bind(Scene& s) override { BindObject(s, "ppwall_obj"); }
   void Reset(Scene& s, Rng& rng) override {
     Vec3 obj, goal;
-    SampleApart(rng, {-0.05, 0.6, 0.02}, {0.05, 0.65, 0.02}, {-0.05, 0.85, 0.05}, {0.05, 0.9, 0.3}, 0.15, &obj,
-                &goal);
+    SampleApart(rng, {-0.05, 0.6, 0.02}, {0.05, 0.65, 0.02}, {-0.05, 0.85, 0.05}, {0.05, 0.9, 0.3}, 0.15, &obj, &goal);
     s.SetFreePose(joint_, obj);
     SetGoal(s, goal);
   }
@@ -250,11 +247,11 @@ constexpr CarryPlan kPickPlaceWallPlan{kWallTop + kBlockHalf + 0.05};
 // bin-picking: move a cube from the left bin into the right one. The two bins share their
 // middle wall; the left bin is wider so the open fingers (0.053 m either side of the cube)
 // fit beside a cube anywhere in its start box.
-constexpr double kBinWall = 0.05;                            // wall height
-constexpr double kBinFloor = 0.004;                          // floor plate thickness
-constexpr double kBinX[4] = {-0.29, 0.03, 0.04, 0.21};       // outer-left, middle (2 faces), outer-right
+constexpr double kBinWall = 0.05;                       // wall height
+constexpr double kBinFloor = 0.004;                     // floor plate thickness
+constexpr double kBinX[4] = {-0.29, 0.03, 0.04, 0.21};  // outer-left, middle (2 faces), outer-right
 constexpr double kBinY0 = 0.57, kBinY1 = 0.83;
-const Vec3 kBinGoal{0.12, 0.70, kBinFloor + kBlockHalf};     // right bin centre, cube resting
+const Vec3 kBinGoal{0.12, 0.70, kBinFloor + kBlockHalf};  // right bin centre, cube resting
 
 class BinPicking : public FreeObjectTask {
  public:
@@ -385,8 +382,7 @@ class ShelfPlace : public FreeObjectTask {
   }
   void Reset(Scene& s, Rng& rng) override {
     Vec3 obj, goal;
-    SampleApart(rng, {-0.1, 0.5, kBlockHalf}, {0.1, 0.6, kBlockHalf}, {-0.1, 0.8, 0}, {0.1, 0.9, 0}, 0.15, &obj,
-                &goal);
+    SampleApart(rng, {-0.1, 0.5, kBlockHalf}, {0.1, 0.6, kBlockHalf}, {-0.1, 0.8, 0}, {0.1, 0.9, 0}, 0.15, &obj, &goal);
     s.SetBodyPos(frame_, goal);
     goal[2] = kShelfTop + kBlockHalf;
     s.SetFreePose(joint_, obj);
@@ -439,8 +435,7 @@ class BoxClose : public Task {
   }
   void Reset(Scene& s, Rng& rng) override {
     Vec3 lid, box;
-    SampleApart(rng, {-0.05, 0.5, kLidThick}, {0.05, 0.55, kLidThick}, {-0.1, 0.7, 0}, {0.1, 0.8, 0}, 0.25, &lid,
-                &box);
+    SampleApart(rng, {-0.05, 0.5, kLidThick}, {0.05, 0.55, kLidThick}, {-0.1, 0.7, 0}, {0.1, 0.8, 0}, 0.25, &lid, &box);
     s.SetFreePose(lid_joint_, lid);
     s.SetBodyPos(box_, box);
     goal_ = {box[0], box[1], kBoxHeight};
@@ -462,8 +457,8 @@ class BoxClose : public Task {
 
 // the handle's target is where it sits with the lid on the rim; the plate clears the rim by 4 cm
 // (lid plate bottom = handle - kHandleAbove - kLidThick); the pads close at the handle's centre
-constexpr CarryPlan kBoxClosePlan{kBoxHeight + kHandleAbove + kLidThick + 0.04, {0, 0, kLidThick + kHandleAbove},
-                                  true, 0.0};
+constexpr CarryPlan kBoxClosePlan{
+    kBoxHeight + kHandleAbove + kLidThick + 0.04, {0, 0, kLidThick + kHandleAbove}, true, 0.0};
 
 template <class T>
 std::unique_ptr<Task> Make() {

@@ -30,7 +30,7 @@ constexpr double kGraspZ = 0.01;     // pads low on a 4 cm object (a high grip t
 // carrying lifts the object 1 cm: pinched between two pads it would pivot about the pinch axis
 // if its bottom dragged on the table
 constexpr double kCarryZ = kGraspZ + 0.01;
-constexpr double kAboveZ = 0.1;      // approach height, clear of every object in the family
+constexpr double kAboveZ = 0.1;  // approach height, clear of every object in the family
 
 // Objects of the family (metres).
 constexpr double kPuckRadius = 0.02, kPuckHalfHeight = 0.02;
@@ -58,8 +58,7 @@ void HideBaseTable(Scene& s) {
 
 // A piece of table top (z -0.06..0) over [x0, x1] x [y0, y1]; `extra` adds attributes, e.g. to
 // make it drawn only or colliding only.
-std::string TableBox(const std::string& name, double x0, double x1, double y0, double y1,
-                     const char* extra = "") {
+std::string TableBox(const std::string& name, double x0, double x1, double y0, double y1, const char* extra = "") {
   return Fmt(
       "      <geom name=\"%s\" type=\"box\" pos=\"%.4f %.4f -0.03\" size=\"%.4f %.4f 0.03\" "
       "rgba=\"0.72 0.6 0.45 1\" %s/>\n",
@@ -149,7 +148,7 @@ std::vector<double> PushAlong(const Vec3& h, const Vec3& obj, const Vec3& dir, d
 // a short wall between them.
 
 struct Wall {
-  double x, y;             // centre on the table
+  double x, y;  // centre on the table
   double half_len, half_thick, height;
 };
 // reach-wall: tall enough that the straight path to a low goal hits it; the hand goes over
@@ -169,17 +168,18 @@ class PuckTask : public Task {
   explicit PuckTask(const PuckSpec& spec) : spec_(spec) {}
   TaskInfo Info() const override { return spec_.hand_at_goal ? TaskInfo{} : LowHandInfo(); }
   std::string WorldXml() const override {
-    std::string xml = Fmt(
-        "    <body name=\"puck\" pos=\"0 0.6 %.3f\">\n"
-        "      <joint name=\"puck\" type=\"free\" damping=\"0.002\"/>\n"
-        "      <geom type=\"cylinder\" size=\"%.3f %.3f\" rgba=\"0.2 0.4 0.8 1\" density=\"500\" %s/>\n"
-        "    </body>\n",
-        kPuckHalfHeight, kPuckRadius, kPuckHalfHeight, kStiffContact);
+    std::string xml =
+        Fmt("    <body name=\"puck\" pos=\"0 0.6 %.3f\">\n"
+            "      <joint name=\"puck\" type=\"free\" damping=\"0.002\"/>\n"
+            "      <geom type=\"cylinder\" size=\"%.3f %.3f\" rgba=\"0.2 0.4 0.8 1\" density=\"500\" %s/>\n"
+            "    </body>\n",
+            kPuckHalfHeight, kPuckRadius, kPuckHalfHeight, kStiffContact);
     if (spec_.wall) {
       const Wall& w = *spec_.wall;
-      xml += Fmt("    <geom name=\"puck_wall\" type=\"box\" pos=\"%.3f %.3f %.3f\" size=\"%.3f %.3f %.3f\" "
-                    "rgba=\"0.45 0.5 0.55 1\"/>\n",
-                    w.x, w.y, w.height / 2, w.half_len, w.half_thick, w.height / 2);
+      xml +=
+          Fmt("    <geom name=\"puck_wall\" type=\"box\" pos=\"%.3f %.3f %.3f\" size=\"%.3f %.3f %.3f\" "
+              "rgba=\"0.45 0.5 0.55 1\"/>\n",
+              w.x, w.y, w.height / 2, w.half_len, w.half_thick, w.height / 2);
     }
     return xml;
   }
@@ -197,9 +197,7 @@ class PuckTask : public Task {
     s.SetFreePose(puck_, obj);
     s.SetGoalMarker(goal_);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, puck_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, puck_body_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override {
     return Dist(spec_.hand_at_goal ? s.Hand() : s.BodyPos(puck_body_), goal_) < spec_.threshold;
@@ -211,16 +209,16 @@ class PuckTask : public Task {
   Vec3 goal_{0, 0.85, 0.2};
 };
 
-const PuckSpec kReachSpec{{{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}}, {{-0.1, 0.8, 0.05}, {0.1, 0.9, 0.3}}, 0.05, true,
-                          nullptr};
-const PuckSpec kReachWallSpec{{{-0.05, 0.6, 0.02}, {0.05, 0.65, 0.02}}, {{-0.05, 0.85, 0.05}, {0.05, 0.9, 0.3}},
-                              0.05, true, &kReachWall};
-const PuckSpec kPushSpec{{{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}}, {{-0.1, 0.8, 0.02}, {0.1, 0.9, 0.02}}, 0.05, false,
-                         nullptr};
-const PuckSpec kPushWallSpec{{{-0.05, 0.6, 0.02}, {0.05, 0.65, 0.02}}, {{-0.05, 0.85, 0.02}, {0.05, 0.9, 0.02}},
-                             0.07, false, &kPushWall};
-const PuckSpec kPushBackSpec{{{-0.1, 0.8, 0.02}, {0.1, 0.85, 0.02}}, {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}}, 0.07,
-                             false, nullptr};
+const PuckSpec kReachSpec{
+    {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}}, {{-0.1, 0.8, 0.05}, {0.1, 0.9, 0.3}}, 0.05, true, nullptr};
+const PuckSpec kReachWallSpec{
+    {{-0.05, 0.6, 0.02}, {0.05, 0.65, 0.02}}, {{-0.05, 0.85, 0.05}, {0.05, 0.9, 0.3}}, 0.05, true, &kReachWall};
+const PuckSpec kPushSpec{
+    {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}}, {{-0.1, 0.8, 0.02}, {0.1, 0.9, 0.02}}, 0.05, false, nullptr};
+const PuckSpec kPushWallSpec{
+    {{-0.05, 0.6, 0.02}, {0.05, 0.65, 0.02}}, {{-0.05, 0.85, 0.02}, {0.05, 0.9, 0.02}}, 0.07, false, &kPushWall};
+const PuckSpec kPushBackSpec{
+    {{-0.1, 0.8, 0.02}, {0.1, 0.85, 0.02}}, {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}}, 0.07, false, nullptr};
 
 std::vector<double> ReachExpert(const StateView& o) { return MoveTo(o.hand, o.goal, 5.0, 0.0); }
 
@@ -261,22 +259,22 @@ class Soccer : public Task {
   TaskInfo Info() const override { return LowHandInfo(); }
   std::string WorldXml() const override {
     // rolling is damped (grass) so a pushed ball stops within a few centimetres
-    std::string xml = Fmt(
-        "    <body name=\"soccer_ball\" pos=\"0 0.65 %.3f\">\n"
-        "      <joint name=\"soccer_ball\" type=\"free\" damping=\"0.02\"/>\n"
-        "      <geom type=\"sphere\" size=\"%.3f\" density=\"300\" rgba=\"0.95 0.85 0.15 1\"/>\n"
-        "    </body>\n"
-        "    <body name=\"soccer_net\" pos=\"0 0.85 0\">\n",
-        kBallRadius, kBallRadius);
+    std::string xml =
+        Fmt("    <body name=\"soccer_ball\" pos=\"0 0.65 %.3f\">\n"
+            "      <joint name=\"soccer_ball\" type=\"free\" damping=\"0.02\"/>\n"
+            "      <geom type=\"sphere\" size=\"%.3f\" density=\"300\" rgba=\"0.95 0.85 0.15 1\"/>\n"
+            "    </body>\n"
+            "    <body name=\"soccer_net\" pos=\"0 0.85 0\">\n",
+            kBallRadius, kBallRadius);
     const double side_x = kNetHalfWidth + 0.005;
     // a tall back wall stops the ball; low sides let the palm pass over them
-    xml += Fmt(
-        "      <geom type=\"box\" pos=\"0 0.055 0.04\" size=\"%.3f 0.005 0.04\" rgba=\"0.95 0.95 0.95 1\"/>\n",
-        side_x + 0.005);
+    xml += Fmt("      <geom type=\"box\" pos=\"0 0.055 0.04\" size=\"%.3f 0.005 0.04\" rgba=\"0.95 0.95 0.95 1\"/>\n",
+               side_x + 0.005);
     for (double sx : {-side_x, side_x})
-      xml += Fmt("      <geom type=\"box\" pos=\"%.3f 0.005 0.0225\" size=\"0.005 0.05 0.0225\" "
-                    "rgba=\"0.95 0.95 0.95 1\"/>\n",
-                    sx);
+      xml +=
+          Fmt("      <geom type=\"box\" pos=\"%.3f 0.005 0.0225\" size=\"0.005 0.05 0.0225\" "
+              "rgba=\"0.95 0.95 0.95 1\"/>\n",
+              sx);
     xml += "    </body>\n";
     return xml;
   }
@@ -297,9 +295,7 @@ class Soccer : public Task {
     s.SetBodyPos(net_, {goal_[0], goal_[1], 0});
     s.SetGoalMarker(goal_);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, ball_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, ball_body_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(ball_body_), goal_) < 0.07; }
 
@@ -325,7 +321,7 @@ std::vector<double> SoccerExpert(const StateView& o) {
 // sweep: drag a cube off the table's right edge; sweep-into: drag a cube into a square hole.
 
 constexpr double kSweepEdgeX = 0.3;
-constexpr double kHoleHalf = 0.04;    // the hole is 8 cm square (the cube 4 cm)
+constexpr double kHoleHalf = 0.04;     // the hole is 8 cm square (the cube 4 cm)
 constexpr double kHoleFloorZ = -0.06;  // the cube rests with its top 2 cm below the table top
 
 std::string CubeXml(const std::string& name, const char* rgba) {
@@ -347,9 +343,7 @@ class CubeTask : public Task {
     cube_ = s.Joint(cube_name_);
     cube_body_ = s.Body(cube_name_);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, cube_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, cube_body_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
 
  protected:
@@ -408,9 +402,10 @@ class SweepInto : public CubeTask {
     xml += TableBox("sweepinto_left", xs[0], xs[1], ys[1], ys[2], kCollideOnly);
     xml += TableBox("sweepinto_right", xs[2], xs[3], ys[1], ys[2], kCollideOnly);
     xml += TableBox("sweepinto_back", xs[0], xs[3], ys[2], ys[3], kCollideOnly);
-    xml += Fmt("      <geom name=\"sweepinto_floor\" type=\"box\" pos=\"0 0 %.3f\" size=\"%.3f %.3f 0.01\" "
-                  "rgba=\"0.25 0.2 0.15 1\"/>\n",
-                  kHoleFloorZ - 0.01, h + 0.005, h + 0.005);
+    xml +=
+        Fmt("      <geom name=\"sweepinto_floor\" type=\"box\" pos=\"0 0 %.3f\" size=\"%.3f %.3f 0.01\" "
+            "rgba=\"0.25 0.2 0.15 1\"/>\n",
+            kHoleFloorZ - 0.01, h + 0.005, h + 0.005);
     xml += "    </body>\n";
     return xml + CubeXml("sweepinto_cube", "0.85 0.45 0.1 1");
   }
@@ -464,8 +459,8 @@ std::unique_ptr<Expert> MakeExpert() {
 }  // namespace
 
 void AddPushTasks(std::vector<TaskEntry>* out) {
-  out->push_back({"reach", "move the hand to a goal point above the table", MakePuckTask<&kReachSpec>,
-                  MakeExpert<ReachExpert>});
+  out->push_back(
+      {"reach", "move the hand to a goal point above the table", MakePuckTask<&kReachSpec>, MakeExpert<ReachExpert>});
   out->push_back({"reach-wall", "move the hand over a wall to a goal point behind it", MakePuckTask<&kReachWallSpec>,
                   MakeExpert<ReachWallExpert>});
   out->push_back({"push", "push a puck to a goal on the table", MakePuckTask<&kPushSpec>, MakeExpert<PushExpert>});

@@ -91,9 +91,7 @@ class PlateSlide : public Task {
     goal_ = {goal[0], goal[1], kPlateHalfHeight};
     s.SetGoalMarker(goal_);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, plate_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, plate_body_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(plate_body_), goal_) < kPlateSuccess; }
 
@@ -106,9 +104,9 @@ class PlateSlide : public Task {
 // Press-and-drag. `approach` > 0 when the plate starts under the cabinet roof: the hand then
 // comes in low from that far out on the goal side (the mouth) instead of from above.
 std::vector<double> PlateExpert(const StateView& o, double approach) {
-  constexpr double kP = 50.0;          // a high gain keeps the pads on the plate under action noise
-  constexpr double kHover = 0.05;      // pads clear the plate top
-  constexpr double kDragSpeed = 0.6;   // faster and the pads creep towards the plate's edge
+  constexpr double kP = 50.0;         // a high gain keeps the pads on the plate under action noise
+  constexpr double kHover = 0.05;     // pads clear the plate top
+  constexpr double kDragSpeed = 0.6;  // faster and the pads creep towards the plate's edge
   constexpr double kPadBelowTcp = 0.005;
   constexpr double kPressDepth = 0.003;
   const Vec3& plate = o.pos1;
@@ -136,8 +134,8 @@ std::vector<double> PlateExpert(const StateView& o, double approach) {
 
 // plate box, goal box, plate starts inside, side cabinet
 const PlateLayout kPlateSlideLayout{{-0.05, 0.58, 0}, {0.05, 0.62, 0}, {-0.1, 0.85, 0}, {0.1, 0.9, 0}, false, false};
-const PlateLayout kPlateSlideSideLayout{
-    {-0.05, 0.58, 0}, {0.05, 0.62, 0}, {-0.3, 0.54, 0}, {-0.25, 0.66, 0}, false, true};
+const PlateLayout kPlateSlideSideLayout{{-0.05, 0.58, 0}, {0.05, 0.62, 0}, {-0.3, 0.54, 0},
+                                        {-0.25, 0.66, 0}, false,           true};
 const PlateLayout kPlateSlideBackLayout{
     {-0.05, 0.85, 0}, {0.05, 0.88, 0}, {-0.1, 0.58, 0}, {0.1, 0.65, 0}, true, false};
 const PlateLayout kPlateSlideBackSideLayout{
@@ -149,9 +147,9 @@ const PlateLayout kPlateSlideBackSideLayout{
 constexpr double kMugHalfHeight = 0.035;
 constexpr double kMugSuccess = 0.07;
 constexpr Vec3 kButtonRest{0.025, -0.08, 0.30};  // button centre in the machine frame
-constexpr double kButtonTravel = 0.03;   // full press
-constexpr double kButtonSuccess = 0.01;  // within 1 cm of full press: pressed >= 2 cm
-constexpr double kPalmAboveTcp = 0.055;  // the palm centre above the tcp: it presses the button
+constexpr double kButtonTravel = 0.03;           // full press
+constexpr double kButtonSuccess = 0.01;          // within 1 cm of full press: pressed >= 2 cm
+constexpr double kPalmAboveTcp = 0.055;          // the palm centre above the tcp: it presses the button
 
 // The machine, with its origin on the table under the spout: a pillar to the right (+x) and a
 // head on top of it overhanging the spot, a spout below the head and a button (a slide joint
@@ -228,9 +226,7 @@ class CoffeeMug : public CoffeeMachineTask {
     goal_ = {goal[0], goal[1], kMugHalfHeight};
     s.SetGoalMarker(goal_);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, mug_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, mug_body_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(mug_body_), goal_) < kMugSuccess; }
 
@@ -301,9 +297,7 @@ class CoffeeButton : public CoffeeMachineTask {
     goal_ = Add(machine, Add(kButtonRest, {0, kButtonTravel, 0}));  // fully pressed
     s.SetGoalMarker(goal_);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, button_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, button_body_); }
   Vec3 Goal(const Scene&) const override { return goal_; }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(button_body_), goal_) < kButtonSuccess; }
 

@@ -110,9 +110,7 @@ class Basketball : public ToolTask {
     s.SetBodyPos(hoop_, hoop);
     PlaceGoal(s, {hoop[0], hoop[1], kHoopZ});
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, ball_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, ball_body_); }
   bool Success(const Scene& s) const override { return Dist(s.BodyPos(ball_body_), goal_) < 0.08; }
 
  private:
@@ -123,10 +121,10 @@ std::vector<double> BasketballExpert(const StateView& o) {
   std::vector<double> a;
   if (Grasp(o, o.pos1, 0.05, &a)) return a;
   const Vec3& ball = o.pos1;
-  const double high = o.goal[2] + 0.08;  // ball bottom clears the rim
-  if (DistXY(ball, o.goal) < 0.02) return Carry(o, ball, o.goal);                // lower into the rim
+  const double high = o.goal[2] + 0.08;                                                 // ball bottom clears the rim
+  if (DistXY(ball, o.goal) < 0.02) return Carry(o, ball, o.goal);                       // lower into the rim
   if (ball[2] > o.goal[2] + 0.05) return Carry(o, ball, {o.goal[0], o.goal[1], high});  // over the rim
-  return Carry(o, ball, {ball[0], ball[1], high});                                // straight up first
+  return Carry(o, ball, {ball[0], ball[1], high});                                      // straight up first
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -177,9 +175,7 @@ class NutTask : public ToolTask {
     s.SetBodyPos(peg_, peg);
     s.SetFreePose(nut_, nut);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, nut_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, nut_body_); }
   bool Success(const Scene& s) const override {
     const Vec3 nut = s.BodyPos(nut_body_);
     if (on_peg_) return nut[2] > 0.14;
@@ -198,8 +194,7 @@ std::vector<double> AssemblyExpert(const StateView& o) {
   const double lift = kPegTop + kNutHalfZ + 0.04;  // nut bottom 0.04 over the peg top
   const double dxy = DistXY(nut, o.goal);
   // lower once centred (0.013 clearance; once round the peg it stays centred)
-  if (dxy < 0.012 || (nut[2] < kPegTop + 0.03 && dxy < 0.02))
-    return Carry(o, nut, {o.goal[0], o.goal[1], 0.02});
+  if (dxy < 0.012 || (nut[2] < kPegTop + 0.03 && dxy < 0.02)) return Carry(o, nut, {o.goal[0], o.goal[1], 0.02});
   if (nut[2] > lift - 0.015) return Carry(o, nut, {o.goal[0], o.goal[1], lift});
   return Carry(o, nut, {nut[0], nut[1], lift});  // straight up first
 }
@@ -264,9 +259,7 @@ class PegSideTask : public ToolTask {
       PlaceGoal(s, {block[0], block[1] + 0.09, kHoleZ});
     }
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, peg_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, peg_body_); }
   bool Success(const Scene& s) const override {
     const Vec3 peg = s.BodyPos(peg_body_);
     if (inserted_) return Dist(peg, goal_) < 0.05;
@@ -380,7 +373,7 @@ constexpr double kThermosR = 0.04;
 const Vec3 kStickGrip{0, -0.03, 0};  // near the centre of mass: a long lever pitches the stick
 const Vec3 kStickTip{0, 0.14, 0};
 const Vec3 kStickHook{0.06, 0.13, 0};  // centre of the pull stick's hook
-constexpr double kStickZ = 0.02;      // stick centre height while pushing / pulling
+constexpr double kStickZ = 0.02;       // stick centre height while pushing / pulling
 
 class StickTask : public ToolTask {
  public:
@@ -390,7 +383,8 @@ class StickTask : public ToolTask {
       <freejoint name="stick"/>
       <geom type="box" size="0.015 0.14 0.015" rgba="0.85 0.7 0.3 1" density="200" friction="1.5 0.05 0.001" condim="4"/>
 )";
-    if (pull_) xml += R"(      <geom type="box" pos="0.06 0.13 0" size="0.045 0.01 0.015" rgba="0.85 0.7 0.3 1" density="200"/>
+    if (pull_)
+      xml += R"(      <geom type="box" pos="0.06 0.13 0" size="0.045 0.01 0.015" rgba="0.85 0.7 0.3 1" density="200"/>
 )";
     xml += R"(    </body>
     <body name="stick_thermos" pos="0 0.75 0.05">
@@ -429,9 +423,7 @@ class StickTask : public ToolTask {
     s.SetFreePose(thermos_, thermos);
     PlaceGoal(s, goal);
   }
-  ObjectState Objects(const Scene& s) const override {
-    return BodyObjects(s, stick_body_, thermos_body_);
-  }
+  ObjectState Objects(const Scene& s) const override { return BodyObjects(s, stick_body_, thermos_body_); }
   bool Success(const Scene& s) const override { return DistXY(s.BodyPos(thermos_body_), goal_) < 0.08; }
 
  private:
@@ -471,9 +463,9 @@ std::vector<double> StickPullExpert(const StateView& o) {
   const double high = 0.16;  // stick bottom over the thermos top
   if (hook[1] > th[1] + 0.03 && std::abs(hook[0] - behind[0]) < 0.02 && hook[2] < 0.05)
     return CarrySlowly(o, hook, {o.goal[0] - 0.01, o.goal[1] + kThermosR + 0.005, kStickZ});  // pull
-  if (DistXY(hook, behind) < 0.018) return Carry(o, hook, behind);                  // lower
-  if (hook[2] > high - 0.02) return Carry(o, hook, {behind[0], behind[1], high});     // over the thermos
-  return Carry(o, hook, {hook[0], hook[1], high});                                   // straight up first
+  if (DistXY(hook, behind) < 0.018) return Carry(o, hook, behind);                            // lower
+  if (hook[2] > high - 0.02) return Carry(o, hook, {behind[0], behind[1], high});             // over the thermos
+  return Carry(o, hook, {hook[0], hook[1], high});                                            // straight up first
 }
 
 template <typename T, typename... Args>
@@ -491,16 +483,16 @@ std::unique_ptr<Expert> MakeExpert() {
 void AddToolTasks(std::vector<TaskEntry>* out) {
   out->push_back({"basketball", "grasp a ball and put it into the hoop", [] { return Make<Basketball>(); },
                   MakeExpert<BasketballExpert>});
-  out->push_back({"assembly", "grasp a nut by its handle and put it over a peg",
-                  [] { return Make<NutTask>(false); }, MakeExpert<AssemblyExpert>});
-  out->push_back({"disassemble", "grasp a nut by its handle and lift it off a peg",
-                  [] { return Make<NutTask>(true); }, MakeExpert<DisassembleExpert>});
+  out->push_back({"assembly", "grasp a nut by its handle and put it over a peg", [] { return Make<NutTask>(false); },
+                  MakeExpert<AssemblyExpert>});
+  out->push_back({"disassemble", "grasp a nut by its handle and lift it off a peg", [] { return Make<NutTask>(true); },
+                  MakeExpert<DisassembleExpert>});
   out->push_back({"peg-insert-side", "grasp a peg and insert it sideways into a hole in a block",
                   [] { return Make<PegSideTask>(false); }, MakeExpert<PegInsertExpert>});
   out->push_back({"peg-unplug-side", "grasp a peg stuck sideways in a block and pull it out",
                   [] { return Make<PegSideTask>(true); }, MakeExpert<PegUnplugExpert>});
-  out->push_back({"hammer", "grasp a hammer and drive a nail into a block with it",
-                  [] { return Make<Hammer>(); }, MakeExpert<HammerExpert>});
+  out->push_back({"hammer", "grasp a hammer and drive a nail into a block with it", [] { return Make<Hammer>(); },
+                  MakeExpert<HammerExpert>});
   out->push_back({"stick-push", "grasp a stick and push a thermos to the goal with it",
                   [] { return Make<StickTask>(false); }, MakeExpert<StickPushExpert>});
   out->push_back({"stick-pull", "grasp a hooked stick and pull a thermos towards the robot with it",
