@@ -18,6 +18,7 @@ endif()
 plex_add_library(envs LAYER io
   SOURCES
     core/camera_rig.cc
+    core/mujoco_env.cc
     core/mujoco_util.cc
     core/renderer.cc
     ${PLEX_GL_SOURCE}

@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "envs/core/mujoco_env.h"
 #include "envs/panda/panda_env.h"
 #include "envs/panda/tasks.h"
 #include "envs/sawyer/sawyer_env.h"
@@ -72,8 +73,7 @@ std::unique_ptr<Expert> MakeExpert(const std::string& task) {
 }
 
 std::string SceneXmlOf(const Env& env) {
-  if (const auto* p = dynamic_cast<const panda::PandaEnv*>(&env)) return panda::SceneXml(p->task());
-  if (const auto* s = dynamic_cast<const sawyer::SawyerEnv*>(&env)) return sawyer::SceneXml(s->task());
+  if (const auto* m = dynamic_cast<const MujocoEnv*>(&env)) return m->scene_xml();
   return "";
 }
 

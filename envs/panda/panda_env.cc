@@ -4,8 +4,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "plex/core/error.h"
-
 namespace plex::envs::panda {
 namespace {
 
@@ -137,67 +135,48 @@ const std::vector<std::string>& CameraNames() {
   return names;
 }
 
-std::string SceneXml(const Task& task) {
-  std::string xml = BaseXmlHead(task.Info());
-  xml += task.WorldXml();
-  xml += "  </worldbody>\n";
-  xml += BaseXmlTail();
-  xml += task.ExtraXml();
-  xml += "</mujoco>\n";
-  return xml;
-}
+std::string SceneXml(const Task& task) { return TaskSceneXml(BaseXmlHead(task.Info()), task, BaseXmlTail()); }
 
 PandaEnv::PandaEnv(std::unique_ptr<Task> task, const EnvConfig& config)
-    : task_(std::move(task)), config_(config), cameras_("panda task '" + config.task + "'") {
-  info_ = task_->Info();
-  const std::string label = "panda task '" + config.task + "'";
-  model_ = LoadModelFromXml(SceneXml(*task_), label);
-  data_.reset(mj_makeData(model_.get()));
-  scene_ = std::make_unique<Scene>(model_.get(), data_.get(), label, FingerRange{kFingerRange, 0.0},
-                                   FingerRange{-kFingerRange, 0.0});
-  tcp_site_ = scene_->Site("tcp");
+    : MujocoEnv("panda", config), task_(std::move(task)) {
+  Build(SceneXml(*task_), FingerRange{kFingerRange, 0.0}, FingerRange{-kFingerRange, 0.0});
+  mjModel* m = model();
+  tcp_site_ = scene().Site("tcp");
   std::vector<int> actuators;
   for (int i = 0; i < kArmDofs; ++i) {
-    const int j = scene_->Joint("joint" + std::to_string(i + 1));
-    arm_qpos_.push_back(model_->jnt_qposadr[j]);
-    arm_dofs_.push_back(model_->jnt_dofadr[j]);
-    actuators.push_back(RequireId(model_.get(), mjOBJ_ACTUATOR, "torq_j" + std::to_string(i + 1), label));
+    const int j = scene().Joint("joint" + std::to_string(i + 1));
+    arm_qpos_.push_back(m->jnt_qposadr[j]);
+    arm_dofs_.push_back(m->jnt_dofadr[j]);
+    actuators.push_back(RequireId(m, mjOBJ_ACTUATOR, "torq_j" + std::to_string(i + 1), label()));
   }
-  finger_act_[0] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_l", label);
-  finger_act_[1] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_r", label);
-  finger_qpos_[0] = model_->jnt_qposadr[scene_->Joint("finger_l")];
-  finger_qpos_[1] = model_->jnt_qposadr[scene_->Joint("finger_r")];
-  osc_ = std::make_unique<OscPoseController>(model_.get(), tcp_site_, arm_dofs_, actuators);
+  finger_act_[0] = RequireId(m, mjOBJ_ACTUATOR, "grip_l", label());
+  finger_act_[1] = RequireId(m, mjOBJ_ACTUATOR, "grip_r", label());
+  finger_qpos_[0] = m->jnt_qposadr[scene().Joint("finger_l")];
+  finger_qpos_[1] = m->jnt_qposadr[scene().Joint("finger_r")];
+  osc_ = std::make_unique<OscPoseController>(m, tcp_site_, arm_dofs_, actuators);
   osc_->SetPosture(InitQpos());
-  task_->Bind(*scene_);
 
-  spec_.suite = "panda";
-  spec_.task = config.task;
-  spec_.action_dim = kActionDim;
-  spec_.action_low.assign(kActionDim, -1.0);
-  spec_.action_high.assign(kActionDim, 1.0);
-  spec_.state_dim = kObjectOffset + task_->ObjectDim();
-  spec_.proprio_dim = kProprioDim;
-  spec_.max_episode_steps = config.max_episode_steps > 0 ? config.max_episode_steps : info_.horizon;
-  spec_.control_dt = kTimestep * kSubsteps;
-  spec_.lowdim_keys = {{"robot0_eef_pos", "proprio", 0, 3},
-                       {"robot0_eef_quat", "proprio", 3, 4},
-                       {"robot0_gripper_qpos", "proprio", 7, 2},
-                       {"robot0_joint_pos", "state", 10, kArmDofs},
-                       {"object", "state", kObjectOffset, task_->ObjectDim()}};
-  if (config.render) {
-    if (config_.cameras.empty()) config_.cameras = {"agentview", "robot0_eye_in_hand"};
-    cameras_.SetViews(model_.get(), config_.cameras, config.image_size, CameraNames());
-    spec_.cameras = config_.cameras;
-    spec_.image_height = spec_.image_width = config.image_size;
-  }
+  Layout layout;
+  layout.action_dim = kActionDim;
+  layout.state_dim = kObjectOffset + task_->ObjectDim();
+  layout.proprio_dim = kProprioDim;
+  layout.max_episode_steps = task_->Info().horizon;
+  layout.control_dt = kTimestep * kSubsteps;
+  layout.default_cameras = {"agentview", "robot0_eye_in_hand"};
+  layout.known_cameras = CameraNames();
+  layout.lowdim_keys = {{"robot0_eef_pos", "proprio", 0, 3},
+                        {"robot0_eef_quat", "proprio", 3, 4},
+                        {"robot0_gripper_qpos", "proprio", 7, 2},
+                        {"robot0_joint_pos", "state", 10, kArmDofs},
+                        {"object", "state", kObjectOffset, task_->ObjectDim()}};
+  Finish(layout);
 }
 
 PandaEnv::~PandaEnv() = default;
 
 void PandaEnv::SimulateControlPeriod(double grip) {
-  mjModel* m = model_.get();
-  mjData* d = data_.get();
+  mjModel* m = model();
+  mjData* d = data();
   const double sign = grip > 0 ? 1.0 : (grip < 0 ? -1.0 : 0.0);
   for (int i = 0; i < kSubsteps; ++i) {
     closedness_ = std::clamp(closedness_ + 0.2 * sign, -1.0, 1.0);
@@ -210,26 +189,22 @@ void PandaEnv::SimulateControlPeriod(double grip) {
   mj_forward(m, d);  // observations and the next goal see the state after the period
 }
 
-Observation PandaEnv::Reset(uint64_t seed) {
-  rng_.Seed(seed);
-  mjModel* m = model_.get();
-  mjData* d = data_.get();
-  mj_resetData(m, d);
-  for (int i = 0; i < kArmDofs; ++i) d->qpos[arm_qpos_[i]] = InitQpos()[i] + rng_.Uniform(-kInitNoise, kInitNoise);
+void PandaEnv::ResetArm(Rng& rng) {
+  mjData* d = data();
+  for (int i = 0; i < kArmDofs; ++i) d->qpos[arm_qpos_[i]] = InitQpos()[i] + rng.Uniform(-kInitNoise, kInitNoise);
   d->qpos[finger_qpos_[0]] = kFingerRange;
   d->qpos[finger_qpos_[1]] = -kFingerRange;
   closedness_ = -1;
-  task_->Reset(*scene_, rng_);
-  mj_forward(m, d);
+}
+
+void PandaEnv::Settle() {
+  const mjData* d = data();
   // objects settle while the arm holds its initial pose with the gripper open
-  const Vec3 p = scene_->SitePos(tcp_site_);
+  const Vec3 p = scene().SitePos(tcp_site_);
   std::array<double, 9> mat;
   std::copy(d->site_xmat + 9 * tcp_site_, d->site_xmat + 9 * tcp_site_ + 9, mat.begin());
   osc_->SetGoal(p, mat);
   for (int i = 0; i < kSettlePeriods; ++i) SimulateControlPeriod(-1.0);
-  d->time = 0;
-  steps_ = 0;
-  done_ = false;
   // the eef quaternion's sign: the largest component positive at reset, continuous afterwards
   mjtNum q[4];
   mju_mat2Quat(q, d->site_xmat + 9 * tcp_site_);
@@ -238,35 +213,18 @@ Observation PandaEnv::Reset(uint64_t seed) {
     if (std::abs(q[i]) > std::abs(q[big])) big = i;
   const double s = q[big] < 0 ? -1.0 : 1.0;
   last_quat_ = {s * q[0], s * q[1], s * q[2], s * q[3]};
-  return Observe();
 }
 
-StepResult PandaEnv::Step(const std::vector<double>& action) {
-  if (done_) throw std::logic_error("panda task '" + config_.task + "': step() after the episode ended; call reset()");
-  if (static_cast<int>(action.size()) != kActionDim)
-    throw plex::UserError("panda task '" + config_.task + "': action has " + std::to_string(action.size()) +
-                          " values, expected " + std::to_string(kActionDim));
-  osc_->SetGoalFromAction(data_.get(), action.data());
+void PandaEnv::Act(const std::vector<double>& action) {
+  osc_->SetGoalFromAction(data(), action.data());
   SimulateControlPeriod(std::isfinite(action[6]) ? action[6] : 0.0);
-  ++steps_;
-  StepResult r;
-  // a diverged simulation resets itself inside MuJoCo and warns; end the episode instead
-  const bool diverged = data_->warning[mjWARN_BADQACC].number > 0;
-  r.obs = Observe();
-  r.success = task_->Success(*scene_);
-  r.reward = task_->Reward(*scene_);
-  r.terminated = diverged;
-  r.truncated = steps_ >= spec_.max_episode_steps;
-  done_ = r.terminated || r.truncated;
-  return r;
 }
 
-Observation PandaEnv::Observe() {
-  const mjData* d = data_.get();
-  Observation obs;
-  obs.state.assign(spec_.state_dim, 0.0);
-  double* s = obs.state.data();
-  const Vec3 eef = scene_->SitePos(tcp_site_);
+void PandaEnv::ObserveLowDim(Observation* obs) {
+  const mjData* d = data();
+  obs->state.assign(spec().state_dim, 0.0);
+  double* s = obs->state.data();
+  const Vec3 eef = scene().SitePos(tcp_site_);
   mjtNum q[4];
   mju_mat2Quat(q, d->site_xmat + 9 * tcp_site_);
   if (q[0] * last_quat_[0] + q[1] * last_quat_[1] + q[2] * last_quat_[2] + q[3] * last_quat_[3] < 0)
@@ -274,25 +232,17 @@ Observation PandaEnv::Observe() {
   last_quat_ = {q[0], q[1], q[2], q[3]};
   for (int i = 0; i < 3; ++i) s[i] = eef[i];
   for (int i = 0; i < 4; ++i) s[3 + i] = q[i];
-  s[7] = scene_->Opening();
+  s[7] = scene().Opening();
   s[8] = d->qpos[finger_qpos_[0]];
   s[9] = d->qpos[finger_qpos_[1]];
   for (int i = 0; i < kArmDofs; ++i) s[10 + i] = d->qpos[arm_qpos_[i]];
-  const std::vector<double> objects = task_->Objects(*scene_);
+  const std::vector<double> objects = task_->Objects(scene());
   if (static_cast<int>(objects.size()) != task_->ObjectDim())
-    throw std::logic_error("panda task '" + config_.task + "': Objects() gave " + std::to_string(objects.size()) +
+    throw std::logic_error(label() + ": Objects() gave " + std::to_string(objects.size()) +
                            " values, ObjectDim() says " + std::to_string(task_->ObjectDim()));
   std::copy(objects.begin(), objects.end(), s + kObjectOffset);
   // proprio as Robosuite stores it: eef_pos, eef_quat (x, y, z, w), gripper_qpos
-  obs.proprio = {eef[0], eef[1], eef[2], q[1], q[2], q[3], q[0], s[8], s[9]};
-  cameras_.Observe(model_.get(), data_.get(), &obs.images);
-  return obs;
+  obs->proprio = {eef[0], eef[1], eef[2], q[1], q[2], q[3], q[0], s[8], s[9]};
 }
-
-Image PandaEnv::Render(const std::string& camera, int height, int width) {
-  return cameras_.Render(model_.get(), data_.get(), camera, height, width);
-}
-
-std::vector<double> PandaEnv::SimState() const { return FlatSimState(model_.get(), data_.get()); }
 
 }  // namespace plex::envs::panda

@@ -14,11 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/core/camera_rig.h"
-#include "envs/core/env.h"
-#include "envs/core/mujoco_util.h"
-#include "envs/core/rng.h"
-#include "envs/core/scene.h"
+#include "envs/core/mujoco_env.h"
 #include "envs/panda/osc.h"
 #include "envs/panda/task.h"
 
@@ -38,39 +34,26 @@ const std::vector<std::string>& CameraNames();
 // The full MJCF for a task: base scene + the task's objects.
 std::string SceneXml(const Task& task);
 
-class PandaEnv : public Env {
+class PandaEnv : public MujocoEnv {
  public:
   PandaEnv(std::unique_ptr<Task> task, const EnvConfig& config);
   ~PandaEnv() override;
 
-  const EnvSpec& spec() const override { return spec_; }
-  Observation Reset(uint64_t seed) override;
-  StepResult Step(const std::vector<double>& action) override;
-  Image Render(const std::string& camera, int height, int width) override;
-  std::vector<double> SimState() const override;
-
   const Task& task() const { return *task_; }
-  Scene& scene() { return *scene_; }
   OscPoseController& controller() { return *osc_; }
   // Runs one control period (25 substeps) towards the controller's current goal with the
   // gripper command `grip`; Step() = SetGoalFromAction + this.
   void SimulateControlPeriod(double grip);
 
  private:
-  Observation Observe();
+  TaskBase& base_task() override { return *task_; }
+  void ResetArm(Rng& rng) override;
+  void Settle() override;
+  void Act(const std::vector<double>& action) override;
+  void ObserveLowDim(Observation* obs) override;
 
   std::unique_ptr<Task> task_;
-  EnvConfig config_;
-  EnvSpec spec_;
-  TaskInfo info_;
-  ModelPtr model_;
-  DataPtr data_;
-  std::unique_ptr<Scene> scene_;
   std::unique_ptr<OscPoseController> osc_;
-  CameraRig cameras_;
-  Rng rng_;
-  int steps_ = 0;
-  bool done_ = true;
   double closedness_ = -1;  // gripper command state in [-1, 1] (+1 closed)
   Quat last_quat_{1, 0, 0, 0};
   int tcp_site_ = -1;

@@ -17,6 +17,7 @@
 #include "envs/core/mujoco_util.h"
 #include "envs/core/rng.h"
 #include "envs/core/scene.h"
+#include "envs/core/task_base.h"
 
 namespace plex::envs::panda {
 
@@ -32,33 +33,17 @@ struct TaskInfo {
   int horizon = 700;
 };
 
-class Task {
+// A TaskBase (core/task_base.h; sparse reward as Robosuite's reward_shaping=False) plus the
+// table settings and the `object` vector.
+class Task : public TaskBase {
  public:
-  virtual ~Task() = default;
   virtual TaskInfo Info() const { return {}; }
-  // MJCF inside <worldbody>: bodies, joints, geoms, sites (primitive geoms, few of them).
-  virtual std::string WorldXml() const = 0;
-  // MJCF at the top level after <worldbody> (<equality>, <contact>, <tendon>, ...).
-  virtual std::string ExtraXml() const { return ""; }
-  virtual void Bind(Scene& s) = 0;
-  // Samples the episode's objects from `rng` and writes them into the scene; the suite then
-  // runs mj_forward and lets objects settle.
-  virtual void Reset(Scene& s, Rng& rng) = 0;
   virtual int ObjectDim() const = 0;
   // Robosuite-style `object` observation: object poses, targets, relative positions.
   virtual std::vector<double> Objects(const Scene& s) const = 0;
-  virtual bool Success(const Scene& s) const = 0;
-  // Sparse by default (1 on success steps), as Robosuite's reward_shaping=False.
-  virtual double Reward(const Scene& s) const { return Success(s) ? 1.0 : 0.0; }
 };
 
-// One line of the task table (envs/panda/tasks.cc).
-struct TaskEntry {
-  std::string name;
-  std::string description;
-  std::unique_ptr<Task> (*make_task)();
-  std::unique_ptr<Expert> (*make_expert)();
-};
+using TaskEntry = TaskEntryOf<Task>;
 
 // True when both finger pads touch a geom of `body` (Robosuite's _check_grasp).
 bool Grasping(const Scene& s, int body);

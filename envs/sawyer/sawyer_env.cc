@@ -4,9 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
-#include <stdexcept>
-
-#include "plex/core/error.h"
 
 namespace plex::envs::sawyer {
 namespace {
@@ -132,53 +129,34 @@ const std::vector<std::string>& CameraNames() {
   return names;
 }
 
-std::string SceneXml(const Task& task) {
-  std::string xml = BaseXmlHead();
-  xml += BaseXmlCameras();
-  xml += task.WorldXml();
-  xml += "  </worldbody>\n";
-  xml += BaseXmlTail();
-  xml += task.ExtraXml();
-  xml += "</mujoco>\n";
-  return xml;
-}
+std::string SceneXml(const Task& task) { return TaskSceneXml(BaseXmlHead() + BaseXmlCameras(), task, BaseXmlTail()); }
 
 SawyerEnv::SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config)
-    : task_(std::move(task)), config_(config), cameras_("sawyer task '" + config.task + "'") {
-  info_ = task_->Info();
-  const std::string label = "sawyer task '" + config.task + "'";
-  model_ = LoadModelFromXml(SceneXml(*task_), label);
-  data_.reset(mj_makeData(model_.get()));
-  scene_ = std::make_unique<Scene>(model_.get(), data_.get(), label);
-  mocap_ = model_->body_mocapid[scene_->Body("mocap")];
-  weld_ = RequireId(model_.get(), mjOBJ_EQUALITY, "hand_weld", label);
-  tcp_site_ = scene_->Site("tcp");
-  for (int i = 0; i < 5; ++i) arm_qpos_[i] = model_->jnt_qposadr[scene_->Joint("arm_j" + std::to_string(i))];
-  finger_act_[0] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_l", label);
-  finger_act_[1] = RequireId(model_.get(), mjOBJ_ACTUATOR, "grip_r", label);
+    : MujocoEnv("sawyer", config), task_(std::move(task)), info_(task_->Info()) {
+  Build(SceneXml(*task_));
+  mjModel* m = model();
+  mocap_ = m->body_mocapid[scene().Body("mocap")];
+  weld_ = RequireId(m, mjOBJ_EQUALITY, "hand_weld", label());
+  tcp_site_ = scene().Site("tcp");
+  for (int i = 0; i < 5; ++i) arm_qpos_[i] = m->jnt_qposadr[scene().Joint("arm_j" + std::to_string(i))];
+  finger_act_[0] = RequireId(m, mjOBJ_ACTUATOR, "grip_l", label());
+  finger_act_[1] = RequireId(m, mjOBJ_ACTUATOR, "grip_r", label());
   // MuJoCo 2.2 weld data: anchor[0:3], relpos[3:6], relquat[6:10], torquescale[10]. The hand
   // frame coincides with the mocap frame.
-  mjtNum* eq = model_->eq_data + weld_ * mjNEQDATA;
+  mjtNum* eq = m->eq_data + weld_ * mjNEQDATA;
   for (int i = 0; i < 6; ++i) eq[i] = 0;
   eq[6] = 1, eq[7] = eq[8] = eq[9] = 0;
   eq[10] = 1;
-  task_->Bind(*scene_);
 
-  spec_.suite = "sawyer";
-  spec_.task = config.task;
-  spec_.action_dim = kActionDim;
-  spec_.action_low.assign(kActionDim, -1.0);
-  spec_.action_high.assign(kActionDim, 1.0);
-  spec_.state_dim = kStateDim;
-  spec_.proprio_dim = kProprioDim;
-  spec_.max_episode_steps = config.max_episode_steps > 0 ? config.max_episode_steps : kMaxSteps;
-  spec_.control_dt = model_->opt.timestep * kFrameSkip;
-  if (config.render) {
-    if (config_.cameras.empty()) config_.cameras = {"corner"};
-    cameras_.SetViews(model_.get(), config_.cameras, config.image_size, CameraNames());
-    spec_.cameras = config_.cameras;
-    spec_.image_height = spec_.image_width = config.image_size;
-  }
+  Layout layout;
+  layout.action_dim = kActionDim;
+  layout.state_dim = kStateDim;
+  layout.proprio_dim = kProprioDim;
+  layout.max_episode_steps = kMaxSteps;
+  layout.control_dt = m->opt.timestep * kFrameSkip;
+  layout.default_cameras = {"corner"};
+  layout.known_cameras = CameraNames();
+  Finish(layout);
 }
 
 SawyerEnv::~SawyerEnv() = default;
@@ -194,7 +172,7 @@ void SawyerEnv::SetArmForHand(const Vec3& tcp) {
   const double c2 = Clip((d2 - 2 * kLink * kLink) / (2 * kLink * kLink), -1.0, 1.0);
   const double q2 = -std::acos(c2);  // elbow up
   const double q1 = std::atan2(wz, r) - std::atan2(kLink * std::sin(q2), kLink + kLink * std::cos(q2));
-  mjtNum* qpos = data_->qpos;
+  mjtNum* qpos = data()->qpos;
   qpos[arm_qpos_[0]] = yaw;
   qpos[arm_qpos_[1]] = q1;
   qpos[arm_qpos_[2]] = q2;
@@ -203,71 +181,41 @@ void SawyerEnv::SetArmForHand(const Vec3& tcp) {
 }
 
 void SawyerEnv::SimulateFrames(const std::array<double, 3>& mocap, double grip) {
-  mjtNum* mp = data_->mocap_pos + 3 * mocap_;
+  mjData* d = data();
+  mjtNum* mp = d->mocap_pos + 3 * mocap_;
   for (int i = 0; i < 3; ++i) mp[i] = mocap[i];
-  mjtNum* mq = data_->mocap_quat + 4 * mocap_;
+  mjtNum* mq = d->mocap_quat + 4 * mocap_;
   mq[0] = 1, mq[1] = mq[2] = mq[3] = 0;
-  data_->ctrl[finger_act_[0]] = grip;
-  data_->ctrl[finger_act_[1]] = grip;
-  for (int i = 0; i < kFrameSkip; ++i) mj_step(model_.get(), data_.get());
+  d->ctrl[finger_act_[0]] = grip;
+  d->ctrl[finger_act_[1]] = grip;
+  for (int i = 0; i < kFrameSkip; ++i) mj_step(model(), d);
 }
 
-Observation SawyerEnv::Reset(uint64_t seed) {
-  rng_.Seed(seed);
-  mj_resetData(model_.get(), data_.get());
-  SetArmForHand(info_.hand_init);
-  task_->Reset(*scene_, rng_);
-  mj_forward(model_.get(), data_.get());
+void SawyerEnv::ResetArm(Rng&) { SetArmForHand(info_.hand_init); }
+
+void SawyerEnv::Settle() {
   // hand settling: hold the mocap at the start pose with the gripper open (objects settle too)
   for (int i = 0; i < kSettleSteps; ++i) SimulateFrames(info_.hand_init, -1.0);
-  data_->time = 0;
-  steps_ = 0;
-  done_ = false;
   // the previous frame starts as the current one (Meta-World leaves it stale)
-  prev_.fill(0);
-  Observation obs = Observe();
-  std::copy(obs.state.begin(), obs.state.begin() + 18, prev_.begin());
-  for (int i = 0; i < 18; ++i) obs.state[18 + i] = prev_[i];
-  for (int i = 0; i < 4; ++i) obs.proprio[4 + i] = prev_[i];
-  return obs;
+  have_prev_ = false;
 }
 
-StepResult SawyerEnv::Step(const std::vector<double>& action) {
-  if (done_) throw std::logic_error("sawyer task '" + config_.task + "': step() after the episode ended; call reset()");
-  if (static_cast<int>(action.size()) != kActionDim)
-    throw plex::UserError("sawyer task '" + config_.task + "': action has " + std::to_string(action.size()) +
-                          " values, expected " + std::to_string(kActionDim));
+void SawyerEnv::Act(const std::vector<double>& action) {
   std::array<double, 4> a;
   for (int i = 0; i < 4; ++i) a[i] = std::isfinite(action[i]) ? Clip(action[i], -1.0, 1.0) : 0.0;
-  const mjtNum* mp = data_->mocap_pos + 3 * mocap_;
+  const mjtNum* mp = data()->mocap_pos + 3 * mocap_;
   std::array<double, 3> target;
   for (int i = 0; i < 3; ++i) target[i] = Clip(mp[i] + a[i] / 100.0, info_.hand_low[i], info_.hand_high[i]);
   SimulateFrames(target, a[3]);
-  ++steps_;
-
-  StepResult r;
-  // a diverged simulation resets itself inside MuJoCo and warns; end the episode instead
-  const bool diverged = data_->warning[mjWARN_BADQACC].number > 0;
-  r.obs = Observe();
-  for (int i = 0; i < 18; ++i) r.obs.state[18 + i] = prev_[i];
-  for (int i = 0; i < 4; ++i) r.obs.proprio[4 + i] = prev_[i];
-  std::copy(r.obs.state.begin(), r.obs.state.begin() + 18, prev_.begin());
-  r.success = task_->Success(*scene_);
-  r.reward = task_->Reward(*scene_);
-  r.terminated = diverged;
-  r.truncated = steps_ >= spec_.max_episode_steps;
-  done_ = r.terminated || r.truncated;
-  return r;
 }
 
-Observation SawyerEnv::Observe() {
-  Observation obs;
-  obs.state.assign(kStateDim, 0.0);
-  const Vec3 hand = scene_->Hand();
-  const double opening = scene_->Opening();
-  const ObjectState o = task_->Objects(*scene_);
-  const Vec3 goal = task_->Goal(*scene_);
-  double* s = obs.state.data();
+void SawyerEnv::ObserveLowDim(Observation* obs) {
+  obs->state.assign(kStateDim, 0.0);
+  const Vec3 hand = scene().Hand();
+  const double opening = scene().Opening();
+  const ObjectState o = task_->Objects(scene());
+  const Vec3 goal = task_->Goal(scene());
+  double* s = obs->state.data();
   for (int i = 0; i < 3; ++i) s[i] = hand[i];
   s[3] = opening;
   for (int i = 0; i < 3; ++i) s[4 + i] = o.pos1[i];
@@ -275,15 +223,11 @@ Observation SawyerEnv::Observe() {
   for (int i = 0; i < 3; ++i) s[11 + i] = o.pos2[i];
   for (int i = 0; i < 4; ++i) s[14 + i] = o.quat2[i];
   for (int i = 0; i < 3; ++i) s[36 + i] = goal[i];
-  obs.proprio = {hand[0], hand[1], hand[2], opening, 0, 0, 0, 0};
-  cameras_.Observe(model_.get(), data_.get(), &obs.images);
-  return obs;
+  if (!have_prev_) std::copy(s, s + 18, prev_.begin());
+  have_prev_ = true;
+  for (int i = 0; i < 18; ++i) s[18 + i] = prev_[i];
+  obs->proprio = {hand[0], hand[1], hand[2], opening, prev_[0], prev_[1], prev_[2], prev_[3]};
+  std::copy(s, s + 18, prev_.begin());
 }
-
-Image SawyerEnv::Render(const std::string& camera, int height, int width) {
-  return cameras_.Render(model_.get(), data_.get(), camera, height, width);
-}
-
-std::vector<double> SawyerEnv::SimState() const { return FlatSimState(model_.get(), data_.get()); }
 
 }  // namespace plex::envs::sawyer

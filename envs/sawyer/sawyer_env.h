@@ -4,14 +4,12 @@
 // (+1 closes). Timestep 0.0025 s, frame skip 5, 500-step episodes, hand-settling reset.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "envs/core/camera_rig.h"
-#include "envs/core/env.h"
-#include "envs/core/mujoco_util.h"
-#include "envs/core/rng.h"
+#include "envs/core/mujoco_env.h"
 #include "envs/sawyer/task.h"
 
 namespace plex::envs::sawyer {
@@ -30,37 +28,26 @@ const std::vector<std::string>& CameraNames();
 // The full MJCF for a task: base scene + the task's objects.
 std::string SceneXml(const Task& task);
 
-class SawyerEnv : public Env {
+class SawyerEnv : public MujocoEnv {
  public:
   SawyerEnv(std::unique_ptr<Task> task, const EnvConfig& config);
   ~SawyerEnv() override;
 
-  const EnvSpec& spec() const override { return spec_; }
-  Observation Reset(uint64_t seed) override;
-  StepResult Step(const std::vector<double>& action) override;
-  Image Render(const std::string& camera, int height, int width) override;
-  std::vector<double> SimState() const override;
-
   const Task& task() const { return *task_; }
-  Scene& scene() { return *scene_; }
 
  private:
+  TaskBase& base_task() override { return *task_; }
+  void ResetArm(Rng& rng) override;
+  void Settle() override;
+  void Act(const std::vector<double>& action) override;
+  void ObserveLowDim(Observation* obs) override;
   void SetArmForHand(const Vec3& tcp);
   void SimulateFrames(const std::array<double, 3>& mocap, double grip);
-  Observation Observe();
 
   std::unique_ptr<Task> task_;
-  EnvConfig config_;
-  EnvSpec spec_;
   TaskInfo info_;
-  ModelPtr model_;
-  DataPtr data_;
-  std::unique_ptr<Scene> scene_;
-  CameraRig cameras_;
-  Rng rng_;
-  int steps_ = 0;
-  bool done_ = true;
-  std::array<double, 18> prev_{};
+  std::array<double, 18> prev_{};  // the previous observation's state[0:18]
+  bool have_prev_ = false;         // false at reset: the first observation is its own previous
   int mocap_ = -1, weld_ = -1, tcp_site_ = -1;
   int arm_qpos_[5] = {0};
   int finger_act_[2] = {0};

@@ -16,6 +16,7 @@
 #include "envs/core/mujoco_util.h"
 #include "envs/core/rng.h"
 #include "envs/core/scene.h"
+#include "envs/core/task_base.h"
 
 namespace plex::envs::sawyer {
 
@@ -47,27 +48,15 @@ inline ObjectState BodyObjects(const Scene& s, int body1, int body2 = -1) {
   return o;
 }
 
-class Task {
+// A TaskBase (core/task_base.h) plus the hand's box and the state's objects and goal. Note: a
+// jointless body is welded to the world, so MuJoCo's parent-child filter does not stop its geoms
+// touching a moving child (a drawer in its cabinet): use contype/conaffinity bits or
+// <contact><exclude> for those.
+class Task : public TaskBase {
  public:
-  virtual ~Task() = default;
   virtual TaskInfo Info() const { return {}; }
-  // MJCF placed inside <worldbody> (bodies, joints, geoms, sites). Keep scenes lean: primitive
-  // geoms, few of them, so 84x84 rendering stays fast. Note: a jointless body is welded to the
-  // world, so MuJoCo's parent-child filter does not stop its geoms touching a moving child
-  // (a drawer in its cabinet): use contype/conaffinity bits or <contact><exclude> for those.
-  virtual std::string WorldXml() const = 0;
-  // MJCF placed at the top level after <worldbody> (<equality>, <tendon>, <contact>, ...).
-  virtual std::string ExtraXml() const { return ""; }
-  // Called once after compiling: look up and cache ids.
-  virtual void Bind(Scene& s) = 0;
-  // Samples the episode from `rng` (objects, goal) and writes it into the scene; the suite
-  // then runs mj_forward and the hand-settling steps.
-  virtual void Reset(Scene& s, Rng& rng) = 0;
   virtual ObjectState Objects(const Scene& s) const = 0;
   virtual Vec3 Goal(const Scene& s) const = 0;
-  virtual bool Success(const Scene& s) const = 0;
-  // Default reward: 1 on success steps, 0 otherwise (PLEX does not use rewards; tasks may shape).
-  virtual double Reward(const Scene& s) const { return Success(s) ? 1.0 : 0.0; }
 };
 
 // The observation's state as named fields, for experts.
@@ -97,12 +86,6 @@ class FunctionExpert : public Expert {
   Fn fn_;
 };
 
-// One line of the task table (envs/sawyer/tasks.cc).
-struct TaskEntry {
-  std::string name;
-  std::string description;
-  std::unique_ptr<Task> (*make_task)();
-  std::unique_ptr<Expert> (*make_expert)();
-};
+using TaskEntry = TaskEntryOf<Task>;
 
 }  // namespace plex::envs::sawyer

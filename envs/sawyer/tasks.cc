@@ -85,10 +85,6 @@ const std::vector<TaskEntry>& Tasks() {
   return table;
 }
 
-const TaskEntry* FindTask(const std::string& name) {
-  for (const auto& e : Tasks())
-    if (e.name == name) return &e;
-  return nullptr;
-}
+const TaskEntry* FindTask(const std::string& name) { return FindEntry(Tasks(), name); }
 
 }  // namespace plex::envs::sawyer

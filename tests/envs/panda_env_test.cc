@@ -153,6 +153,11 @@ TEST(PandaEnv, SameSeedSameEpisode) {
   EXPECT_NE(a->Reset(7).state, a->Reset(8).state);
 }
 
+TEST(PandaEnv, WrittenXmlIsTheCompiledScene) {
+  auto env = MakePanda("Stack");
+  EXPECT_EQ(SceneXmlOf(*env), panda::SceneXml(env->task()));
+}
+
 TEST(PandaEnv, BadActionsAreNamedErrors) {
   auto env = MakeEnv(Config("Lift"));
   env->Reset(0);

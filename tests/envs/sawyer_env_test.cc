@@ -150,6 +150,13 @@ TEST(SawyerEnv, HandFollowsTheMocapAndStaysInItsBox) {
   EXPECT_THROW(env->Step({0, 0}), plex::UserError);
 }
 
+TEST(SawyerEnv, WrittenXmlIsTheCompiledScene) {
+  auto env = MakeEnv(Config("door-lock", /*render=*/false));
+  const auto* sawyer_env = dynamic_cast<const sawyer::SawyerEnv*>(env.get());
+  ASSERT_NE(sawyer_env, nullptr);
+  EXPECT_EQ(SceneXmlOf(*env), sawyer::SceneXml(sawyer_env->task()));
+}
+
 TEST(SawyerEnv, EpisodeTruncatesAtTheHorizonAndThenRefusesSteps) {
   EnvConfig c = Config("reach", false);
   c.max_episode_steps = 7;
