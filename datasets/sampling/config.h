@@ -51,19 +51,21 @@ struct DatasetConfig {
 
   template <class A>
   void Serialize(A* a) {
-    a->Visit("path", &path);
+    a->Visit("path", &path, Required());
     a->Visit("format", &format, {"auto", "robomimic", "mw"});
     a->Visit("image_keys", &image_keys, NonEmptyList{});
     a->Visit("camera_names", &camera_names, NonEmptyList{});
     a->Visit("proprio_keys", &proprio_keys);
     a->Visit("modality", &modality, {"video", "visuomotor", "full"});
-    a->Visit("weight", &weight);
-    a->Visit("max_per_task", &max_per_task);
+    a->Visit("weight", &weight, Above(0));
+    a->Visit("max_per_task", &max_per_task, AtLeast(0));
     a->Visit("filter_key", &filter_key);
     a->Visit("split", &split, {"seeded", "file", "train", "valid"});
     a->Visit("lazy", &lazy);
     a->Visit("task", &task);
   }
+  void Check(ConfigChecker* c) const;
+  // `where` is "FILE" or "FILE: datasets[i]"; keys are named as in the dataset's own map
   void Validate(const std::string& where) const;
 };
 
@@ -87,26 +89,28 @@ struct SamplerConfig {
 
   template <class A>
   void Serialize(A* a) {
-    a->Visit("context", &context);
-    a->Visit("lookahead", &lookahead);
-    a->Visit("batch_size", &batch_size);
+    a->Visit("context", &context, AtLeast(1));
+    a->Visit("lookahead", &lookahead, AtLeast(0));
+    a->Visit("batch_size", &batch_size, AtLeast(1));
     a->Visit("goal_style", &goal_style, {"first-success", "random-success", "random-next", "random-last", "blank"});
-    a->Visit("goal_n", &goal_n);
+    a->Visit("goal_n", &goal_n, AtLeast(1));
     a->Visit("goal_source", &goal_source, {"other", "same"});
-    a->Visit("valid_fraction", &valid_fraction);
+    a->Visit("valid_fraction", &valid_fraction, AtLeast(0) & Below(1));
     a->Visit("seed", &seed);
-    a->Visit("threads", &threads);
-    a->Visit("prefetch", &prefetch);
-    a->Visit("return_scale", &return_scale);
+    a->Visit("threads", &threads, AtLeast(0));
+    a->Visit("prefetch", &prefetch, AtLeast(1));
+    a->Visit("return_scale", &return_scale, Above(0));
     a->Visit("reward_type", &reward_type, {"native", "sparse"});
-    a->Visit("return_discount", &return_discount);
+    a->Visit("return_discount", &return_discount, Above(0) & AtMost(1));
     a->Visit("datasets", &datasets);
   }
+  // A sampler config as it sits in a run config: keys are named data.*.
   void Validate(const std::string& where) const;
   int window() const { return context + lookahead; }
 };
 
-// Reads the `data:` section of a YAML file (or the whole file without one) and validates it.
+// Reads the `data:` section of a YAML file (or the whole file without one) and validates it;
+// errors name the keys as the file spells them (data.batch_size, or batch_size without data:).
 SamplerConfig LoadSamplerConfig(const std::string& file);
 
 }  // namespace plex::datasets

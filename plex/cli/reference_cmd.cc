@@ -48,7 +48,7 @@ models::ModelConfig WithOverrides(const models::ModelConfig& c, const std::vecto
   for (const auto& spec : sets) ApplyYamlOverride(root, spec);
   models::ModelConfig out;
   LoadYamlString(YAML::Dump(root), origin + " with --set", &out);
-  out.Validate(origin + " with --set");
+  CheckConfig(out, origin + " with --set", "");  // keys as the --set spelled them, no `model.` prefix
   return out;
 }
 

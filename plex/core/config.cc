@@ -1,5 +1,8 @@
 #include "plex/core/config.h"
 
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -8,13 +11,135 @@
 
 namespace plex {
 
+// ---- rules -------------------------------------------------------------------------------
+
+Rule Rule::operator&(const Rule& o) const {
+  Rule r = *this;
+  // the tighter end of each side
+  if (o.lo > r.lo || (o.lo == r.lo && o.lo_open)) {
+    r.lo = o.lo;
+    r.lo_open = o.lo_open;
+  }
+  if (o.hi < r.hi || (o.hi == r.hi && o.hi_open)) {
+    r.hi = o.hi;
+    r.hi_open = o.hi_open;
+  }
+  r.required = r.required || o.required;
+  if (!o.hint.empty()) r.hint += (r.hint.empty() ? "" : "; ") + o.hint;
+  if (!o.one_of.empty()) {
+    if (r.one_of.empty()) {
+      r.one_of = o.one_of;
+    } else {  // both lists: what both allow
+      std::vector<std::string> both;
+      for (const auto& v : r.one_of)
+        if (std::find(o.one_of.begin(), o.one_of.end(), v) != o.one_of.end()) both.push_back(v);
+      r.one_of = both;
+    }
+  }
+  r.active = r.active && o.active;
+  if (!o.when.empty()) r.when += (r.when.empty() ? "" : " and ") + o.when;
+  return r;
+}
+
+bool Rule::Contains(double v) const {
+  const bool above_lo = lo_open ? v > lo : v >= lo;
+  const bool below_hi = hi_open ? v < hi : v <= hi;
+  return above_lo && below_hi;  // NaN: neither
+}
+
+std::string ConfigNumber(double v) {
+  char buf[40];
+  for (int digits = 6; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+std::string Rule::RangeText() const {
+  if (lo > -kInf && hi < kInf)
+    return std::string("in ") + (lo_open ? "(" : "[") + ConfigNumber(lo) + ", " + ConfigNumber(hi) +
+           (hi_open ? ")" : "]");
+  if (lo > -kInf) return (lo_open ? "> " : ">= ") + ConfigNumber(lo);
+  if (hi < kInf) return (hi_open ? "< " : "<= ") + ConfigNumber(hi);
+  return "any number";
+}
+
+Rule AtLeast(double lo) {
+  Rule r;
+  r.lo = lo;
+  return r;
+}
+
+Rule Above(double lo) {
+  Rule r;
+  r.lo = lo;
+  r.lo_open = true;
+  return r;
+}
+
+Rule AtMost(double hi) {
+  Rule r;
+  r.hi = hi;
+  return r;
+}
+
+Rule Below(double hi) {
+  Rule r;
+  r.hi = hi;
+  r.hi_open = true;
+  return r;
+}
+
+Rule Required(std::string hint) {
+  Rule r;
+  r.required = true;
+  r.hint = std::move(hint);
+  return r;
+}
+
+Rule OneOf(std::initializer_list<const char*> valid) {
+  Rule r;
+  for (const char* v : valid) r.one_of.emplace_back(v);
+  return r;
+}
+
+Rule CheckedIf(bool condition, std::string when) {
+  Rule r;
+  r.active = condition;
+  r.when = std::move(when);
+  return r;
+}
+
+std::string InvalidValueText(const std::string& value, const std::vector<std::string>& valid) {
+  std::string list;
+  for (const auto& v : valid) list += (list.empty() ? "" : " | ") + v;
+  return "invalid value '" + value + "' (valid: " + list + ")";
+}
+
+// ---- ConfigChecker -------------------------------------------------------------------------
+
+void ConfigChecker::Visit(const char* key, std::string* value, std::initializer_list<const char*> valid) {
+  Walk(Join(key), *value, OneOf(valid));
+}
+
+void ConfigChecker::Fail(const std::string& key, const std::string& why) const { Throw(Join(key), why); }
+
+void ConfigChecker::Throw(const std::string& path, const std::string& why) const {
+  throw UserError(where_ + ": key '" + path + "': " + why);  // YamlReader::ThrowAt's format
+}
+
+bool ConfigChecker::IsOneOf(const std::string& v, const std::vector<std::string>& valid) {
+  return std::find(valid.begin(), valid.end(), v) != valid.end();
+}
+
+// ---- YamlReader ----------------------------------------------------------------------------
+
 void YamlReader::Visit(const char* key, std::string* value, std::initializer_list<const char*> valid) {
   Visit(key, value);
   for (const char* v : valid)
     if (*value == v) return;
-  std::string list;
-  for (const char* v : valid) list += (list.empty() ? "" : " | ") + std::string(v);
-  ThrowAt(Join(key), "invalid value '" + *value + "' (valid: " + list + ")");
+  ThrowAt(Join(key), InvalidValueText(*value, std::vector<std::string>(valid.begin(), valid.end())));
 }
 
 void YamlReader::CheckNoUnknownKeys() const {

@@ -1,25 +1,37 @@
 // Strict YAML configs in the Drake style: a config is a plain struct with in-class defaults
-// and one `template <class A> void Serialize(A* a)` that lists its fields once. The same
-// list drives reading (unknown keys, wrong types and out-of-range values are errors that
-// name the file and the full key path) and writing (the resolved config saved beside every
-// checkpoint and export).
+// and one `template <class A> void Serialize(A* a)` that lists its fields once, each with the
+// rule its values obey. The same list drives reading (unknown keys, wrong types and values
+// outside a string's list are errors that name the file and the full key path), writing (the
+// resolved config saved beside every checkpoint and export) and checking (ConfigChecker: every
+// rule, then the struct's own cross-field checks, with the full key path and the value found).
 //
 //   struct FooConfig {
-//     int layers = 3;            // >= 1
-//     std::string kind = "a";    // a | b
+//     int layers = 3;
+//     int heads = 1;
+//     double dropout = 0.1;
+//     std::string kind = "a";
 //     template <class A> void Serialize(A* a) {
-//       a->Visit("layers", &layers);
-//       a->Visit("kind", &kind, {"a", "b"});
+//       a->Visit("layers", &layers, AtLeast(1));
+//       a->Visit("heads", &heads, AtLeast(1));
+//       a->Visit("dropout", &dropout, AtLeast(0) & Below(1));   // [0, 1)
+//       a->Visit("kind", &kind, {"a", "b"});                    // checked as it is read, too
+//     }
+//     void Check(ConfigChecker* c) const {                     // optional: what spans fields
+//       c->Expect(layers % heads == 0, "heads", "must divide layers=" + std::to_string(layers));
 //     }
 //   };
+//   CheckConfig(foo, "run.yaml", "model.foo");  // run.yaml: key 'model.foo.layers': must be >= 1, got 0
 #pragma once
 
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <initializer_list>
+#include <limits>
 #include <set>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "plex/core/error.h"
@@ -29,6 +41,48 @@ namespace plex {
 // Tag for a list field whose default is spelled by leaving the key out: an empty list given
 // in the file is an error (else `[]` would silently mean the default).
 struct NonEmptyList {};
+
+// What a field's values must obey, declared beside it in Serialize (one argument; join parts
+// with &). ConfigChecker checks it; YamlReader and YamlWriter ignore it.
+//   numbers   AtLeast(lo) >=, Above(lo) >, AtMost(hi) <=, Below(hi) <; both ends:
+//             AtLeast(0) & Below(1) is [0, 1). Every float must be finite, ruled or not.
+//   strings   Required(): not empty; OneOf({...}): one of these (a string field's own list is
+//             spelled `{"a", "b"}`, and the reader checks that one as it reads)
+//   lists     Required(): at least one entry; a number rule or OneOf applies to every entry
+//   any field CheckedIf(cond, "kind = x"): its rules (a nested config: all of them) apply only
+//             when cond holds; the text is said in the message ("... when kind = x")
+struct Rule {
+  Rule() {}  // not an aggregate: a braced list of strings never converts to a Rule
+  Rule operator&(const Rule& other) const;
+
+  bool HasRange() const { return lo > -kInf || hi < kInf; }
+  bool Contains(double v) const;  // false for NaN
+  std::string RangeText() const;  // ">= 1", "> 0", "in [0, 1)"
+
+  // what the functions below set
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  double lo = -kInf, hi = kInf;
+  bool lo_open = false, hi_open = false;
+  bool required = false;
+  std::string hint;                 // Required's "(...)" after the message
+  std::vector<std::string> one_of;  // empty: any value
+  bool active = true;               // CheckedIf's condition
+  std::string when;                 // CheckedIf's text
+};
+
+Rule AtLeast(double lo);
+Rule Above(double lo);
+Rule AtMost(double hi);
+Rule Below(double hi);
+Rule Required(std::string hint = "");
+Rule OneOf(std::initializer_list<const char*> valid);
+Rule CheckedIf(bool condition, std::string when = "");
+
+// A number as the checker's messages write it: the shortest text that reads back as `v`.
+std::string ConfigNumber(double v);
+
+// "invalid value 'x' (valid: a | b)": the one wording of a value outside its list.
+std::string InvalidValueText(const std::string& value, const std::vector<std::string>& valid);
 
 template <class T>
 struct IsVector : std::false_type {};
@@ -59,6 +113,12 @@ class YamlReader {
     Visit(key, value);
     if (node_ && node_.IsMap() && node_[key] && value->empty())
       ThrowAt(Join(key), "an empty list; leave the key out for the default, or give at least one entry");
+  }
+
+  // The rule is ConfigChecker's: reading only reads.
+  template <class T>
+  void Visit(const char* key, T* value, const Rule&) {
+    Visit(key, value);
   }
 
   // Throws UserError on keys the struct did not Visit.
@@ -129,6 +189,10 @@ class YamlWriter {
   void Visit(const char* key, std::vector<T>* value, NonEmptyList) {
     if (!value->empty()) Visit(key, value);  // the default is the key left out: `[]` would not read back
   }
+  template <class T>
+  void Visit(const char* key, T* value, const Rule&) {
+    Visit(key, value);
+  }
 
  private:
   template <class T>
@@ -147,6 +211,101 @@ class YamlWriter {
   }
   YAML::Emitter* out_;
 };
+
+// Checks a config struct against the rules its Serialize declares, depth first, then each
+// struct's own `void Check(ConfigChecker* c) const` when it has one (after its fields, so a
+// cross-field check may assume every field obeys its rule). The first violation throws
+// UserError in the reader's format, `WHERE: key 'FULL.KEY.PATH': WHY`, the path being the
+// struct's place in the file (root) joined with the keys below it.
+class ConfigChecker {
+ public:
+  ConfigChecker(std::string where, std::string path) : where_(std::move(where)), path_(std::move(path)) {}
+
+  template <class T>
+  void Visit(const char* key, T* value) {
+    Walk(Join(key), *value, Rule());
+  }
+  template <class T>
+  void Visit(const char* key, T* value, const Rule& rule) {
+    if (rule.active) Walk(Join(key), *value, rule);
+  }
+  void Visit(const char* key, std::string* value, std::initializer_list<const char*> valid);
+  template <class T>
+  void Visit(const char* key, T* value, NonEmptyList) {  // the reader's rule: here any list
+    Visit(key, value);
+  }
+
+  // Cross-field checks, `key` relative to the struct being checked ("heads", "planner.heads"):
+  // throws `WHERE: key 'PATH.key': why` unless ok.
+  void Expect(bool ok, const std::string& key, const std::string& why) const {
+    if (!ok) Fail(key, why);
+  }
+  [[noreturn]] void Fail(const std::string& key, const std::string& why) const;
+  // Checks a config (a derived copy: the one a run will use) as if it sat at `key`.
+  template <class T>
+  void CheckAt(const std::string& key, const T& config) const {
+    Walk(Join(key), const_cast<T&>(config), Rule());
+  }
+
+  const std::string& where() const { return where_; }
+  // The full key path of `key` below this struct.
+  std::string Join(const std::string& key) const {
+    return key.empty() ? path_ : path_.empty() ? key : path_ + "." + key;
+  }
+
+ private:
+  template <class T, class = void>
+  struct HasCheck : std::false_type {};
+  template <class T>
+  struct HasCheck<T, std::void_t<decltype(std::declval<const T&>().Check(std::declval<ConfigChecker*>()))>>
+      : std::true_type {};
+
+  template <class T>
+  void Walk(const std::string& path, T& v, const Rule& rule) const {
+    if constexpr (std::is_same_v<T, bool>) {
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      if constexpr (std::is_floating_point_v<T>)
+        if (!std::isfinite(v)) Throw(path, "must be a finite number" + When(rule) + ", got " + Number(v));
+      if (rule.HasRange() && !rule.Contains(static_cast<double>(v)))
+        Throw(path, "must be " + rule.RangeText() + When(rule) + ", got " + Number(v));
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      if (rule.required && v.empty()) Throw(path, "is required" + When(rule) + Hint(rule));
+      if (!rule.one_of.empty() && !IsOneOf(v, rule.one_of)) Throw(path, InvalidValueText(v, rule.one_of));
+    } else if constexpr (IsVector<T>::value) {
+      if (rule.required && v.empty()) Throw(path, "needs at least one entry" + When(rule) + Hint(rule));
+      Rule each = rule;
+      each.required = false;  // the list's, not its entries'
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        typename T::value_type& item = v[i];  // (no std::vector<bool> among configs)
+        Walk(path + "[" + std::to_string(i) + "]", item, each);
+      }
+    } else {
+      ConfigChecker sub(where_, path);
+      v.Serialize(&sub);
+      if constexpr (HasCheck<T>::value) v.Check(&sub);
+    }
+  }
+
+  template <class T>
+  static std::string Number(T v) {
+    if constexpr (std::is_floating_point_v<T>) return ConfigNumber(v);
+    return std::to_string(v);
+  }
+  static std::string When(const Rule& r) { return r.when.empty() ? "" : " when " + r.when; }
+  static std::string Hint(const Rule& r) { return r.hint.empty() ? "" : " (" + r.hint + ")"; }
+  static bool IsOneOf(const std::string& v, const std::vector<std::string>& valid);
+  [[noreturn]] void Throw(const std::string& path, const std::string& why) const;
+
+  std::string where_;
+  std::string path_;
+};
+
+// Checks `config` as it sits at `root` ("model", "data", "train", "eval"; "" for a whole run
+// file), naming `where` (the file, or what it came from) in errors.
+template <class T>
+void CheckConfig(const T& config, const std::string& where, const std::string& root) {
+  ConfigChecker(where, "").CheckAt(root, config);
+}
 
 // Loads a YAML file (or one top-level key of it when `key` is non-empty) into `config`.
 template <class T>

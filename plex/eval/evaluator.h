@@ -57,30 +57,33 @@ struct EvalConfig {
 
   template <class A>
   void Serialize(A* a) {
-    a->Visit("task", &task);
-    a->Visit("episodes", &episodes);
+    a->Visit("task", &task, Required("a task name, see `plex envs list`"));
+    a->Visit("episodes", &episodes, AtLeast(1));
     a->Visit("seed", &seed);
-    a->Visit("max_steps", &max_steps);
-    a->Visit("success_hold", &success_hold);
-    a->Visit("num_envs", &num_envs);
-    a->Visit("threads", &threads);
+    a->Visit("max_steps", &max_steps, AtLeast(0));
+    a->Visit("success_hold", &success_hold, AtLeast(1));
+    a->Visit("num_envs", &num_envs, AtLeast(1));
+    a->Visit("threads", &threads, AtLeast(1));
     a->Visit("mode", &mode, {"plex", "ex_only"});
     a->Visit("goal_source", &goal_source, {"expert", "demos"});
     a->Visit("goal_seed", &goal_seed);
-    a->Visit("goal_demos_count", &goal_demos_count);
-    a->Visit("goal_demos", &goal_demos);
-    a->Visit("goal_demos_first", &goal_demos_first);
-    a->Visit("video_episodes", &video_episodes);
-    a->Visit("video_dir", &video_dir);
-    a->Visit("video_size", &video_size);
+    a->Visit("goal_demos_count", &goal_demos_count, AtLeast(1));
+    a->Visit("goal_demos", &goal_demos,
+             CheckedIf(goal_source == "demos", "goal_source = demos") & Required("a Robomimic file of the task"));
+    a->Visit("goal_demos_first", &goal_demos_first, AtLeast(0));
+    a->Visit("video_episodes", &video_episodes);  // each in [0, episodes) (Check)
+    a->Visit("video_dir", &video_dir, CheckedIf(!video_episodes.empty(), "video_episodes is set") & Required());
+    a->Visit("video_size", &video_size, AtLeast(16) & AtMost(1024));
     a->Visit("target_return_draw", &target_return_draw, {"fixed", "uniform"});
     a->Visit("target_return", &target_return);
     a->Visit("target_return_low", &target_return_low);
-    a->Visit("target_return_high", &target_return_high);
-    a->Visit("return_scale", &return_scale);
+    a->Visit("target_return_high", &target_return_high);  // uniform: >= target_return_low (Check)
+    a->Visit("return_scale", &return_scale, Above(0));
     a->Visit("reward_type", &reward_type, {"native", "sparse"});
-    a->Visit("return_discount", &return_discount);
+    a->Visit("return_discount", &return_discount, Above(0) & AtMost(1));
   }
+  void Check(ConfigChecker* c) const;
+  // An eval config as it sits in a run's evaluation: keys are named eval.*.
   void Validate(const std::string& where) const;
 };
 

@@ -97,48 +97,35 @@ datasets::DatasetConfig AblationDataset(const AblationConfig& c, const std::stri
   return d;
 }
 
-void AblationConfig::Validate(const std::string& where) const {
-  auto bad = [&](const std::string& key, const std::string& why) {
-    throw UserError(where + ": key '" + key + "': " + why);
-  };
-  if (seeds.empty()) bad("seeds", "at least one seed");
-  if (tasks.empty()) bad("tasks", "at least one task");
-  if (ttd_sizes.empty()) bad("ttd_sizes", "at least one size");
-  for (int n : ttd_sizes)
-    if (n < 1) bad("ttd_sizes", "sizes must be >= 1, got " + std::to_string(n));
-  if (variants.empty()) bad("variants", "at least one variant");
-  for (const auto& v : variants)
-    if (std::find(kVariants.begin(), kVariants.end(), v) == kVariants.end())
-      bad("variants", "unknown variant '" + v + "' (valid: plex_rel, plex_abs, dt_global, dt_global_returns)");
-  if (train.stage != "bc") bad("train.stage", "must be 'bc' (training from scratch), got '" + train.stage + "'");
-  if (!train.init.empty()) bad("train.init", "must be empty: every variant trains from scratch");
-  if (eval_every < 1) bad("eval_every", "must be >= 1");
-  if (target_return_mode != "demo_range" && target_return_mode != "best_demo" && target_return_mode != "fixed")
-    bad("target_return_mode", "must be demo_range, best_demo or fixed, got '" + target_return_mode + "'");
-  if (target_return_mode != "fixed" && target_return != 0)
-    bad("target_return", "is read only with target_return_mode: fixed (the mode is '" + target_return_mode + "')");
+void AblationConfig::Check(ConfigChecker* c) const {
+  c->Expect(train.stage == "bc", "train.stage", "must be 'bc' (training from scratch), got '" + train.stage + "'");
+  c->Expect(train.init.empty(), "train.init", "must be empty: every variant trains from scratch");
+  c->Expect(target_return_mode == "fixed" || target_return == 0, "target_return",
+            "is read only with target_return_mode: fixed (the mode is '" + target_return_mode + "')");
   const int goals = eval.goal_source == "demos" && eval.goal_demos.empty() ? eval.goal_demos_count : 0;
-  if (data.demos < max_ttd() + goals)
-    bad("data.demos", std::to_string(data.demos) + " demos per task, but the largest ttd size (" +
-                          std::to_string(max_ttd()) + ") plus the goal demos (eval.goal_demos_count " +
-                          std::to_string(goals) + ") need " + std::to_string(max_ttd() + goals));
-  if (data.cameras.empty()) bad("data.cameras", "at least one camera");
-  if (!data.image_keys.empty() && data.image_keys.size() != data.cameras.size())
-    bad("data.image_keys", "one key per camera of data.cameras");
+  c->Expect(data.demos >= max_ttd() + goals, "data.demos",
+            std::to_string(data.demos) + " demos per task, but the largest ttd size (" + std::to_string(max_ttd()) +
+                ") plus the goal demos (eval.goal_demos_count " + std::to_string(goals) + ") need " +
+                std::to_string(max_ttd() + goals));
+  c->Expect(data.image_keys.empty() || data.image_keys.size() == data.cameras.size(), "data.image_keys",
+            "one key per camera of data.cameras");
   for (const auto& v : variants) {
     const models::ModelConfig m = AblationModel(*this, v);
-    if (IsPlex(v) && m.kind != "plex") bad("plex_model.kind", "must be plex");
-    if (!IsPlex(v) && m.kind != "dt") bad("dt_model.kind", "must be dt");
+    const std::string key = IsPlex(v) ? "plex_model" : "dt_model";
+    c->Expect(m.kind == (IsPlex(v) ? "plex" : "dt"), key + ".kind",
+              std::string("must be ") + (IsPlex(v) ? "plex" : "dt") + ", got '" + m.kind + "'");
+    c->CheckAt(key, m);  // as the variant trains it
     // the run this variant trains, with a placeholder file: the sections must agree
     training::RunConfig run;
     run.model = m;
     run.data = VariantSampler(*this, v);
     run.data.datasets = {AblationDataset(*this, "out", tasks.front(), ttd_sizes.front())};
     run.train = train;
-    run.Validate(where + " (variant " + v + ")");
+    run.Validate(c->where() + " (variant " + v + ")");
   }
-  train.Validate(where);
 }
+
+void AblationConfig::Validate(const std::string& where) const { CheckConfig(*this, where, ""); }
 
 std::vector<double> AblationDemoReturns(const AblationConfig& c, const std::string& file, int n) {
   datasets::RobomimicReader reader(file);

@@ -59,9 +59,9 @@ struct AblationData {
   template <class A>
   void Serialize(A* a) {
     a->Visit("suite", &suite);
-    a->Visit("demos", &demos);
-    a->Visit("cameras", &cameras);
-    a->Visit("image_keys", &image_keys);
+    a->Visit("demos", &demos);  // enough for the ttd sizes and the goals (AblationConfig::Check)
+    a->Visit("cameras", &cameras, Required());
+    a->Visit("image_keys", &image_keys);  // empty or one per camera (AblationConfig::Check)
     a->Visit("proprio_keys", &proprio_keys);
     a->Visit("image_size", &image_size);
     a->Visit("max_episode_steps", &max_episode_steps);
@@ -95,20 +95,24 @@ struct AblationConfig {
   AblationConfig();
   template <class A>
   void Serialize(A* a) {
-    a->Visit("seeds", &seeds);
-    a->Visit("tasks", &tasks);
-    a->Visit("ttd_sizes", &ttd_sizes);
-    a->Visit("variants", &variants);
+    a->Visit("seeds", &seeds, Required());
+    a->Visit("tasks", &tasks, Required());
+    a->Visit("ttd_sizes", &ttd_sizes, Required() & AtLeast(1));
+    a->Visit("variants", &variants, Required() & OneOf({"plex_rel", "plex_abs", "dt_global", "dt_global_returns"}));
     a->Visit("data", &data);
-    a->Visit("plex_model", &plex_model);
-    a->Visit("dt_model", &dt_model);
+    // checked as each variant derives them (AblationModel: the data's cameras and image size)
+    a->Visit("plex_model", &plex_model, CheckedIf(false));
+    a->Visit("dt_model", &dt_model, CheckedIf(false));
     a->Visit("sampler", &sampler);
     a->Visit("train", &train);
-    a->Visit("eval", &eval);
-    a->Visit("eval_every", &eval_every);
+    // task, goal_demos, seed and the return keys are filled per run: Evaluate checks each copy
+    a->Visit("eval", &eval, CheckedIf(false));
+    a->Visit("eval_every", &eval_every, AtLeast(1));
     a->Visit("target_return_mode", &target_return_mode, {"demo_range", "best_demo", "fixed"});
     a->Visit("target_return", &target_return);
   }
+  void Check(ConfigChecker* c) const;
+  // The whole experiment file: keys are named as in it (plex_model.*, train.*, sampler.*, ...).
   void Validate(const std::string& where) const;
   int max_ttd() const;
 };

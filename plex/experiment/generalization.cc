@@ -134,26 +134,19 @@ GeneralizationConfig::GeneralizationConfig() {
   sampler.valid_fraction = 0;  // validation comes from the separate validation episodes
 }
 
-void GeneralizationConfig::Validate(const std::string& where) const {
-  if (seeds.empty()) throw UserError(where + ": key 'seeds': at least one seed");
-  for (const auto& c : conditions)
-    if (!Has(kConditions, c))
-      throw UserError(where + ": key 'conditions': unknown condition '" + c +
-                      "' (valid: ex_zero_shot, plex_zero_shot, plex_ft_video, plex_ft_full, plex_bc)");
-  for (auto [t, stage] : {std::pair{&ex, "ex"}, {&pl, "pl"}, {&ft, "ft"}, {&bc, "bc"}}) {
-    if (t->stage != stage)
-      throw UserError(where + ": key '" + std::string(stage) + ".stage': must be '" + stage + "', got '" + t->stage +
-                      "'");
-    t->Validate(where);
-  }
-  if (model.kind != "plex") throw UserError(where + ": key 'model.kind': the generalisation experiment needs plex");
-  if (eval_every < 1) throw UserError(where + ": key 'eval_every': must be >= 1");
-  if (data.target_episodes < 1 || data.play_episodes < 1 || data.video_episodes < 1)
-    throw UserError(where + ": key 'data': episode counts must be >= 1");
-  if (data.play_valid_episodes < 0 || data.video_valid_episodes < 0)
-    throw UserError(where + ": key 'data': validation episode counts must be >= 0");
-  model.Validate(where);
+void GeneralizationConfig::Check(ConfigChecker* c) const {
+  for (auto [t, stage] : {std::pair{&ex, "ex"}, {&pl, "pl"}, {&ft, "ft"}, {&bc, "bc"}})
+    c->Expect(t->stage == stage, std::string(stage) + ".stage",
+              "must be '" + std::string(stage) + "', got '" + t->stage + "'");
+  c->Expect(model.kind == "plex", "model.kind", "the generalisation experiment needs plex, got '" + model.kind + "'");
+  // one process trains every stage, and thread counts are a process's setting (its main's)
+  for (auto [t, stage] : {std::pair{&pl, "pl"}, {&ft, "ft"}, {&bc, "bc"}})
+    c->Expect(t->threads == ex.threads, std::string(stage) + ".threads",
+              "must equal ex.threads=" + std::to_string(ex.threads) + " (one process trains every stage), got " +
+                  std::to_string(t->threads));
 }
+
+void GeneralizationConfig::Validate(const std::string& where) const { CheckConfig(*this, where, ""); }
 
 GeneralizationConfig LoadGeneralizationConfig(const std::string& file, const std::vector<std::string>& overrides) {
   return LoadExperimentConfig<GeneralizationConfig>(file, overrides);

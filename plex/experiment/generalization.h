@@ -56,12 +56,12 @@ struct GeneralizationData {
   void Serialize(A* a) {
     a->Visit("video_tasks", &video_tasks);
     a->Visit("target_tasks", &target_tasks);
-    a->Visit("video_episodes", &video_episodes);
-    a->Visit("play_episodes", &play_episodes);
+    a->Visit("video_episodes", &video_episodes, AtLeast(1));
+    a->Visit("play_episodes", &play_episodes, AtLeast(1));
     a->Visit("play_noise_std", &play_noise_std);
-    a->Visit("target_episodes", &target_episodes);
-    a->Visit("play_valid_episodes", &play_valid_episodes);
-    a->Visit("video_valid_episodes", &video_valid_episodes);
+    a->Visit("target_episodes", &target_episodes, AtLeast(1));
+    a->Visit("play_valid_episodes", &play_valid_episodes, AtLeast(0));
+    a->Visit("video_valid_episodes", &video_valid_episodes, AtLeast(0));
     a->Visit("image_size", &image_size);
     a->Visit("cameras", &cameras);
     a->Visit("seed", &seed);
@@ -95,8 +95,9 @@ struct GeneralizationConfig {
   GeneralizationConfig();  // stage presets (train.stage and tune) for ex, pl, ft, bc
   template <class A>
   void Serialize(A* a) {
-    a->Visit("seeds", &seeds);
-    a->Visit("conditions", &conditions);
+    a->Visit("seeds", &seeds, Required());
+    a->Visit("conditions", &conditions,
+             OneOf({"ex_zero_shot", "plex_zero_shot", "plex_ft_video", "plex_ft_full", "plex_bc"}));
     a->Visit("data", &data);
     a->Visit("model", &model);
     a->Visit("sampler", &sampler);
@@ -104,12 +105,15 @@ struct GeneralizationConfig {
     a->Visit("pl", &pl);
     a->Visit("ft", &ft);
     a->Visit("bc", &bc);
-    a->Visit("eval", &eval);
-    a->Visit("eval_every", &eval_every);
+    // task and goal_demos are filled per task: Evaluate checks each evaluation's copy
+    a->Visit("eval", &eval, CheckedIf(false));
+    a->Visit("eval_every", &eval_every, AtLeast(1));
     a->Visit("handoff", &handoff, {"latest", "best"});
     a->Visit("finetune_on_all_demos", &finetune_on_all_demos);
     a->Visit("ft_full_executor", &ft_full_executor, {"last_block", "linear_probe", "all", "none"});
   }
+  void Check(ConfigChecker* c) const;
+  // The whole experiment file: keys are named as in it (model.*, ex.*, sampler.*, ...).
   void Validate(const std::string& where) const;
 };
 

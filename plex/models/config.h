@@ -1,6 +1,7 @@
 // Configs of every model component (no torch here: the CLI and experiment files read them
-// without pulling in LibTorch). Valid values are listed beside each field; Validate()
-// rejects out-of-range values with the full key path.
+// without pulling in LibTorch). Each field's rule is declared beside it in Serialize; Check()
+// holds what spans fields; Validate() runs both (plex/core/config.h's ConfigChecker) and
+// names the full key path of what it rejects.
 #pragma once
 
 #include <string>
@@ -25,16 +26,19 @@ struct ImageEncoderConfig {
 
   template <class A>
   void Serialize(A* a) {
-    a->Visit("cameras", &cameras);
-    a->Visit("image_size", &image_size);
-    a->Visit("crop_size", &crop_size);
+    a->Visit("cameras", &cameras, Required());
+    a->Visit("image_size", &image_size, AtLeast(8));
+    a->Visit("crop_size", &crop_size, AtLeast(1));  // and <= image_size (Check)
     a->Visit("trunk", &trunk, {"resnet18", "light", "torchscript"});
-    a->Visit("light_channels", &light_channels);
-    a->Visit("keypoints", &keypoints);
-    a->Visit("feature_dim", &feature_dim);
-    a->Visit("torchscript_path", &torchscript_path);
+    a->Visit("light_channels", &light_channels, AtLeast(1));
+    a->Visit("keypoints", &keypoints, AtLeast(1));
+    a->Visit("feature_dim", &feature_dim, AtLeast(1));
+    a->Visit("torchscript_path", &torchscript_path,
+             CheckedIf(trunk == "torchscript", "trunk = torchscript") & Required());
     a->Visit("torchscript_dim", &torchscript_dim);
   }
+  void Check(ConfigChecker* c) const;
+  // `where` names the caller in errors; keys are named as in a run config (model.obs.image.*)
   void Validate(const std::string& where) const;
 };
 
@@ -50,37 +54,38 @@ struct ObsEncoderConfig {
   template <class A>
   void Serialize(A* a) {
     a->Visit("kind", &kind, {"image", "lowdim"});
-    a->Visit("image", &image);
-    a->Visit("lowdim_dim", &lowdim_dim);
+    a->Visit("image", &image, CheckedIf(kind == "image"));
+    a->Visit("lowdim_dim", &lowdim_dim, CheckedIf(kind == "lowdim", "kind = lowdim") & AtLeast(1));
     a->Visit("lowdim_encoder", &lowdim_encoder, {"identity", "mlp"});
-    a->Visit("lowdim_hidden", &lowdim_hidden);
+    a->Visit("lowdim_hidden", &lowdim_hidden,
+             CheckedIf(kind == "lowdim" && lowdim_encoder == "mlp", "lowdim_encoder = mlp") & Required());
   }
+  // keys are named as in a run config (model.obs.*)
   void Validate(const std::string& where) const;
 };
 
 // GPT-2 transformer with a pluggable positional encoding.
 struct TransformerConfig {
-  int layers = 3;                     // >= 1
-  int heads = 4;                      // divides hidden
+  int layers = 3;
+  int heads = 4;                      // divides the model's hidden (ModelConfig::Check)
   int context = 30;                   // K, time steps in the window
-  std::string position = "relative";  // relative | absolute | global
+  std::string position = "relative";  // relative | absolute | global (relative: even hidden)
   int max_timestep = 2000;            // global: episode timesteps must be < this
-  double resid_dropout = 0.2;         // in [0, 1)
+  double resid_dropout = 0.2;
   double attn_dropout = 0.2;
   double embd_dropout = 0.1;  // the reference keeps GPT2Config's 0.1 here
 
   template <class A>
   void Serialize(A* a) {
-    a->Visit("layers", &layers);
-    a->Visit("heads", &heads);
-    a->Visit("context", &context);
+    a->Visit("layers", &layers, AtLeast(1));
+    a->Visit("heads", &heads, AtLeast(1));
+    a->Visit("context", &context, AtLeast(1));
     a->Visit("position", &position, {"relative", "absolute", "global"});
-    a->Visit("max_timestep", &max_timestep);
-    a->Visit("resid_dropout", &resid_dropout);
-    a->Visit("attn_dropout", &attn_dropout);
-    a->Visit("embd_dropout", &embd_dropout);
+    a->Visit("max_timestep", &max_timestep, AtLeast(1));
+    a->Visit("resid_dropout", &resid_dropout, AtLeast(0) & Below(1));
+    a->Visit("attn_dropout", &attn_dropout, AtLeast(0) & Below(1));
+    a->Visit("embd_dropout", &embd_dropout, AtLeast(0) & Below(1));
   }
-  void Validate(const std::string& where, int hidden) const;
 };
 
 struct ActionHeadConfig {
@@ -91,27 +96,25 @@ struct ActionHeadConfig {
   template <class A>
   void Serialize(A* a) {
     a->Visit("kind", &kind, {"deterministic", "gaussian", "gmm"});
-    a->Visit("hidden_layers", &hidden_layers);
-    a->Visit("modes", &modes);
-    a->Visit("min_std", &min_std);
+    a->Visit("hidden_layers", &hidden_layers, AtLeast(0));
+    a->Visit("modes", &modes, AtLeast(1));
+    a->Visit("min_std", &min_std, Above(0));
   }
-  void Validate(const std::string& where) const;
 };
 
 // bc_rnn: the recurrent core of Robomimic's BC-RNN (its algo.rnn defaults).
 struct RnnConfig {
-  int layers = 2;     // LSTM layers, >= 1
-  int hidden = 1000;  // LSTM hidden size, >= 1
+  int layers = 2;     // LSTM layers
+  int hidden = 1000;  // LSTM hidden size
   int horizon = 10;   // steps per LSTM run from a zero state (Robomimic's seq_length and
                       // rollout reset period); must equal planner.context, the window length
                       // the trainer and the deploy policy use for every non-PLEX model
   template <class A>
   void Serialize(A* a) {
-    a->Visit("layers", &layers);
-    a->Visit("hidden", &hidden);
-    a->Visit("horizon", &horizon);
+    a->Visit("layers", &layers, AtLeast(1));
+    a->Visit("hidden", &hidden, AtLeast(1));
+    a->Visit("horizon", &horizon, AtLeast(1));
   }
-  void Validate(const std::string& where) const;
 };
 
 // Which parameters train (see plex/models/freezing.h).
@@ -157,28 +160,31 @@ struct ModelConfig {
   template <class A>
   void Serialize(A* a) {
     a->Visit("kind", &kind, {"plex", "dt", "mlp_bc", "bc_rnn"});
-    a->Visit("hidden", &hidden);
+    a->Visit("hidden", &hidden, AtLeast(2));
     a->Visit("obs", &obs);
-    a->Visit("proprio_dim", &proprio_dim);
-    a->Visit("action_dim", &action_dim);
-    a->Visit("masked", &masked);
+    a->Visit("proprio_dim", &proprio_dim, AtLeast(0));
+    a->Visit("action_dim", &action_dim, AtLeast(1));
+    a->Visit("masked", &masked, OneOf({"proprio", "action"}));
     a->Visit("condition_on_returns", &condition_on_returns);
-    a->Visit("lookahead", &lookahead);
+    a->Visit("lookahead", &lookahead, AtLeast(1));
     a->Visit("planner", &planner);
-    a->Visit("executor", &executor);
+    a->Visit("executor", &executor, CheckedIf(kind == "plex"));
     a->Visit("pos_on_predicted", &pos_on_predicted);
     a->Visit("action_head", &action_head);
-    a->Visit("mlp_hidden", &mlp_hidden);
-    a->Visit("rnn", &rnn);
+    a->Visit("mlp_hidden", &mlp_hidden, CheckedIf(kind == "mlp_bc", "kind = mlp_bc") & Required());
+    a->Visit("rnn", &rnn, CheckedIf(kind == "bc_rnn"));
     a->Visit("tune", &tune);
     a->Visit("seed", &seed);
   }
+  void Check(ConfigChecker* c) const;
+  // A model config as it sits in a run config: keys are named model.*.
   void Validate(const std::string& where) const;
   bool IsMasked(const std::string& modality) const;
 };
 
 // Reads the `model:` section of a YAML file (or the whole file if it has no such key) and
-// validates it.
+// validates it; errors name the keys as the file spells them (model.planner.layers, or
+// planner.layers in a file that is the model config alone).
 ModelConfig LoadModelConfig(const std::string& file);
 
 }  // namespace plex::models

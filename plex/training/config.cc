@@ -2,20 +2,11 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <cmath>
-#include <cstdio>
-
 #include "plex/core/error.h"
 
 namespace plex::training {
 
 namespace {
-
-std::string FormatNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 std::string NodeKind(const YAML::Node& n) {
   if (n.IsSequence()) return "a list";
@@ -46,7 +37,7 @@ RunConfig Read(YAML::Node root, const std::string& file, const std::vector<std::
   YamlReader reader(root, origin, "");
   c.Serialize(&reader);
   reader.CheckNoUnknownKeys();
-  c.Validate(origin);
+  c.Validate(origin);  // the whole file: model.*, data.*, train.*
   return c;
 }
 
@@ -71,42 +62,32 @@ models::TuneConfig StageTune(const std::string& stage) {
   return t;
 }
 
-void TrainConfig::Validate(const std::string& where) const {
-  auto fail = [&](const std::string& key, const std::string& why) {
-    throw UserError(where + ": key 'train." + key + "': " + why);
-  };
-  auto got = [](double v) { return ", got " + FormatNumber(v); };
-  if (!(lr > 0) || !std::isfinite(lr)) fail("lr", "must be a finite number > 0" + got(lr));
-  if (!(weight_decay >= 0)) fail("weight_decay", "must be >= 0" + got(weight_decay));
-  if (warmup_steps < 0) fail("warmup_steps", "must be >= 0" + got(warmup_steps));
-  if (iterations < 1) fail("iterations", "must be >= 1" + got(iterations));
-  if (steps_per_iteration < 1) fail("steps_per_iteration", "must be >= 1" + got(steps_per_iteration));
-  if (valid_batches < 0) fail("valid_batches", "must be >= 0" + got(valid_batches));
-  if (log_every < 1) fail("log_every", "must be >= 1" + got(log_every));
-  if (threads < 1) fail("threads", "must be >= 1" + got(threads));
-  if (device != "cpu" && device.rfind("cuda", 0) != 0) fail("device", "'" + device + "' (valid: cpu, cuda, cuda:N)");
+void TrainConfig::Check(ConfigChecker* c) const {
+  c->Expect(device == "cpu" || device.rfind("cuda", 0) == 0, "device",
+            "invalid value '" + device + "' (valid: cpu | cuda | cuda:N)");
 }
 
-void RunConfig::Validate(const std::string& where) const {
-  model.Validate(where);
-  data.Validate(where);
-  train.Validate(where);
-  if (data.datasets.empty()) throw UserError(where + ": key 'data.datasets': no datasets to train on");
+void TrainConfig::Validate(const std::string& where) const { CheckConfig(*this, where, "train"); }
+
+void RunConfig::Check(ConfigChecker* c) const {
+  c->Expect(!data.datasets.empty(), "data.datasets", "no datasets to train on");
+  const std::string context = std::to_string(model.planner.context);
   if (model.kind == "plex") {
-    if (data.lookahead != model.lookahead)
-      throw UserError(where + ": data.lookahead " + std::to_string(data.lookahead) + " differs from model.lookahead " +
-                      std::to_string(model.lookahead));
-    if (data.context > model.planner.context)
-      throw UserError(where + ": data.context " + std::to_string(data.context) + " exceeds model.planner.context " +
-                      std::to_string(model.planner.context));
+    c->Expect(
+        data.lookahead == model.lookahead, "data.lookahead",
+        "must equal model.lookahead=" + std::to_string(model.lookahead) + ", got " + std::to_string(data.lookahead));
+    c->Expect(data.context <= model.planner.context, "data.context",
+              "must be <= model.planner.context=" + context + ", got " + std::to_string(data.context));
   } else {
-    if (data.lookahead != 0)
-      throw UserError(where + ": data.lookahead must be 0 for model kind '" + model.kind + "' (no planner)");
-    if (data.context > model.planner.context)
-      throw UserError(where + ": data.context " + std::to_string(data.context) + " exceeds the model context " +
-                      std::to_string(model.planner.context));
+    c->Expect(data.lookahead == 0, "data.lookahead",
+              "must be 0 for model kind '" + model.kind + "' (no planner), got " + std::to_string(data.lookahead));
+    c->Expect(
+        data.context <= model.planner.context, "data.context",
+        "must be <= the model context (model.planner.context=" + context + "), got " + std::to_string(data.context));
   }
 }
+
+void RunConfig::Validate(const std::string& where) const { CheckConfig(*this, where, ""); }
 
 RunConfig LoadRunConfig(const std::string& file, const std::vector<std::string>& overrides) {
   return Read(LoadYamlNode(file), file, overrides);

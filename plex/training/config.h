@@ -47,21 +47,23 @@ struct TrainConfig {
     a->Visit("stage", &stage, {"ex", "pl", "ft", "bc"});
     a->Visit("tune", &tune);
     a->Visit("init", &init);
-    a->Visit("lr", &lr);
-    a->Visit("weight_decay", &weight_decay);
-    a->Visit("warmup_steps", &warmup_steps);
+    a->Visit("lr", &lr, Above(0));
+    a->Visit("weight_decay", &weight_decay, AtLeast(0));
+    a->Visit("warmup_steps", &warmup_steps, AtLeast(0));
     a->Visit("grad_clip", &grad_clip);
-    a->Visit("iterations", &iterations);
-    a->Visit("steps_per_iteration", &steps_per_iteration);
-    a->Visit("valid_batches", &valid_batches);
-    a->Visit("log_every", &log_every);
+    a->Visit("iterations", &iterations, AtLeast(1));
+    a->Visit("steps_per_iteration", &steps_per_iteration, AtLeast(1));
+    a->Visit("valid_batches", &valid_batches, AtLeast(0));
+    a->Visit("log_every", &log_every, AtLeast(1));
     a->Visit("save_iterations", &save_iterations);
     a->Visit("embedding_cache", &embedding_cache, {"auto", "on", "off"});
     a->Visit("cache_dir", &cache_dir);
-    a->Visit("threads", &threads);
-    a->Visit("device", &device);
+    a->Visit("threads", &threads, AtLeast(1));
+    a->Visit("device", &device);  // cpu | cuda | cuda:N (Check)
     a->Visit("seed", &seed);
   }
+  void Check(ConfigChecker* c) const;
+  // A train config as it sits in a run config: keys are named train.*.
   void Validate(const std::string& where) const;
 };
 
@@ -79,7 +81,9 @@ struct RunConfig {
     a->Visit("data", &data);
     a->Visit("train", &train);
   }
-  // Each section's own checks, then that they agree (window vs context, lookahead).
+  // Each section's own checks (through Serialize), then that they agree (window vs context,
+  // lookahead).
+  void Check(ConfigChecker* c) const;
   void Validate(const std::string& where) const;
 };
 

@@ -334,10 +334,10 @@ TEST(Evaluator, BadConfigsAreUserErrors) {
   c.target_return_draw = "uniform";
   c.target_return_low = 1;
   c.target_return_high = 0;
-  expect_error(c, "key 'target_return_high'");
+  expect_error(c, "key 'eval.target_return_high'");
   c = Small(2, 1, 1);
   c.return_discount = 1.5;
-  expect_error(c, "key 'return_discount'");
+  expect_error(c, "key 'eval.return_discount'");
 }
 
 }  // namespace

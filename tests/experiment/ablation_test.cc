@@ -209,7 +209,7 @@ TEST(Ablation, ConfigErrorsNameTheKey) {
   };
   auto c = Tiny();
   c.variants = {"plex_rel", "dt_relative"};
-  EXPECT_NE(message(c).find("abl.yaml: key 'variants': unknown variant 'dt_relative'"), std::string::npos)
+  EXPECT_NE(message(c).find("abl.yaml: key 'variants[1]': invalid value 'dt_relative'"), std::string::npos)
       << message(c);
   c = Tiny();
   c.data.demos = 4;  // 3 training + 2 goals do not fit

@@ -154,7 +154,7 @@ TEST(Generalization, ConfigErrorsNameTheKey) {
     c.Validate("exp.yaml");
     FAIL();
   } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("exp.yaml: key 'conditions': unknown condition 'nope'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("exp.yaml: key 'conditions[1]': invalid value 'nope'"), std::string::npos);
   }
   c = Tiny();
   c.ft.stage = "bc";

@@ -81,7 +81,7 @@ TEST(BcRnn, ConfigErrorsNameTheKey) {
       MakePolicy(c);
       FAIL() << "accepted, expected an error on " << key;
     } catch (const UserError& e) {
-      EXPECT_NE(std::string(e.what()).find("key '" + key + "'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("key 'model." + key + "'"), std::string::npos) << e.what();
     }
   };
   auto c = SmallConfig();

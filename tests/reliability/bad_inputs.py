@@ -481,8 +481,7 @@ def cases():
     add(ycase("yaml-zero-context", "data.context: 0", replace("context: 4\n  batch", "context: 0\n  batch"),
               allof(RUN, lit("data.context"), ">= 1", r"\b0\b")))
     add(ycase("yaml-zero-hidden", "model.hidden: 0", replace("hidden: 16", "hidden: 0"),
-              allof(RUN, lit("model.hidden"), ">= 2", r"\b0\b"),
-              pending="exit 2, but the key path lacks its section: \"$C/run.yaml: key 'hidden': must be >= 2, got 0\""))
+              allof(RUN, lit("model.hidden"), ">= 2", r"\b0\b")))
     add(ycase("yaml-negative-lr", "train.lr: -1", replace("stage: ex,", "stage: ex, lr: -1,"),
               allof(RUN, lit("train.lr"), "> 0", "-1")))
     add(ycase("yaml-zero-iterations", "train.iterations: 0", replace("iterations: 2", "iterations: 0"),
@@ -496,9 +495,7 @@ def cases():
               replace("modality: visuomotor", "modality: visuomotor, image_keys: []"),
               allof(RUN, "image_keys", "(empty|at least one|no image)")))
     add(ycase("yaml-cameras-empty", "model cameras: []", replace("cameras: [corner]", "cameras: []"),
-              allof(RUN, lit("model.obs.image.cameras"), "at least one"),
-              pending="exit 2, but the key path lacks its section: "
-                      "\"$C/run.yaml: key 'obs.image.cameras': needs at least one camera\""))
+              allof(RUN, lit("model.obs.image.cameras"), "at least one")))
     add(ycase("yaml-bad-stage", "train.stage: pretrain", replace("stage: ex", "stage: pretrain"),
               allof(RUN, lit("train.stage"), "'pretrain'", "ex", "bc")))
     add(ycase("yaml-context-too-long", "data.context 8 > planner.context 4",
