@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -9,7 +11,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "datasets/io/robomimic.h"
@@ -18,70 +19,44 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/hash.h"
+#include "plex/core/progress.h"
 
 namespace plex::datasets {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"':
-        o += "\\\"";
-        break;
-      case '\\':
-        o += "\\\\";
-        break;
-      case '\n':
-        o += "\\n";
-        break;
-      case '\t':
-        o += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-          o += buf;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o + "\"";
-}
+using Json = nlohmann::ordered_json;  // keys in the order written, as files always had them
 
-std::string JsonNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.17g", v);
-  return buf;
-}
-
-std::string Clock(double s) {
-  if (!std::isfinite(s) || s < 0) return "--:--";
-  const long t = static_cast<long>(s + 0.5);
-  char buf[32];
-  if (t >= 3600)
-    std::snprintf(buf, sizeof(buf), "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
-  else
-    std::snprintf(buf, sizeof(buf), "%ld:%02ld", t / 60, t % 60);
-  return buf;
-}
+// JSON has no NaN or infinity: a non-finite number is written as null (readers: the task name
+// of env_args is a string or absent, see TrajectoryStore; the settings of a resumed file are
+// compared as JSON values, so null matches null).
+Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 // Settings that define a file's content: a resumed run must match them.
 std::string GenSettings(const GenDataOptions& o, const std::string& task, double noise) {
-  std::string cams;
-  for (const auto& c : o.cameras) cams += (cams.empty() ? "" : ",") + JsonString(c);
-  return "{\"kind\": " + JsonString(o.kind) + ", \"suite\": " + JsonString(o.suite) +
-         ", \"task\": " + JsonString(task) + ", \"episodes\": " + std::to_string(o.episodes) +
-         ", \"noise_std\": " + JsonNumber(noise) + ", \"seed\": " + std::to_string(o.seed) +
-         ", \"image_size\": " + std::to_string(o.image_size) + ", \"cameras\": [" + cams +
-         "], \"max_episode_steps\": " + std::to_string(o.max_episode_steps) +
-         ", \"valid_fraction\": " + JsonNumber(o.valid_fraction) +
-         ", \"next_obs\": " + (o.next_obs ? "true" : "false") +
-         ", \"stop_after_success\": 10, \"version\": " + JsonString(SuiteVersion(o.suite)) + "}";
+  return Json{{"kind", o.kind},
+              {"suite", o.suite},
+              {"task", task},
+              {"episodes", o.episodes},
+              {"noise_std", Number(noise)},
+              {"seed", o.seed},
+              {"image_size", o.image_size},
+              {"cameras", o.cameras},
+              {"max_episode_steps", o.max_episode_steps},
+              {"valid_fraction", Number(o.valid_fraction)},
+              {"next_obs", o.next_obs},
+              {"stop_after_success", 10},
+              {"version", SuiteVersion(o.suite)}}
+      .dump();
+}
+
+// Whether the settings `found` in an existing file are `settings`: equal as JSON values, so a
+// file written by an earlier version (other spacing, numbers as %.17g) still matches. Text
+// that is not JSON (an old file's "nan") never matches.
+bool SameSettings(const std::string& found, const std::string& settings) {
+  const auto a = nlohmann::json::parse(found, nullptr, /*allow_exceptions=*/false);
+  return !a.is_discarded() && a == nlohmann::json::parse(settings);
 }
 
 struct Progress {
@@ -102,8 +77,9 @@ struct Progress {
     char line[256];
     std::snprintf(line, sizeof(line), "[%s%s] %lld/%lld episodes  %s  %.2f ep/s  %.0f steps/s  elapsed %s  ETA %s",
                   std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(), static_cast<long long>(done),
-                  static_cast<long long>(total), label.c_str(), rate, steps / std::max(el, 1e-9), Clock(el).c_str(),
-                  Clock((total - done) / rate).c_str());
+                  static_cast<long long>(total), label.c_str(), rate, steps / std::max(el, 1e-9),
+                  FormatDuration(el, DurationStyle::kClock).c_str(),
+                  FormatDuration(SecondsLeft(total - done, rate), DurationStyle::kClock).c_str());
     if (tty) {
       std::fprintf(stderr, "\r%s\033[K", line);
       if (done == total) std::fprintf(stderr, "\n");
@@ -192,7 +168,7 @@ GenDataReport GenerateData(const GenDataOptions& options) {
         throw plex::UserError("gen-data: " + path + " exists but cannot be read (" + e.what() +
                               "); delete it to regenerate");
       }
-      if (found != settings)
+      if (!SameSettings(found, settings))
         throw plex::UserError("gen-data: " + path + " exists with other settings (" + found +
                               "); delete it or use another --out");
       report.skipped.push_back(path);
@@ -213,25 +189,27 @@ GenDataReport GenerateData(const GenDataOptions& options) {
     ec_cfg.cameras = o.cameras;
     ec_cfg.max_episode_steps = o.max_episode_steps;
 
-    std::string model_xml, env_kwargs;
+    std::string model_xml;
+    Json env_kwargs;
     {
       auto env = plex::envs::MakeEnv(ec_cfg);
       const auto& s = env->spec();
       model_xml = plex::envs::SceneXmlOf(*env);
-      std::string cams;
-      for (const auto& c : s.cameras) cams += (cams.empty() ? "" : ", ") + JsonString(c);
-      env_kwargs = "{\"suite\": " + JsonString(s.suite) + ", \"task\": " + JsonString(s.task) +
-                   ", \"image_size\": " + std::to_string(o.image_size) + ", \"cameras\": [" + cams +
-                   "], \"max_episode_steps\": " + std::to_string(s.max_episode_steps) +
-                   ", \"control_dt\": " + JsonNumber(s.control_dt) +
-                   ", \"action_dim\": " + std::to_string(s.action_dim) +
-                   ", \"proprio_dim\": " + std::to_string(s.proprio_dim) +
-                   ", \"state_dim\": " + std::to_string(s.state_dim) + "}";
+      env_kwargs = Json{{"suite", s.suite},
+                        {"task", s.task},
+                        {"image_size", o.image_size},
+                        {"cameras", s.cameras},
+                        {"max_episode_steps", s.max_episode_steps},
+                        {"control_dt", Number(s.control_dt)},
+                        {"action_dim", s.action_dim},
+                        {"proprio_dim", s.proprio_dim},
+                        {"state_dim", s.state_dim}};
     }
     WriterOptions wo;
     // env type 100: not one of Robomimic's (1 robosuite, 2 gym, 3 ig_momart); our suite
-    wo.env_args = "{\"env_name\": " + JsonString(job.task) + ", \"env_version\": " + JsonString(SuiteVersion(o.suite)) +
-                  ", \"type\": 100, \"env_kwargs\": " + env_kwargs + "}";
+    wo.env_args =
+        Json{{"env_name", job.task}, {"env_version", SuiteVersion(o.suite)}, {"type", 100}, {"env_kwargs", env_kwargs}}
+            .dump();
     wo.gzip = o.gzip;
     wo.data_attrs["plex_gen"] = job.settings;
     wo.data_attrs["image_convention"] = "RGB uint8 [N,H,W,3], row 0 = top of the picture, not mirrored";
@@ -299,10 +277,9 @@ GenDataReport GenerateData(const GenDataOptions& options) {
           if (!e.dones.empty()) e.dones.back() = 1;  // robomimic: done on the last step
           e.success = stats.success;
           e.model_file = model_xml;
-          e.ep_meta = "{\"task\": " + JsonString(job.task) + ", \"episode\": " + std::to_string(i) +
-                      ", \"seed\": " + std::to_string(seed) + ", \"noise_std\": " + JsonNumber(noise) +
-                      ", \"kind\": " + JsonString(o.kind) +
-                      ", \"first_success\": " + std::to_string(stats.first_success) + "}";
+          e.ep_meta = Json{{"task", job.task},           {"episode", i},   {"seed", seed},
+                           {"noise_std", Number(noise)}, {"kind", o.kind}, {"first_success", stats.first_success}}
+                          .dump();
           writer.Add(e);
           steps += e.length;
           successes += stats.success;

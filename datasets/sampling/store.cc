@@ -16,8 +16,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// env_args.env_name (robomimic) or metadata.task / env_name (mw); "" if absent. JSON that does
-// not parse is an error naming where it came from: the task name would silently change.
+// env_args.env_name (robomimic) or metadata.task / env_name (mw); "" if absent. A null or other
+// non-string value counts as absent (the caller then names the task after the file). JSON that
+// does not parse is an error naming where it came from: the task name would silently change.
 std::string TaskFromJson(const std::string& json, const std::string& where) {
   if (json.empty()) return "";
   nlohmann::json n = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);

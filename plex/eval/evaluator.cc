@@ -9,7 +9,6 @@
 #include <exception>
 #include <functional>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "datasets/io/robomimic.h"
@@ -17,6 +16,7 @@
 #include "envs/registry.h"
 #include "envs/rollout.h"
 #include "envs/video.h"
+#include "plex/core/csv.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/deploy/controller.h"
@@ -24,10 +24,6 @@
 
 namespace plex::eval {
 namespace {
-
-[[noreturn]] void Bad(const std::string& where, const std::string& key, const std::string& why) {
-  throw UserError(where + ": key '" + key + "': " + why);
-}
 
 // `threads` threads (the caller is thread 0) that each run f(thread) once per Run. Env slot i
 // is only ever built, stepped, rendered and destroyed by thread i % threads: an OSMesa
@@ -229,39 +225,16 @@ std::string VideoName(const EvalConfig& c, int episode, bool success) {
 
 }  // namespace
 
-void EvalConfig::Validate(const std::string& w) const {
-  if (task.empty()) Bad(w, "task", "is required (a task name, see `plex envs list`)");
-  if (episodes < 1) Bad(w, "episodes", "must be >= 1, got " + std::to_string(episodes));
-  if (max_steps < 0) Bad(w, "max_steps", "must be >= 0 (0: the suite's horizon), got " + std::to_string(max_steps));
-  if (success_hold < 1) Bad(w, "success_hold", "must be >= 1, got " + std::to_string(success_hold));
-  if (num_envs < 1) Bad(w, "num_envs", "must be >= 1, got " + std::to_string(num_envs));
-  if (threads < 1) Bad(w, "threads", "must be >= 1, got " + std::to_string(threads));
-  if (mode != "plex" && mode != "ex_only") Bad(w, "mode", "must be plex or ex_only, got '" + mode + "'");
-  if (goal_source != "expert" && goal_source != "demos")
-    Bad(w, "goal_source", "must be expert or demos, got '" + goal_source + "'");
-  if (goal_demos_count < 1) Bad(w, "goal_demos_count", "must be >= 1, got " + std::to_string(goal_demos_count));
-  if (goal_demos_first < 0) Bad(w, "goal_demos_first", "must be >= 0, got " + std::to_string(goal_demos_first));
-  if (goal_source == "demos" && goal_demos.empty())
-    Bad(w, "goal_demos", "is required when goal_source = demos (a Robomimic file of the task)");
-  for (int e : video_episodes)
-    if (e < 0 || e >= episodes)
-      Bad(w, "video_episodes",
-          "episode " + std::to_string(e) + " is not in [0, episodes=" + std::to_string(episodes) + ")");
-  if (!video_episodes.empty() && video_dir.empty()) Bad(w, "video_dir", "is required when video_episodes is set");
-  if (!(return_scale > 0)) Bad(w, "return_scale", "must be > 0, got " + std::to_string(return_scale));
-  if (target_return_draw != "fixed" && target_return_draw != "uniform")
-    Bad(w, "target_return_draw", "must be fixed or uniform, got '" + target_return_draw + "'");
-  if (target_return_draw == "uniform" && !(target_return_low <= target_return_high))
-    Bad(w, "target_return_high",
-        "must be >= target_return_low (" + std::to_string(target_return_low) + "), got " +
-            std::to_string(target_return_high));
-  if (reward_type != "native" && reward_type != "sparse")
-    Bad(w, "reward_type", "must be native or sparse, got '" + reward_type + "'");
-  if (!(return_discount > 0 && return_discount <= 1))
-    Bad(w, "return_discount", "must be in (0, 1], got " + std::to_string(return_discount));
-  if (video_size < 16 || video_size > 1024)
-    Bad(w, "video_size", "must be in [16, 1024], got " + std::to_string(video_size));
+void EvalConfig::Check(ConfigChecker* c) const {
+  for (size_t i = 0; i < video_episodes.size(); ++i)
+    c->Expect(video_episodes[i] >= 0 && video_episodes[i] < episodes, "video_episodes[" + std::to_string(i) + "]",
+              "must be in [0, episodes=" + std::to_string(episodes) + "), got " + std::to_string(video_episodes[i]));
+  c->Expect(target_return_draw != "uniform" || target_return_low <= target_return_high, "target_return_high",
+            "must be >= target_return_low=" + ConfigNumber(target_return_low) +
+                " when target_return_draw = uniform, got " + ConfigNumber(target_return_high));
 }
+
+void EvalConfig::Validate(const std::string& where) const { CheckConfig(*this, where, "eval"); }
 
 double EpisodeTargetReturn(const EvalConfig& c, uint64_t episode_seed) {
   if (c.target_return_draw != "uniform") return c.target_return;
@@ -439,12 +412,9 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
 }
 
 void WriteEpisodesCsv(const EvalResult& r, const std::string& path) {
-  std::ostringstream o;
-  o << "episode,seed,success,length,first_success,video\n";
-  for (const auto& e : r.episodes)
-    o << e.episode << "," << e.seed << "," << (e.success ? 1 : 0) << "," << e.length << "," << e.first_success << ","
-      << e.video << "\n";
-  WriteFileAtomic(path, o.str());
+  CsvWriter csv({"episode", "seed", "success", "length", "first_success", "video"});
+  for (const auto& e : r.episodes) csv.Row({e.episode, e.seed, e.success, e.length, e.first_success, e.video});
+  csv.Write(path);
 }
 
 }  // namespace plex::eval

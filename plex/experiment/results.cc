@@ -6,6 +6,7 @@
 #include <set>
 #include <tuple>
 
+#include "plex/core/csv.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/report/plot.h"
@@ -181,19 +182,15 @@ std::string SeedPairedSection(const std::vector<ResultRow>& rows, const ResultsO
 }  // namespace
 
 std::string ReadOutcomes(const std::string& path) {
-  const auto records = stats::ParseCsvRows(ReadFile(path));
-  if (records.empty()) throw UserError(path + ": empty episodes file");
-  const auto& head = records[0];
-  const auto col = std::find(head.begin(), head.end(), "success");
-  if (col == head.end()) throw UserError(path + ": no 'success' column (not an episodes CSV)");
-  const size_t c = static_cast<size_t>(col - head.begin());
+  const CsvTable t = ReadCsv(path);
+  const auto col = std::find(t.header.begin(), t.header.end(), "success");
+  if (col == t.header.end()) throw UserError(path + ": no 'success' column (not an episodes CSV)");
+  const size_t c = static_cast<size_t>(col - t.header.begin());
   std::string out;
-  for (size_t n = 1; n < records.size(); ++n) {
-    const auto& f = records[n];
-    if (f.size() == 1 && f[0].empty()) continue;
-    if (c >= f.size() || (f[c] != "0" && f[c] != "1"))
-      throw UserError(path + ": record " + std::to_string(n + 1) + ": success must be 0 or 1");
-    out += f[c];
+  for (size_t n = 0; n < t.rows.size(); ++n) {
+    const std::string& f = t.rows[n][c];
+    if (f != "0" && f != "1") throw UserError(t.Where(n) + ": success must be 0 or 1, not '" + f + "'");
+    out += f;
   }
   return out;
 }
@@ -358,25 +355,20 @@ std::string WriteCurveResults(const std::vector<ResultRow>& rows, const ResultsO
 }
 
 std::vector<ResultRow> ReadResultRows(const std::string& path) {
-  const auto records = stats::ParseCsvRows(ReadFile(path));
-  if (records.empty()) throw UserError(path + ": empty results file");
+  const CsvTable t = ReadCsv(path);  // every row as wide as the header, else an error naming its line
   // files written before the demos (outcomes) column existed have the first 7 (8) columns
-  const size_t ncols = records[0].size();
+  const size_t ncols = t.header.size();
   const size_t all = std::size(kRunColumns);
   if (ncols < all - 2 || ncols > all)
     throw UserError(path + ": header has " + std::to_string(ncols) + " fields, expected " + std::to_string(all));
   std::vector<ResultRow> rows;
-  for (size_t n = 2; n <= records.size(); ++n) {  // record 1 is the header
-    const auto& f = records[n - 1];
-    if (f.size() == 1 && f[0].empty()) continue;
-    if (f.size() != ncols)
-      throw UserError(path + ": record " + std::to_string(n) + ": expected " + std::to_string(ncols) + " fields, got " +
-                      std::to_string(f.size()));
+  for (size_t n = 0; n < t.rows.size(); ++n) {
+    const auto& f = t.rows[n];
     try {
       rows.push_back({f[0], f[1], std::stoull(f[2]), std::stod(f[3]), std::stoi(f[4]), std::stoi(f[5]), f[6],
                       ncols >= all - 1 ? std::stoi(f[7]) : 0, ncols == all ? f[8] : ""});
     } catch (const std::exception&) {
-      throw UserError(path + ": record " + std::to_string(n) + ": not a number where one is expected");
+      throw UserError(t.Where(n) + ": not a number where one is expected");
     }
   }
   return rows;

@@ -1,13 +1,11 @@
 #include "plex/report/stats.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
-#include <limits>
+#include <cstdio>
 #include <numeric>
 
+#include "plex/core/csv.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 
@@ -89,77 +87,7 @@ std::string MarkdownCell(const std::string& s) {
   return out;
 }
 
-std::string FormatValue(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  if (v == std::floor(v) && std::abs(v) < 1e15) {
-    std::snprintf(buf, sizeof buf, "%.0f", v);
-    return buf;
-  }
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest exact round trip
-  return std::string(buf, res.ptr);
-}
-
-// One parsed CSV record and its exact bytes in the file.
-struct Record {
-  std::vector<std::string> cells;
-  std::string raw;
-  bool complete = false;  // ended by a line break outside quotes
-};
-
-std::vector<Record> ParseCsv(const std::string& text) {
-  std::vector<Record> out;
-  size_t i = 0;
-  while (i < text.size()) {
-    Record r;
-    const size_t start = i;
-    std::string cell;
-    bool quoted = false;
-    for (; i < text.size(); ++i) {
-      const char c = text[i];
-      if (quoted) {
-        if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
-          cell += '"';
-          ++i;
-        } else if (c == '"') {
-          quoted = false;
-        } else {
-          cell += c;
-        }
-      } else if (c == '"') {
-        quoted = true;
-      } else if (c == ',') {
-        r.cells.push_back(cell);
-        cell.clear();
-      } else if (c == '\n') {
-        r.complete = true;
-        ++i;
-        break;
-      } else if (c != '\r') {
-        cell += c;
-      }
-    }
-    r.cells.push_back(cell);
-    r.raw = text.substr(start, i - start);
-    out.push_back(std::move(r));
-  }
-  return out;
-}
-
-std::string JoinCsv(const std::vector<std::string>& cells) {
-  std::string line;
-  for (size_t i = 0; i < cells.size(); ++i) line += (i ? "," : "") + CsvField(cells[i]);
-  return line + "\n";
-}
-
 }  // namespace
-
-std::vector<std::vector<std::string>> ParseCsvRows(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  for (auto& r : ParseCsv(text)) rows.push_back(std::move(r.cells));
-  return rows;
-}
 
 double RegularizedIncompleteBeta(double a, double b, double x) {
   if (x <= 0) return 0.0;
@@ -322,17 +250,10 @@ void ResultsTable::AddRow(std::vector<std::string> cells) {
   rows_.push_back(std::move(cells));
 }
 
-std::string CsvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
 std::string ResultsTable::ToCsv() const {
-  std::string out = JoinCsv(columns_);
-  for (const auto& r : rows_) out += JoinCsv(r);
-  return out;
+  CsvWriter csv(columns_);
+  for (const auto& r : rows_) csv.Row(r);
+  return csv.text();
 }
 
 std::string ResultsTable::ToMarkdown() const {
@@ -363,103 +284,5 @@ std::string ResultsTable::ToMarkdown() const {
 
 void ResultsTable::WriteCsv(const std::string& path) const { WriteFileAtomic(path, ToCsv()); }
 void ResultsTable::WriteMarkdown(const std::string& path) const { WriteFileAtomic(path, ToMarkdown()); }
-
-// --- CsvLog -----------------------------------------------------------------------------
-
-CsvLog::CsvLog(std::string path, std::vector<std::string> header) : path_(std::move(path)), header_(std::move(header)) {
-  if (header_.empty()) throw UserError(path_ + ": a CSV log needs at least one column");
-  std::error_code ec;
-  const bool exists = std::filesystem::exists(path_, ec) && std::filesystem::file_size(path_, ec) > 0;
-  if (!exists) {
-    WriteFileAtomic(path_, JoinCsv(header_));
-  } else {
-    std::vector<Record> recs = ParseCsv(ReadFile(path_));
-    if (recs[0].cells != header_) {
-      std::string found = recs[0].raw;
-      if (!found.empty() && found.back() == '\n') found.pop_back();
-      throw UserError(path_ + ": existing metrics log has the header '" + found + "', expected '" +
-                      JoinCsv(header_).substr(0, JoinCsv(header_).size() - 1) +
-                      "' (a run with other metrics? use another file)");
-    }
-    if (!recs.back().complete) {
-      // a crash mid-row: drop the torn line so the next row does not get glued onto it
-      recs.pop_back();
-      std::string text;
-      for (const auto& r : recs) text += r.raw;
-      if (recs.empty()) text = JoinCsv(header_);
-      WriteFileAtomic(path_, text);
-      if (recs.empty()) recs.push_back({});
-    }
-    rows_ = static_cast<int>(recs.size()) - 1;
-  }
-  Open();
-}
-
-CsvLog::~CsvLog() {
-  if (file_) std::fclose(file_);
-}
-
-void CsvLog::Open() {
-  file_ = std::fopen(path_.c_str(), "ab");
-  if (!file_) throw UserError(path_ + ": cannot open the metrics log for appending");
-}
-
-void CsvLog::Row(const std::vector<std::string>& cells) {
-  if (cells.size() != header_.size()) {
-    throw UserError(path_ + ": a metrics row has " + std::to_string(cells.size()) + " values for " +
-                    std::to_string(header_.size()) + " columns");
-  }
-  const std::string line = JoinCsv(cells);
-  if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0) {
-    throw UserError(path_ + ": cannot append to the metrics log (disk full?)");
-  }
-  ++rows_;
-}
-
-void CsvLog::Row(const std::vector<double>& values) {
-  std::vector<std::string> cells;
-  cells.reserve(values.size());
-  for (double v : values) cells.push_back(FormatValue(v));
-  Row(cells);
-}
-
-int CsvLog::TruncateAfter(const std::string& step_column, double step) {
-  const auto col = std::find(header_.begin(), header_.end(), step_column);
-  if (col == header_.end()) {
-    throw UserError(path_ + ": no column '" + step_column + "' in the metrics log to truncate by");
-  }
-  const size_t c = col - header_.begin();
-  std::fflush(file_);
-  const std::vector<Record> recs = ParseCsv(ReadFile(path_));
-  std::string text = recs[0].raw;
-  int kept = 0;
-  for (size_t i = 1; i < recs.size(); ++i) {
-    const std::string& cell = c < recs[i].cells.size() ? recs[i].cells[c] : std::string();
-    char* end = nullptr;
-    const double v = std::strtod(cell.c_str(), &end);
-    if (cell.empty() || *end != '\0' || std::isnan(v)) {
-      throw UserError(path_ + ": record " + std::to_string(i + 1) + ": '" + step_column + "' is '" + cell +
-                      "', not a number");
-    }
-    if (v <= step) {
-      text += recs[i].raw;
-      ++kept;
-    }
-  }
-  std::fclose(file_);
-  file_ = nullptr;
-  WriteFileAtomic(path_, text);
-  Open();
-  rows_ = kept;
-  return kept;
-}
-
-void CsvLog::Clear() {
-  std::fclose(file_);
-  file_ = nullptr;
-  WriteFileAtomic(path_, JoinCsv(header_));
-  Open();
-  rows_ = 0;
-}
 
 }  // namespace plex::stats

@@ -1,10 +1,9 @@
 // Result statistics and tables, torch-free: means with Student-t confidence intervals over
-// seeds, Wilson intervals for one run's success rate, results tables as CSV / Markdown, and
-// the append-only CSV metrics log that training writes while it runs.
+// seeds, Wilson intervals for one run's success rate, results tables as CSV / Markdown (the
+// CSV through plex/core/csv.h, which also reads them back).
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -66,8 +65,8 @@ double RegularizedIncompleteBeta(double a, double b, double x);
 std::string FormatSummary(const Summary& s, int decimals = 1);
 std::string FormatNumber(double v, int decimals);
 
-// A results table: named columns, rows of cells, written as CSV (RFC 4180 quoting) or as a
-// Markdown table with aligned pipes.
+// A results table: named columns, rows of cells, written as CSV (plex::CsvWriter: RFC 4180
+// quoting) or as a Markdown table with aligned pipes.
 class ResultsTable {
  public:
   explicit ResultsTable(std::vector<std::string> columns);
@@ -86,53 +85,6 @@ class ResultsTable {
  private:
   std::vector<std::string> columns_;
   std::vector<std::vector<std::string>> rows_;
-};
-
-// The cells of every record of CSV text (RFC 4180 quoting, quoted line breaks included); a
-// torn last record without its line break is kept.
-std::vector<std::vector<std::string>> ParseCsvRows(const std::string& text);
-
-// One CSV field, quoted when it holds a comma, a quote or a line break.
-std::string CsvField(const std::string& s);
-
-// An append-only CSV metrics log: a header line, then one row per call, each flushed so a
-// crashed run keeps everything it logged. Opening an existing log keeps its rows (the header
-// must match, else UserError naming the file) and drops a torn last line a crash left behind.
-//
-// Resuming a run from the checkpoint at step S: rows logged after that checkpoint was taken
-// would be logged again by the resumed run, so call TruncateAfter("step", S) first; the file
-// then holds exactly what an uninterrupted run would have written by step S.
-class CsvLog {
- public:
-  CsvLog(std::string path, std::vector<std::string> header);
-  ~CsvLog();
-  CsvLog(const CsvLog&) = delete;
-  CsvLog& operator=(const CsvLog&) = delete;
-
-  // One row, one value per header column (UserError otherwise). Whole numbers are written
-  // without a point ("1200"), others in the shortest form that reads back exactly; NaN as "nan".
-  void Row(const std::vector<double>& values);
-  void Row(const std::vector<std::string>& cells);
-
-  // Keeps the rows whose `step_column` value is <= step (the rows an uninterrupted run had
-  // written when it reached `step`) and drops the rest; rewrites the file atomically and
-  // returns the number of rows kept. UserError on an unknown column or an unreadable step.
-  int TruncateAfter(const std::string& step_column, double step);
-
-  // Drops every row (a fresh run writing to an old run's log); the header stays.
-  void Clear();
-
-  // Rows currently in the file (the header not counted).
-  int rows() const { return rows_; }
-  const std::string& path() const { return path_; }
-
- private:
-  void Open();  // append handle
-
-  std::string path_;
-  std::vector<std::string> header_;
-  std::FILE* file_ = nullptr;
-  int rows_ = 0;
 };
 
 }  // namespace plex::stats

@@ -2,9 +2,13 @@
 // whatever the thread count, resumable, and refuse to mix settings.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
+#include <cmath>
 #include <filesystem>
 
 #include "datasets/io/gen_data.h"
+#include "datasets/io/hdf5.h"
 #include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
 #include "tests/datasets/test_util.h"
@@ -37,7 +41,7 @@ TEST(GenData, DeterministicAcrossThreadCountsAndResumable) {
   EXPECT_EQ(r1.steps, r2.steps);
   RobomimicReader a(dir / "a/reach.hdf5"), b(dir / "b/reach.hdf5");
   ASSERT_EQ(a.size(), 3u);
-  EXPECT_NE(a.info().env_args.find("\"env_name\": \"reach\""), std::string::npos);
+  EXPECT_EQ(nlohmann::json::parse(a.info().env_args).at("env_name"), "reach");
   EXPECT_NE(a.info().env_args.find(SuiteVersion()), std::string::npos);
   EXPECT_EQ(a.info().masks.at("valid").size(), 1u);
   EXPECT_EQ(a.info().masks.at("train").size(), 2u);
@@ -102,6 +106,32 @@ assert sorted(train + valid, key=lambda e: int(e[5:])) == demos
   GenDataOptions unknown = Tiny(dir / "c", 1);
   unknown.tasks = "reach,no-such-task";
   EXPECT_THROW(GenerateData(unknown), plex::UserError);
+}
+
+// JSON has no infinity or NaN: gen-data writes null there, every JSON attribute of the file
+// parses, and a rerun with the same settings resumes (null matches null).
+TEST(GenData, NonFiniteNumbersAreWrittenAsNullAndReadBack) {
+  TempDir dir;
+  GenDataOptions o = Tiny(dir / "inf", 1);
+  o.episodes = 2;
+  o.noise_std = INFINITY;  // every action at a bound
+  ASSERT_EQ(GenerateData(o).written.size(), 1u);
+  RobomimicReader r(dir / "inf/reach.hdf5");
+  EXPECT_EQ(nlohmann::json::parse(r.info().env_args).at("env_kwargs").at("image_size"), 16);
+  h5::Handle f = h5::OpenFile(dir / "inf/reach.hdf5", false);
+  h5::Handle data = h5::OpenGroup(f.id(), "data", "reach.hdf5");
+  const auto settings = nlohmann::json::parse(h5::ReadStringAttr(data.id(), "plex_gen", "reach.hdf5").value_or(""));
+  EXPECT_TRUE(settings.at("noise_std").is_null()) << settings;
+  EXPECT_EQ(settings.at("episodes"), 2);
+  ReadOptions ro;
+  ro.image_keys = {"corner_image"};
+  ro.read_images = false;
+  const auto meta = nlohmann::json::parse(r.Read(0, ro).ep_meta);
+  EXPECT_TRUE(meta.at("noise_std").is_null()) << meta;
+  EXPECT_EQ(meta.at("task"), "reach");
+  const auto again = GenerateData(o);
+  EXPECT_EQ(again.skipped.size(), 1u);
+  EXPECT_TRUE(again.written.empty());
 }
 
 }  // namespace

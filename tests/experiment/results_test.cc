@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "plex/core/csv.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/report/stats.h"
@@ -53,19 +54,20 @@ TEST(CurveResults, PairedComparisonsMatchRunsOnTaskDemosAndSeed) {
   const std::string prefix = d / "results";
   const std::string md = WriteCurveResults(rows, o, prefix);
 
-  const auto csv = stats::ParseCsvRows(ReadFile(prefix + "_paired.csv"));
-  ASSERT_EQ(csv.size(), 4u) << md;  // header, Lift, Can, all; the pair with no runs is left out
-  EXPECT_EQ(csv[0][0], "a");
+  const CsvTable t = ReadCsv(prefix + "_paired.csv");
+  ASSERT_EQ(t.rows.size(), 3u) << md;  // Lift, Can, all; the pair with no runs is left out
+  EXPECT_EQ(t.header[0], "a");
+  const auto& csv = t.rows;
   const std::vector<std::string> lift{"rel", "abs", "Lift", "4", "3", "1", "0", "17.50"};
-  EXPECT_TRUE(std::equal(lift.begin(), lift.end(), csv[1].begin())) << md;
-  EXPECT_EQ(csv[1][10], stats::FormatNumber(stats::SignTestP(3, 0), 4));  // 0.25
+  EXPECT_TRUE(std::equal(lift.begin(), lift.end(), csv[0].begin())) << md;
+  EXPECT_EQ(csv[0][10], stats::FormatNumber(stats::SignTestP(3, 0), 4));  // 0.25
   const std::vector<std::string> can{"rel", "abs", "Can", "1", "0", "0", "1", "-10.00"};
-  EXPECT_TRUE(std::equal(can.begin(), can.end(), csv[2].begin())) << md;
+  EXPECT_TRUE(std::equal(can.begin(), can.end(), csv[1].begin())) << md;
   const std::vector<std::string> all{"rel", "abs", "all", "5", "3", "1", "1", "12.00"};
-  EXPECT_TRUE(std::equal(all.begin(), all.end(), csv[3].begin())) << md;
+  EXPECT_TRUE(std::equal(all.begin(), all.end(), csv[2].begin())) << md;
   // the interval of the mean difference over Lift's four runs: 17.5 +- t(0.975, 3) sd / 2
   const double sd = stats::Summarize({20, 20, 0, 30}).stddev;
-  EXPECT_NEAR(std::stod(csv[1][8]), 17.5 - stats::StudentTQuantile(0.975, 3) * sd / 2, 0.01);
+  EXPECT_NEAR(std::stod(csv[0][8]), 17.5 - stats::StudentTQuantile(0.975, 3) * sd / 2, 0.01);
 
   EXPECT_NE(md.find("**Paired comparisons**"), std::string::npos) << md;
   EXPECT_NE(md.find("relative vs absolute"), std::string::npos) << md;
@@ -113,9 +115,9 @@ TEST(Results, SeedPairedComparisonsAndOneSeedIntervals) {
   o.condition_labels = {"EX", "PLEX"};
   o.paired = {{"plex", "ex"}};
   const std::string md = WriteResults(rows, o, d / "r");
-  const auto csv = stats::ParseCsvRows(ReadFile(d / "r_paired.csv"));
-  ASSERT_EQ(csv.size(), 2u) << md;
-  const auto& f = csv[1];
+  const CsvTable csv = ReadCsv(d / "r_paired.csv");
+  ASSERT_EQ(csv.rows.size(), 1u) << md;
+  const auto& f = csv.rows[0];
   EXPECT_EQ(f[0], "plex");
   EXPECT_EQ(f[2], "2");                     // seeds 0 and 1
   EXPECT_DOUBLE_EQ(std::stod(f[3]), 25.0);  // by seed

@@ -6,7 +6,6 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iterator>
 #include <random>
 
@@ -193,64 +192,6 @@ TEST_F(StatsFiles, TableCsvQuotesAndIsWrittenAtomically) {
   EXPECT_EQ(ReadFile(Path("sub/results.md")), t.ToMarkdown());
   // no temporaries left behind
   EXPECT_EQ(std::distance(fs::directory_iterator(Path("sub")), fs::directory_iterator{}), 2);
-}
-
-TEST_F(StatsFiles, CsvLogFormatsAndFlushesEachRow) {
-  CsvLog log(Path("m.csv"), {"step", "loss", "phase"});
-  log.Row(std::vector<std::string>{"0", "nan", "warm, up"});
-  log.Row({1200.0, 0.1, std::nan("")});
-  // readable while the log is still open: every row is flushed
-  EXPECT_EQ(ReadFile(Path("m.csv")), "step,loss,phase\n0,nan,\"warm, up\"\n1200,0.1,nan\n");
-  EXPECT_EQ(log.rows(), 2);
-  EXPECT_THROW(log.Row({1.0, 2.0}), UserError);
-}
-
-TEST_F(StatsFiles, CsvLogResumeLeavesNoDuplicateRows) {
-  auto row = [](int step) { return std::vector<double>{double(step), 1.0 / (step + 1)}; };
-  {  // an uninterrupted run to step 10
-    CsvLog log(Path("full.csv"), {"step", "loss"});
-    for (int s = 1; s <= 10; ++s) log.Row(row(s));
-  }
-  {  // a run that took its last checkpoint at step 5, logged to 7 and died mid-row
-    CsvLog log(Path("resumed.csv"), {"step", "loss"});
-    for (int s = 1; s <= 7; ++s) log.Row(row(s));
-  }
-  std::ofstream(Path("resumed.csv"), std::ios::app) << "8,0.11";  // torn: no line break
-  {                                                               // resumed from the step-5 checkpoint
-    CsvLog log(Path("resumed.csv"), {"step", "loss"});
-    EXPECT_EQ(log.rows(), 7);  // the torn line is gone
-    EXPECT_EQ(log.TruncateAfter("step", 5), 5);
-    EXPECT_EQ(log.rows(), 5);
-    for (int s = 6; s <= 10; ++s) log.Row(row(s));
-  }
-  EXPECT_EQ(ReadFile(Path("resumed.csv")), ReadFile(Path("full.csv")));
-
-  // truncating past the end keeps everything; an unknown column or other header is named
-  CsvLog again(Path("full.csv"), {"step", "loss"});
-  EXPECT_EQ(again.TruncateAfter("step", 1e9), 10);
-  EXPECT_THROW(again.TruncateAfter("epoch", 3), UserError);
-  again.Clear();
-  again.Row(row(1));
-  EXPECT_EQ(ReadFile(Path("full.csv")), "step,loss\n1,0.5\n");
-  try {
-    CsvLog other(Path("full.csv"), {"step", "accuracy"});
-    FAIL() << "no error";
-  } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("full.csv"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("step,accuracy"), std::string::npos) << e.what();
-  }
-}
-
-TEST_F(StatsFiles, CsvLogNamesAnUnreadableStep) {
-  { CsvLog log(Path("bad.csv"), {"step", "loss"}); }
-  std::ofstream(Path("bad.csv"), std::ios::app) << "abc,1\n";
-  CsvLog log(Path("bad.csv"), {"step", "loss"});
-  try {
-    log.TruncateAfter("step", 3);
-    FAIL() << "no error";
-  } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("'abc'"), std::string::npos) << e.what();
-  }
 }
 
 }  // namespace
