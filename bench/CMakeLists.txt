@@ -1,4 +1,12 @@
 # Benchmarks print figures; they are not tests and do not run in CI.
+# Their flags are parsed with CLI11 (header-only, like the `plex` program's: plex/CMakeLists.txt).
+find_package(CLI11 QUIET)
+function(plex_bench_cli target)
+  if(TARGET CLI11::CLI11)
+    target_link_libraries(${target} PRIVATE CLI11::CLI11)
+  endif()
+endfunction()
+
 add_executable(bench_model_step bench_model_step.cc)
 plex_use_torch_pch(bench_model_step)
 target_link_libraries(bench_model_step PRIVATE plex::models)
@@ -30,3 +38,7 @@ add_executable(bench_eval bench_eval.cc)
 plex_use_torch_pch(bench_eval)
 target_link_libraries(bench_eval PRIVATE plex::eval)
 target_compile_definitions(bench_eval PRIVATE PLEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+foreach(b bench_model_step bench_envs bench_datasets bench_training bench_deploy bench_eval)
+  plex_bench_cli(${b})
+endforeach()

@@ -3,10 +3,11 @@
 // cache (batch assembly + the frozen encoder's forward, vs assembly from cached features).
 // Usage: bench_datasets [--demos N] [--length T] [--batch B] [--batches N] [--config MODEL.yaml]
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -68,22 +69,17 @@ double WindowsPerSecond(std::shared_ptr<const ds::WindowSampler> s, int threads,
 int main(int argc, char** argv) {
   int demos = 40, length = 150, batch = 32, batches = 20;
   std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--demos")
-      demos = std::stoi(argv[i + 1]);
-    else if (a == "--length")
-      length = std::stoi(argv[i + 1]);
-    else if (a == "--batch")
-      batch = std::stoi(argv[i + 1]);
-    else if (a == "--batches")
-      batches = std::stoi(argv[i + 1]);
-    else if (a == "--config")
-      config = argv[i + 1];
-    else {
-      std::fprintf(stderr, "unknown option %s\n", a.c_str());
-      return 2;
-    }
+  CLI::App app{"sampled windows/s, resident memory and planner batches with and without the embedding cache"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--demos", demos, "synthetic 84x84 demos written")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--length", length, "frames per demo (at least K + L = 31)")->check(CLI::Range(31, 1 << 20));
+  app.add_option("--batch", batch, "windows per batch")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--batches", batches, "batches timed per loader setting")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--config", config, "model YAML whose image encoder builds the embedding cache");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   torch::set_num_threads(1);
   const std::string dir =

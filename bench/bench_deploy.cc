@@ -1,22 +1,22 @@
 // Milliseconds per action of the deployment API (plex/deploy/controller.h) with random weights:
 // incremental (each new frame encoded once, the history's embeddings reused) against
 // re-encoding all K frames every step (incremental: false, the reference evaluator's way),
-// at 1 and 2 torch threads, for the paper's Meta-World instance (ResNet-18, h 256, K 30, one
+// at 1 and 2 torch threads (--threads), for the paper's Meta-World instance (ResNet-18, h 256, K 30, one
 // 84x84 camera) and the CPU-sized config. Timed once the window is full.
-// Usage: bench_deploy [--steps N] [--config FILE]...
+// Usage: bench_deploy [--steps N] [--threads T]... [--config FILE]...
 #include <torch/torch.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <ctime>
 #include <random>
 #include <string>
 #include <vector>
 
-#include "plex/core/runtime.h"
 #include "plex/deploy/controller.h"
+#include "plex/models/process.h"
 #include "plex/models/registry.h"
 
 namespace {
@@ -76,11 +76,18 @@ int main(int argc, char** argv) {
   plex::KeepFreedMemory();
   int steps = 20;
   std::vector<std::string> configs;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
-      steps = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc)
-      configs.push_back(argv[++i]);
+  std::vector<int> thread_counts{1, 2};
+  CLI::App app{"ms per action of the deployment API: incremental embeddings vs re-encoding the window"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--steps", steps, "timed actions per setting (re-encoding: a quarter, at least 3)")
+      ->check(CLI::Range(1, 1 << 30));
+  app.add_option("--threads", thread_counts, "torch and OpenBLAS thread counts to time (repeatable)")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--config", configs, "model YAML (repeatable; default: metaworld_paper.yaml and metaworld_cpu.yaml)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   if (configs.empty())
     configs = {PLEX_SOURCE_DIR "/experiments/configs/metaworld_paper.yaml",
@@ -92,9 +99,8 @@ int main(int argc, char** argv) {
     auto config = plex::models::LoadModelConfig(path);
     torch::manual_seed(0);
     auto model = plex::models::MakePolicy(config);  // random weights
-    for (int threads : {1, 2}) {
-      torch::set_num_threads(threads);
-      plex::SetBlasThreads(threads);
+    for (int threads : thread_counts) {
+      plex::ConfigureProcess(threads);
       const Timing inc = MsPerAction(model, true, steps);
       const Timing full = MsPerAction(model, false, std::max(3, steps / 4));
       std::printf("%-22s %3d %7d %12.2f (%8.2f) [%8.2f] %12.2f (%8.2f) [%8.2f] %7.1fx\n",

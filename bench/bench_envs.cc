@@ -1,10 +1,11 @@
 // Environment throughput: env steps per second with and without 84x84 rendering, one env and
 // several, for the scenes of the five target tasks (or --tasks). Prints a table.
 //   bench_envs [--tasks a,b] [--steps N] [--envs N] [--size 84]
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <string>
 #include <thread>
 #include <vector>
@@ -51,15 +52,17 @@ double Rate(const std::string& task, bool render, int size, int n, int threads, 
 int main(int argc, char** argv) {
   std::string tasks = "door-lock,door-unlock,hand-insert,bin-picking,box-close";
   int steps = 2000, envs = 4, size = 84;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--tasks"))
-      tasks = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--steps"))
-      steps = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--envs"))
-      envs = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--size"))
-      size = std::atoi(argv[i + 1]);
+  CLI::App app{"env steps/s with and without rendering, one env and several, per task scene"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--tasks", tasks, "comma-separated tasks or a suite name");
+  app.add_option("--steps", steps, "expert steps per measurement (x5 without rendering)")
+      ->check(CLI::Range(1, 1 << 30));
+  app.add_option("--envs", envs, "envs of the xN columns")->check(CLI::Range(1, 4096));
+  app.add_option("--size", size, "rendered image side in pixels")->check(CLI::Range(1, 4096));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   std::printf("env steps/s (expert actions, resets included), renderer %s, %dx%d, %d cores\n",

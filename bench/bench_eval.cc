@@ -4,13 +4,13 @@
 // policy never succeeds, so every episode runs to the horizon); goal frames are excluded.
 // Usage: bench_eval [--config FILE] [--task T] [--max-steps N]
 #include <torch/torch.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdio>
-#include <cstring>
 #include <string>
 
-#include "plex/core/runtime.h"
 #include "plex/eval/evaluator.h"
+#include "plex/models/process.h"
 #include "plex/models/registry.h"
 
 int main(int argc, char** argv) {
@@ -18,13 +18,15 @@ int main(int argc, char** argv) {
   std::string config_path = PLEX_SOURCE_DIR "/experiments/configs/metaworld_cpu.yaml";
   std::string task = "door-lock";
   int max_steps = 100;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--config") && i + 1 < argc)
-      config_path = argv[++i];
-    else if (!std::strcmp(argv[i], "--task") && i + 1 < argc)
-      task = argv[++i];
-    else if (!std::strcmp(argv[i], "--max-steps") && i + 1 < argc)
-      max_steps = std::atoi(argv[++i]);
+  CLI::App app{"closed-loop evaluation env steps/s with batched inference, over num_envs and threads"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--config", config_path, "model YAML (random weights)");
+  app.add_option("--task", task, "task to evaluate on");
+  app.add_option("--max-steps", max_steps, "steps per episode")->check(CLI::Range(1, 1 << 30));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   auto config = plex::models::LoadModelConfig(config_path);
   torch::manual_seed(0);
@@ -34,8 +36,7 @@ int main(int argc, char** argv) {
   std::printf("%8s %7s %12s %14s\n", "num_envs", "threads", "env steps", "env steps/s");
   for (int threads : {1, 2}) {
     for (int num_envs : {1, 4, 8}) {
-      torch::set_num_threads(threads);
-      plex::SetBlasThreads(threads);
+      plex::ConfigureProcess(threads);
       plex::eval::EvalConfig c;
       c.task = task;
       c.episodes = num_envs;

@@ -1,10 +1,11 @@
 // Forward + backward time per PLEX training step (all three losses, AdamW step excluded)
 // for the paper's Meta-World instance (batch 8, K 30, ResNet-18, one 84x84 camera) and for
 // the CPU-sized config. Usage: bench_model_step [--steps N] [--threads T] [--config FILE]...
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <string>
 #include <vector>
 
@@ -56,19 +57,17 @@ void Bench(const std::string& path, int batch, int steps) {
 int main(int argc, char** argv) {
   int steps = 3, threads = 1;
   std::vector<std::string> configs;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
-      steps = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc)
-      threads = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--config") && i + 1 < argc)
-      configs.push_back(argv[++i]);
-    else {
-      std::fprintf(stderr, "usage: bench_model_step [--steps N] [--threads T] [--config FILE]...\n");
-      return 2;
-    }
+  CLI::App app{"forward + backward time per PLEX training step (synthetic batch of 8, AdamW step excluded)"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--steps", steps, "timed steps per config (after one warm-up step)")->check(CLI::Range(1, 1 << 30));
+  app.add_option("--threads", threads, "torch intra-op threads")->check(CLI::Range(1, 1024));
+  app.add_option("--config", configs, "model YAML (repeatable; default: metaworld_paper.yaml and metaworld_cpu.yaml)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
-  torch::set_num_threads(threads);
+  torch::set_num_threads(threads);  // torch's threads only, as the figures in docs/benchmarks.md were taken
   if (configs.empty()) {
     const std::string dir = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/";
     configs = {dir + "metaworld_paper.yaml", dir + "metaworld_cpu.yaml"};

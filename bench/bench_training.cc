@@ -4,16 +4,17 @@
 // Usage: bench_training [--config RUN_MODEL.yaml] [--steps N] [--batch B] [--threads N]
 //                       [--episodes N]
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <string>
 
 #include "datasets/io/gen_data.h"
 #include "plex/core/config.h"
 #include "plex/models/freezing.h"
+#include "plex/models/process.h"
 #include "plex/training/trainer.h"
 
 namespace {
@@ -29,22 +30,20 @@ struct Args {
 
 int main(int argc, char** argv) {
   Args a;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--config"))
-      a.config = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--steps"))
-      a.steps = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--batch"))
-      a.batch = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--threads"))
-      a.threads = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--episodes"))
-      a.episodes = std::stoi(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "unknown option %s\n", argv[i]);
-      return 2;
-    }
+  CLI::App app{"optimiser steps/s through the trainer per stage (EX, PL with and without the cache, FT, BC)"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--config", a.config, "model YAML");
+  app.add_option("--steps", a.steps, "timed steps per stage (after 3 warm-up steps)")->check(CLI::Range(1, 1 << 30));
+  app.add_option("--batch", a.batch, "windows per batch")->check(CLI::Range(1, 1 << 20));
+  app.add_option("--threads", a.threads, "torch and OpenBLAS threads (train.threads)")->check(CLI::Range(1, 1024));
+  app.add_option("--episodes", a.episodes, "generated episodes per task")->check(CLI::Range(1, 1 << 20));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
+  // the trainer makes no process settings: this program applies train.threads (plex/models/process.h)
+  plex::ConfigureProcess(a.threads);
   const fs::path tmp = fs::temp_directory_path() / ("plex_bench_training_" + std::to_string(::getpid()));
   fs::create_directories(tmp);
   // a little real data: play on door-lock, video demos of two training tasks

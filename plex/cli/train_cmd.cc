@@ -7,6 +7,7 @@
 
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
+#include "plex/models/process.h"
 #include "plex/training/trainer.h"
 
 namespace plex::cli {
@@ -27,6 +28,8 @@ int RunTrain(const TrainArgs& a) {
   if (cfg.train.device.rfind("cuda", 0) == 0 && !torch::cuda::is_available())
     throw UserError(a.config + ": key 'train.device': '" + cfg.train.device +
                     "' asked for, but this LibTorch build has no usable CUDA device (use --set train.device=cpu)");
+  // the process's settings are the program's to make, not the trainer's (plex/models/process.h)
+  ConfigureProcess(cfg.train.threads);
   training::TrainerOptions opt;
   opt.resume = a.resume;
   opt.overwrite = a.overwrite;

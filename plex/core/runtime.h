@@ -1,5 +1,13 @@
 // Process-wide settings that decide CPU training speed more than any kernel (measured in
-// docs/benchmarks.md, "Allocator and BLAS threads"). No torch here.
+// docs/benchmarks.md, "Allocator and BLAS threads"). No torch here: OpenBLAS is found at run
+// time, so torch-free programs link this too. Programs that run LibTorch call
+// plex::ConfigureProcess (plex/models/process.h), which adds torch's threads.
+//
+// These settings are a program's business, made by its main, never by a library: they hold for
+// every thread and every library of the process, so a library call that changed them would
+// override what its caller chose (a test main running many trainers, an application that embeds
+// plex with its own thread pools) and leave the change behind. The libraries work without
+// them, only untuned.
 #pragma once
 
 namespace plex {

@@ -14,10 +14,11 @@
 
 #include "datasets/sampling/embedding_cache.h"
 #include "plex/core/config.h"
+#include "plex/core/csv.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/hash.h"
-#include "plex/core/runtime.h"
+#include "plex/core/progress.h"
 #include "plex/models/freezing.h"
 #include "plex/models/image_encoder.h"
 #include "plex/models/plex_model.h"
@@ -34,18 +35,6 @@ using Clock = std::chrono::steady_clock;
 std::string FileHash(const std::string& path) { return HashFileFnv1a64(path); }
 
 namespace {
-
-std::string Duration(double s) {
-  char b[32];
-  if (!std::isfinite(s) || s < 0) return "?";
-  if (s >= 3600)
-    std::snprintf(b, sizeof b, "%dh%02dm", int(s / 3600), int(std::fmod(s, 3600) / 60));
-  else if (s >= 60)
-    std::snprintf(b, sizeof b, "%dm%02ds", int(s / 60), int(std::fmod(s, 60)));
-  else
-    std::snprintf(b, sizeof b, "%.0fs", s);
-  return b;
-}
 
 std::vector<std::string> DatasetFiles(const std::string& path) {
   std::vector<std::string> files;
@@ -182,9 +171,9 @@ void Trainer::State::Setup() {
   const auto& t = cfg.train;
   cfg.Validate(dir + "/config.yaml");
   PrepareRunDirectory();
-  torch::set_num_threads(t.threads);
-  SetBlasThreads(t.threads);
-  KeepFreedMemory();
+  // train.threads and the allocator are process-wide settings: the program applies them before
+  // it builds a trainer (plex::ConfigureProcess, plex/models/process.h); run.json records the
+  // thread count the run actually had.
   device = torch::Device(t.device);
   if (device.is_cuda() && !torch::cuda::is_available())
     throw UserError("train.device: '" + t.device + "' asked for, but this LibTorch has no usable CUDA device");
@@ -205,7 +194,9 @@ void Trainer::State::Setup() {
   policy->to(device);
   params = models::TrainableParameters(*policy);
   if (params.empty()) throw UserError(dir + ": train.tune leaves no trainable parameters");
-  torch::manual_seed(t.seed);  // the dropout stream
+  // The dropout stream: torch's default generator, seeded here from train.seed whatever
+  // MakePolicy or anything before it drew (the crops draw from their own generators).
+  torch::manual_seed(t.seed);
 
   // data; the embedding cache when the encoder is frozen
   sampler = datasets::WindowSampler::FromConfig(cfg.data);
@@ -496,21 +487,21 @@ void Trainer::State::WriteMetrics() const {
   std::vector<std::string> cols{"step", "iteration", "split", "lr", "loss"};
   cols.insert(cols.end(), terms.begin(), terms.end());
   cols.push_back("steps_per_s");
-  std::ostringstream csv;
-  for (size_t i = 0; i < cols.size(); ++i) csv << (i ? "," : "") << cols[i];
-  csv << "\n";
+  // the whole file again each time (columns grow as loss terms appear); a cell is empty where a
+  // row lacks the column, numbers are written as the JSON rows hold them (nlohmann's shortest
+  // round trip: "0.1", "1e-05", "2.0")
+  CsvWriter csv(cols);
   for (const auto& r : rows) {
-    for (size_t i = 0; i < cols.size(); ++i) {
-      if (i) csv << ",";
-      if (!r.contains(cols[i]) || r[cols[i]].is_null()) continue;
-      if (r[cols[i]].is_string())
-        csv << r[cols[i]].get<std::string>();
+    std::vector<std::string> cells;
+    for (const auto& c : cols) {
+      if (!r.contains(c) || r[c].is_null())
+        cells.emplace_back();
       else
-        csv << r[cols[i]].dump();
+        cells.push_back(r[c].is_string() ? r[c].get<std::string>() : r[c].dump());
     }
-    csv << "\n";
+    csv.Row(cells);
   }
-  WriteFileAtomic((fs::path(dir) / "metrics.csv").string(), csv.str());
+  csv.Write((fs::path(dir) / "metrics.csv").string());
   WriteFileAtomic((fs::path(dir) / "metrics.json").string(), rows.dump(1) + "\n");
 
   // loss curves; log scale when every loss is positive (they span decades)
@@ -605,7 +596,7 @@ TrainResult Trainer::Run() {
           for (const auto& [k, v] : window)
             if (k != "total") std::printf(" %s %.4f", k.c_str(), v / window_n);
           std::printf(" lr %.1e | %.2f steps/s ETA %s\n", lr, rate,
-                      Duration(rate > 0 ? (total - s.step) / rate : NAN).c_str());
+                      FormatDuration(SecondsLeft(total - s.step, rate), DurationStyle::kUnits).c_str());
           std::fflush(stdout);
         }
         window.clear();

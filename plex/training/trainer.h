@@ -22,6 +22,11 @@
 // all of them are saved in optimizer.pt, rng.pt and trainer.json. A run interrupted anywhere
 // and resumed from `latest` ends, on CPU, with exactly the weights of an uninterrupted run.
 //
+// Process settings: the trainer leaves torch's and OpenBLAS's thread counts and the allocator
+// as it finds them; the program applies train.threads with plex::ConfigureProcess
+// (plex/models/process.h) before it constructs a Trainer (plex train, the experiment mains,
+// bench_training, the test main).
+//
 // Mixed batches: samples without actions (video-only data) are left out of the action losses
 // (Batch::action_valid); a batch with no actions at all skips the executor passes.
 #pragma once
