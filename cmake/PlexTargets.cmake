@@ -77,11 +77,14 @@ function(plex_linked_libraries target out)
   set(${out} "${seen}" PARENT_SCOPE)
 endfunction()
 
-# Fails the configure step when a plex library links a library of a higher layer.
+# Fails the configure step when a plex library links a library of a higher layer. Writes
+# <build>/plex_layers.txt ("target layer" per line), which scripts/architecture_graph.py reads.
 function(plex_check_layers)
   get_property(libs GLOBAL PROPERTY PLEX_LIBRARIES)
+  set(table "")
   foreach(lib IN LISTS libs)
     get_target_property(layer ${lib} PLEX_LAYER)
+    string(APPEND table "${lib} ${layer}\n")
     list(FIND PLEX_LAYERS ${layer} li)
     get_target_property(deps ${lib} LINK_LIBRARIES)
     if(NOT deps)
@@ -99,6 +102,7 @@ function(plex_check_layers)
       endif()
     endforeach()
   endforeach()
+  file(WRITE ${CMAKE_BINARY_DIR}/plex_layers.txt "${table}")
 endfunction()
 
 # plex_forbid_links(<target> <library>...): fails the configure step when `target` links any

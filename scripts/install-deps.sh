@@ -8,6 +8,9 @@ PACKAGES=(
   libtorch-dev                      # LibTorch 1.13 (CPU)
   libopenblas0-pthread              # the default libblas.so.3 is netlib's slow reference BLAS
   libmujoco-dev libqhull-dev        # MuJoCo 2.2; its CMake config needs libqhull_r headers
+  libmujoco-samples                 # mujoco-compile / mujoco-simulate: open `plex envs xml` scenes (tested)
+  graphviz                          # dot: docs/img/architecture.png from `cmake --graphviz` (scripts/architecture-graph.sh)
+  clang-format                      # .clang-format (scripts/check-format.sh)
   libopencv-dev libyaml-cpp-dev libhdf5-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   nlohmann-json3-dev                # metrics, run records and checkpoint metadata (JSON)

@@ -63,7 +63,7 @@ gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
 
 # Files, hashing, pickles (core) and plots, statistics, results tables (report): torch-free, their own quick binary.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_executable(plex_core_tests core/files_test.cc core/pickle_test.cc report/plot_test.cc report/stats_test.cc)
+add_executable(plex_core_tests core/csv_test.cc core/files_test.cc core/pickle_test.cc report/plot_test.cc report/stats_test.cc)
 target_link_libraries(plex_core_tests PRIVATE plex::report ${OpenCV_LIBS} GTest::gtest_main)
 target_include_directories(plex_core_tests PRIVATE ${OpenCV_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR})
 gtest_discover_tests(plex_core_tests DISCOVERY_TIMEOUT 60)
@@ -77,6 +77,11 @@ plex_cli_test(cli.envs_check_targets MATCH "door-lock +test"
                       --csv ${CMAKE_CURRENT_BINARY_DIR}/envs_check.csv)
 plex_cli_test(cli.envs_check_panda MATCH "NutAssemblySquare .*length min/median/max|PickPlaceCereal +- +[0-9.]+%"
               COMMAND plex-envs check --tasks panda --episodes 3 --min-success 0.66)
+# `plex envs xml`: every task's scene as MJCF that MuJoCo's own mujoco-compile opens
+plex_cli_test(cli.envs_xml_compiles MATCH "check_xml: [0-9]+ of [0-9]+ task scenes compile with mujoco-compile"
+              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/envs/check_xml.sh $<TARGET_FILE:plex-envs> ${CMAKE_CURRENT_BINARY_DIR}/envs_xml)
+plex_cli_test(cli.envs_xml_needs_out EXIT 2 MATCH "envs xml --task: give --out FILE.xml"
+              COMMAND plex-envs xml --task door-lock)
 # a rate no expert reaches: the table is printed, the exit status is 1
 plex_cli_test(cli.envs_check_below_rate_fails EXIT 1 MATCH "pick-place .* 0.0%.*1 task\\(s\\) below the required success rate 1.00"
               COMMAND plex envs check --tasks pick-place --episodes 2 --noise-std 3 --min-success 1)
@@ -143,3 +148,5 @@ plex_cli_test(layering.includes MATCH "layering: [0-9]+ files, [0-9]+ includes, 
               COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py ${PROJECT_SOURCE_DIR})
 plex_cli_test(layering.includes_self_test MATCH "the 3 planted violations found"
               COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py --self-test)
+# docs/img/architecture.dot is what `cmake --graphviz` says today (scripts/architecture-graph.sh)
+add_test(NAME docs.architecture_graph_current COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/architecture-graph.sh --check)

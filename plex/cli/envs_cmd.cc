@@ -1,16 +1,20 @@
-// plex envs list | check | render: the task suites from the command line.
+// plex envs list | check | render | xml: the task suites from the command line.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
+#include "envs/core/mujoco_util.h"
 #include "envs/registry.h"
 #include "envs/rollout.h"
 #include "envs/video.h"
 #include "plex/cli/commands.h"
+#include "plex/core/csv.h"
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 
@@ -130,13 +134,14 @@ int Check(const CheckArgs& a) {
   }
   std::printf("mean success over %zu tasks: %.1f%%\n", results.size(), 100 * mean);
   if (!a.csv.empty()) {
-    std::ostringstream f;
-    f << "task,episodes,noise_std,success_rate,mean_length,min_length,median_length,max_length\n";
+    plex::CsvWriter csv(
+        {"task", "episodes", "noise_std", "success_rate", "mean_length", "min_length", "median_length", "max_length"});
+    const auto g = plex::NumberFormat::General();  // 6 significant digits, as the table always had
     for (const auto& r : results)
-      f << r.name << "," << r.episodes << "," << a.noise_std << "," << static_cast<double>(r.successes) / r.episodes
-        << "," << static_cast<double>(r.steps) / r.episodes << "," << r.Length(0) << "," << r.Length(0.5) << ","
-        << r.Length(1) << "\n";
-    plex::WriteFileAtomic(a.csv, f.str());
+      csv.Row({r.name, r.episodes, plex::CsvCell(a.noise_std, g),
+               plex::CsvCell(static_cast<double>(r.successes) / r.episodes, g),
+               plex::CsvCell(static_cast<double>(r.steps) / r.episodes, g), r.Length(0), r.Length(0.5), r.Length(1)});
+    csv.Write(a.csv);
   }
   if (below > 0) {
     std::fprintf(stderr, "envs check: %d task(s) below the required success rate %.2f\n", below, a.min_success);
@@ -210,6 +215,68 @@ int Render(const RenderArgs& a) {
   return 0;
 }
 
+struct XmlArgs {
+  std::string task;   // one task, written to `out`
+  std::string tasks;  // or a selector (names, ml45-test, sawyer, panda, all), one file each in `out_dir`
+  std::string out;
+  std::string out_dir;
+};
+
+// One task's scene as MJCF that MuJoCo's own tools open (mujoco-simulate, mujoco-compile): the
+// scene is compiled, and mj_saveLastXML writes the compiled model back out. The written file is
+// compiled again and its sizes checked against the original, so a file that loads differently
+// is an error here rather than a surprise in the viewer.
+void WriteSceneXml(const std::string& task, const std::string& out) {
+  EnvConfig c;
+  c.task = task;
+  c.render = false;
+  const std::string xml = plex::envs::SceneXmlOf(*plex::envs::MakeEnv(c));
+  if (xml.empty()) throw plex::UserError("envs xml: task " + task + " has no MJCF scene");
+  // mj_saveLastXML saves MuJoCo's process-wide "last loaded" XML: load ours right before
+  const auto model = plex::envs::LoadModelFromXml(xml, task);
+  plex::WriteAtomically(out, [&](const std::string& tmp) {
+    char err[1024] = {0};
+    if (!mj_saveLastXML(tmp.c_str(), model.get(), err, sizeof err))
+      throw plex::UserError(out + ": MuJoCo could not save the model of " + task + ": " + err);
+  });
+  char err[1024] = {0};
+  const plex::envs::ModelPtr back(mj_loadXML(out.c_str(), nullptr, err, sizeof err));
+  if (!back) throw plex::UserError(out + ": the saved MJCF of " + task + " does not compile: " + err);
+  const mjModel& m = *model;
+  for (auto [what, a, b] : {std::tuple{"bodies", m.nbody, back->nbody},
+                            {"joints", m.njnt, back->njnt},
+                            {"generalized coordinates", m.nq, back->nq},
+                            {"degrees of freedom", m.nv, back->nv},
+                            {"actuators", m.nu, back->nu},
+                            {"geoms", m.ngeom, back->ngeom},
+                            {"sites", m.nsite, back->nsite},
+                            {"cameras", m.ncam, back->ncam}})
+    if (a != b)
+      throw plex::UserError(out + ": the saved MJCF of " + task + " compiles to " + std::to_string(b) + " " + what +
+                            ", the scene has " + std::to_string(a));
+  std::printf("wrote %s (%s: %d bodies, %d joints, %d actuators, %d cameras)\n", out.c_str(), task.c_str(), m.nbody,
+              m.njnt, m.nu, m.ncam);
+}
+
+int Xml(const XmlArgs& a) {
+  if (a.task.empty() == a.tasks.empty()) throw plex::UserError("envs xml: give --task NAME or --tasks SELECTOR");
+  if (!a.task.empty()) {
+    if (a.out.empty() || !a.out_dir.empty()) throw plex::UserError("envs xml --task: give --out FILE.xml");
+    plex::CheckOutputFile(a.out, {}, "--out");
+    WriteSceneXml(a.task, a.out);
+    return 0;
+  }
+  if (a.out_dir.empty() || !a.out.empty()) throw plex::UserError("envs xml --tasks: give --out-dir DIR");
+  const auto names = plex::envs::ResolveTasks(a.tasks);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  if (ec || !std::filesystem::is_directory(a.out_dir))
+    throw plex::UserError(a.out_dir + ": cannot create the directory" + (ec ? ": " + ec.message() : ""));
+  for (const auto& name : names) WriteSceneXml(name, a.out_dir + "/" + name + ".xml");
+  std::printf("envs xml: %zu scenes in %s\n", names.size(), a.out_dir.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
@@ -249,6 +316,16 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested) {
   render->add_option("--seed", render_args->seed, "episode seed")->check(Seed());
   render->add_option("--noise-std", render_args->noise_std, "Gaussian action noise std")->check(NonNegative());
   out->push_back({render, [render_args] { return Render(*render_args); }});
+
+  auto xml_args = std::make_shared<XmlArgs>();
+  auto* xml =
+      envs->add_subcommand("xml", "a task's scene as MJCF for MuJoCo's own tools (mujoco-simulate, mujoco-compile)");
+  xml->add_option("--task", xml_args->task, "task name (with --out)");
+  xml->add_option("--tasks", xml_args->tasks,
+                  "task names (comma-separated), ml45-train, ml45-test, sawyer, panda or all (with --out-dir)");
+  xml->add_option("--out", xml_args->out, "the MJCF file for --task");
+  xml->add_option("--out-dir", xml_args->out_dir, "a directory for --tasks: one <task>.xml each");
+  out->push_back({xml, [xml_args] { return Xml(*xml_args); }});
 }
 
 }  // namespace plex::cli

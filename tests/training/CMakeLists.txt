@@ -1,5 +1,5 @@
 # Training tests: compiled into the single plex_tests binary.
-target_sources(plex_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/trainer_test.cc)
+target_sources(plex_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/trainer_test.cc ${CMAKE_CURRENT_SOURCE_DIR}/stage_configs_test.cc)
 target_link_libraries(plex_tests PRIVATE plex::training)
 
 # `plex train` end to end on a tiny generated task file, then an exact --resume.
@@ -29,3 +29,8 @@ plex_cli_test(cli.train_bad_override_is_named EXIT 2 MATCH "tiny_run.yaml \\(wit
 plex_cli_test(cli.train_into_used_dir_is_refused EXIT 2 MATCH "run: the run directory is not empty; pass --resume"
               COMMAND plex train --config ${CMAKE_CURRENT_BINARY_DIR}/tiny_run.yaml --out ${PLEX_TRAIN_TMP}/run --set train.lr=1e-3)
 set_tests_properties(cli.train_into_used_dir_is_refused PROPERTIES FIXTURES_REQUIRED cli_train_run)
+
+# The shipped one-per-stage run configs (experiments/train/) run in the README's order.
+plex_cli_test(cli.shipped_stage_configs_run MATCH "stage_configs: ex, pl \\(from ex\\), ft \\(from pl\\) and bc trained"
+              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stage_configs.sh $<TARGET_FILE:plex> ${PROJECT_SOURCE_DIR}
+                      ${CMAKE_CURRENT_BINARY_DIR}/stage_configs)

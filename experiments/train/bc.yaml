@@ -1,0 +1,32 @@
+# Stage BC: the same model trained end to end from scratch on the full target demos
+# (images, proprio, actions): the behaviour-cloning baseline. See experiments/train/README.md.
+model:
+  kind: plex
+  hidden: 64
+  obs:
+    kind: image
+    image: {cameras: [corner], image_size: 84, crop_size: 76, trunk: light, light_channels: 32,
+            keypoints: 32, feature_dim: 64}
+  proprio_dim: 8
+  action_dim: 4
+  masked: [proprio, action]
+  lookahead: 1
+  planner: {layers: 2, heads: 2, context: 10, position: relative}
+  executor: {layers: 2, heads: 2, context: 10, position: relative}
+  action_head: {kind: deterministic, hidden_layers: 1}
+data:
+  context: 10
+  lookahead: 1
+  batch_size: 16
+  goal_style: first-success
+  valid_fraction: 0.2
+  threads: 1
+  datasets:
+    - {path: data/target, modality: full}
+train:
+  stage: bc
+  lr: 5.0e-4
+  warmup_steps: 50
+  iterations: 5
+  steps_per_iteration: 100
+  valid_batches: 2
