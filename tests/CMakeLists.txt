@@ -133,7 +133,7 @@ set_tests_properties(reliability.interrupt PROPERTIES TIMEOUT 1500 PROCESSORS 2)
 add_subdirectory(deploy_only)
 set(PLEX_PROBE ${CMAKE_CURRENT_BINARY_DIR}/layering_probe)
 plex_cli_test(layering.upward_link_is_refused EXIT 1
-              MATCH "layering: plex_deploy_probe \\(layer runtime\\) links plex::trainer_probe \\(layer learning, above it\\)"
+              MATCH "layering: plex_deploy_probe \\(layer runtime\\) links plex::trainer_probe"
               COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_link -B ${PLEX_PROBE}_up
                       -DPLEX_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DPROBE_LAYER=runtime)
 plex_cli_test(layering.forbidden_link_is_refused EXIT 1

@@ -1,8 +1,8 @@
 // The paper's Meta-World generalisation experiment (section 4.1, Figure 2) on our suite.
 // Wiring only: the protocol lives in plex/experiment/generalization.h.
 //
-//   build/experiments/metaworld_generalization/mw_generalization \
-//       --config experiments/metaworld_generalization/cpu.yaml --out out/mw_cpu
+//   build/experiments/metaworld_generalization/mw_generalization
+//       --config experiments/metaworld_generalization/cpu.yaml --out out/mw_cpu   (one command line)
 #include "plex/experiment/command.h"
 #include "plex/experiment/generalization.h"
 #include "plex/models/process.h"

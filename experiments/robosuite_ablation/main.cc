@@ -1,8 +1,8 @@
 // The paper's positional-encoding ablation (section 4.2, Figure 3) on a Robosuite-style suite.
 // Wiring only: the protocol lives in plex/experiment/ablation.h.
 //
-//   build/experiments/robosuite_ablation/rs_ablation \
-//       --config experiments/robosuite_ablation/cpu.yaml --out out/rs_cpu [--finished-only]
+//   build/experiments/robosuite_ablation/rs_ablation
+//       --config experiments/robosuite_ablation/cpu.yaml --out out/rs_cpu [--finished-only]   (one command line)
 #include "plex/experiment/ablation.h"
 #include "plex/experiment/command.h"
 #include "plex/models/process.h"

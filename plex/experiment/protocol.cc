@@ -107,7 +107,7 @@ ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, in
   };
   Stage(spec, on_iteration);
   json j = json::parse(ReadFile(JoinPath(spec.dir, "done.json")));
-  ResultRow row{task, condition, spec.seed, 0, eval.episodes, j.at("best_iteration"), ""};
+  ResultRow row{task, condition, spec.seed, 0, eval.episodes, j.at("best_iteration"), "", 0, {}};
   double best = 0;
   for (const auto& s : j.at("scores")) {
     if (!s.is_number()) continue;

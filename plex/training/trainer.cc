@@ -505,7 +505,7 @@ void Trainer::State::WriteMetrics() const {
   WriteFileAtomic((fs::path(dir) / "metrics.json").string(), rows.dump(1) + "\n");
 
   // loss curves; log scale when every loss is positive (they span decades)
-  plot::Series train{"train loss", {}, {}}, valid{"valid loss", {}, {}};
+  plot::Series train{"train loss", {}, {}, {}, {}}, valid{"valid loss", {}, {}, {}, {}};
   bool positive = true;
   for (const auto& r : rows) {
     if (!r.contains("loss") || !r["loss"].is_number()) continue;

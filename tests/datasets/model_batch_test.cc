@@ -41,7 +41,9 @@ TEST(SamplerWithModel, PlexTrainsOnSampledBatchesAtEveryStage) {
     dc.modality = modality;
     WindowSampler s(sc, {TrajectoryStore::FromEpisodes(eps, dc, "reach")});
     models::Batch b = s.Sample(Split::kTrain, 0).batch;
-    if (modality == "video") EXPECT_FALSE(b.actions.defined());  // PL needs no actions
+    if (modality == "video") {
+      EXPECT_FALSE(b.actions.defined());  // PL needs no actions
+    }
     policy->zero_grad();
     auto out = policy->Forward(b, models::StageLossWeights(stage));
     const auto total = out.losses.at("total");

@@ -157,7 +157,9 @@ TEST(Sampler, ModalitiesAndMixtureWeights) {
     ASSERT_EQ(sb.has_actions[i].item<float>(), is_video ? 0.f : 1.f);
     ASSERT_EQ(sb.has_proprio[i].item<float>(), is_video ? 0.f : 1.f);
     ASSERT_EQ(sb.has_goal[i].item<float>(), is_video ? 1.f : 0.f);  // play data has no task: blank goal
-    if (is_video) ASSERT_EQ(sb.batch.actions[i].abs().sum().item<float>(), 0.f);
+    if (is_video) {
+      ASSERT_EQ(sb.batch.actions[i].abs().sum().item<float>(), 0.f);
+    }
   }
   // a video-only sampler has no action or proprio tensors at all
   WindowSampler vs(Config(3, 1, 8), {video});
@@ -225,7 +227,9 @@ TEST(Sampler, DiscountedSparseReturnsToGoMatchAHandComputation) {
   for (int i = 0; i < 16; ++i) {
     const WindowRef& r = sb.windows[i];
     EXPECT_NEAR(sb.batch.returns[i][1][0].item<float>(), want[r.traj][r.end] / 2, 1e-6) << i;
-    if (r.end >= 1) EXPECT_NEAR(sb.batch.returns[i][0][0].item<float>(), want[r.traj][r.end - 1] / 2, 1e-6) << i;
+    if (r.end >= 1) {
+      EXPECT_NEAR(sb.batch.returns[i][0][0].item<float>(), want[r.traj][r.end - 1] / 2, 1e-6) << i;
+    }
   }
   // native rewards (1 on success steps) with g = 0.5: the tail's bounds are the set's, 0 and 1
   c.reward_type = "native";

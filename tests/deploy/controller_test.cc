@@ -14,6 +14,7 @@
 #include "plex/models/plex_model.h"
 #include "plex/models/registry.h"
 #include "tests/golden.h"
+#include "tests/random_observation.h"
 #include "tests/tiny_configs.h"
 
 namespace plex::deploy {
@@ -51,15 +52,7 @@ std::shared_ptr<models::PolicyImpl> Make(const ModelConfig& c) {
 }
 
 envs::Observation RandomObs(std::mt19937* rng, int size = kImage, int proprio = 3) {
-  envs::Observation o;
-  envs::Image img;
-  img.height = img.width = size;
-  img.rgb.resize(size * size * 3);
-  for (auto& b : img.rgb) b = static_cast<uint8_t>((*rng)() % 256);
-  o.images.push_back(std::move(img));
-  std::normal_distribution<double> n;
-  for (int i = 0; i < proprio; ++i) o.proprio.push_back(n(*rng));
-  return o;
+  return plex::testing::RandomObservation(rng, size, proprio);
 }
 
 torch::Tensor ImageTensor(const envs::Image& img) {  // [3,H,W] uint8

@@ -15,6 +15,8 @@
 #include "plex/core/error.h"
 #include "plex/deploy/controller.h"
 #include "plex/models/registry.h"
+#include "tests/random_observation.h"
+#include "tests/tiny_configs.h"
 
 namespace {
 
@@ -22,14 +24,7 @@ plex::models::ModelConfig TinyPlex() {
   plex::models::ModelConfig c;
   c.kind = "plex";
   c.hidden = 16;
-  c.obs.kind = "image";
-  c.obs.image.cameras = {"corner"};
-  c.obs.image.image_size = 16;
-  c.obs.image.crop_size = 12;
-  c.obs.image.trunk = "light";
-  c.obs.image.light_channels = 4;
-  c.obs.image.keypoints = 4;
-  c.obs.image.feature_dim = 8;
+  plex::testing::UseTinyImages(&c.obs, {"corner"});
   c.proprio_dim = 3;
   c.action_dim = 2;
   for (auto* t : {&c.planner, &c.executor}) {
@@ -38,18 +33,6 @@ plex::models::ModelConfig TinyPlex() {
     t->context = 4;
   }
   return c;
-}
-
-plex::envs::Observation RandomObservation(std::mt19937* rng, int size, int proprio) {
-  plex::envs::Observation o;
-  plex::envs::Image img;
-  img.height = img.width = size;
-  img.rgb.resize(size * size * 3);
-  for (auto& b : img.rgb) b = static_cast<uint8_t>((*rng)() % 256);
-  o.images.push_back(std::move(img));
-  std::normal_distribution<double> n;
-  for (int i = 0; i < proprio; ++i) o.proprio.push_back(n(*rng));
-  return o;
 }
 
 int Run(int argc, char** argv) {
@@ -64,10 +47,10 @@ int Run(int argc, char** argv) {
   const auto config = plex::checkpoint::LoadCheckpointConfig(dir);
   std::mt19937 rng(1);
   const int size = config.obs.image.image_size, proprio = config.proprio_dim;
-  controller.Reset(RandomObservation(&rng, size, proprio));
+  controller.Reset(plex::testing::RandomObservation(&rng, size, proprio));
   const int steps = 6;  // more than K = 4: the history window slides
   for (int t = 0; t < steps; ++t) {
-    const auto action = controller.Act(RandomObservation(&rng, size, proprio));
+    const auto action = controller.Act(plex::testing::RandomObservation(&rng, size, proprio));
     if (static_cast<int>(action.size()) != config.action_dim) {
       std::fprintf(stderr, "deploy-only: step %d: %zu action values, the model has %d\n", t, action.size(),
                    config.action_dim);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "datasets/io/hdf5.h"
 #include "tests/fuzz/fuzz_file.h"
 
 namespace plex::fuzz {
@@ -111,41 +112,8 @@ hsize_t Dim(Cursor& c) {
   return b < 0xf8 ? b : big[b - 0xf8];
 }
 
-// Owns an hid_t of any kind.
-struct Id {
-  hid_t id = -1;
-  explicit Id(hid_t i) : id(i) {}
-  Id(const Id&) = delete;
-  Id& operator=(const Id&) = delete;
-  ~Id() {
-    if (id < 0) return;
-    switch (H5Iget_type(id)) {
-      case H5I_FILE:
-        H5Fclose(id);
-        break;
-      case H5I_GROUP:
-        H5Gclose(id);
-        break;
-      case H5I_DATASET:
-        H5Dclose(id);
-        break;
-      case H5I_DATASPACE:
-        H5Sclose(id);
-        break;
-      case H5I_DATATYPE:
-        H5Tclose(id);
-        break;
-      case H5I_ATTR:
-        H5Aclose(id);
-        break;
-      case H5I_GENPROP_LST:
-        H5Pclose(id);
-        break;
-      default:
-        break;
-    }
-  }
-};
+// Owns an hid_t of any kind (the readers' own RAII handle).
+using Id = plex::datasets::h5::Handle;
 
 enum TypeCode {
   kU8,
@@ -285,14 +253,14 @@ void Dataset(hid_t file, Cursor& c) {
   Id space(rank == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(rank, dims.data(), chunked ? max.data() : nullptr));
   Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
   if (chunked) {
-    H5Pset_chunk(dcpl.id, rank, chunk.data());
-    if (flags & 16) H5Pset_deflate(dcpl.id, 1);
+    H5Pset_chunk(dcpl.id(), rank, chunk.data());
+    if (flags & 16) H5Pset_deflate(dcpl.id(), 1);
   }
   Id lcpl(LinkPlist());
-  Id d(H5Dcreate2(file, path.c_str(), type.id, space.id, lcpl.id, dcpl.id, H5P_DEFAULT));
+  Id d(H5Dcreate2(file, path.c_str(), type.id(), space.id(), lcpl.id(), dcpl.id(), H5P_DEFAULT));
   Values v;
-  const bool have = ReadValues(c, code, type.id, small ? n : 0, &v);
-  if (d.id >= 0 && small && have && n > 0) H5Dwrite(d.id, type.id, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  const bool have = ReadValues(c, code, type.id(), small ? n : 0, &v);
+  if (d.id() >= 0 && small && have && n > 0) H5Dwrite(d.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
 }
 
 void Attribute(hid_t file, Cursor& c) {
@@ -304,11 +272,11 @@ void Attribute(hid_t file, Cursor& c) {
   const hsize_t n = count == 0 ? 1 : count % 4;
   Id space(count == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr));
   Values v;
-  const bool have = ReadValues(c, code, type.id, n, &v);
+  const bool have = ReadValues(c, code, type.id(), n, &v);
   Id obj(H5Oopen(file, path.c_str(), H5P_DEFAULT));
-  if (obj.id < 0) return;
-  Id a(H5Acreate2(obj.id, name.c_str(), type.id, space.id, H5P_DEFAULT, H5P_DEFAULT));
-  if (a.id >= 0 && have && n > 0) H5Awrite(a.id, type.id, v.data());
+  if (obj.id() < 0) return;
+  Id a(H5Acreate2(obj.id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT));
+  if (a.id() >= 0 && have && n > 0) H5Awrite(a.id(), type.id(), v.data());
 }
 
 }  // namespace
@@ -317,45 +285,45 @@ void BuildHdf5(const uint8_t* recipe, size_t size, const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   ::unlink(path.c_str());
   Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
-  if (file.id < 0) __builtin_trap();
+  if (file.id() < 0) __builtin_trap();
   Cursor c(recipe, size);
   for (int ops = 0; !c.done() && ops < 256; ++ops) {
     switch (c.U8() % 7) {
       case 0: {
         const std::string p = Path(c);
         Id lcpl(LinkPlist());
-        Id g(H5Gcreate2(file.id, p.c_str(), lcpl.id, H5P_DEFAULT, H5P_DEFAULT));
+        Id g(H5Gcreate2(file.id(), p.c_str(), lcpl.id(), H5P_DEFAULT, H5P_DEFAULT));
         break;
       }
       case 1:
-        Dataset(file.id, c);
+        Dataset(file.id(), c);
         break;
       case 2:
-        Attribute(file.id, c);
+        Attribute(file.id(), c);
         break;
       case 3: {
         const std::string p = Path(c), target = Path(c);
         Id lcpl(LinkPlist());
-        H5Lcreate_soft(target.c_str(), file.id, p.c_str(), lcpl.id, H5P_DEFAULT);
+        H5Lcreate_soft(target.c_str(), file.id(), p.c_str(), lcpl.id(), H5P_DEFAULT);
         break;
       }
       case 4: {
         const std::string p = Path(c), existing = Path(c);
         Id lcpl(LinkPlist());
-        H5Lcreate_hard(file.id, existing.c_str(), file.id, p.c_str(), lcpl.id, H5P_DEFAULT);
+        H5Lcreate_hard(file.id(), existing.c_str(), file.id(), p.c_str(), lcpl.id(), H5P_DEFAULT);
         break;
       }
       case 5: {
         const std::string p = Path(c);
         Id type(MakeType(c.U8() % kNumTypes, c));
         Id lcpl(LinkPlist());
-        H5Tcommit2(file.id, p.c_str(), type.id, lcpl.id, H5P_DEFAULT, H5P_DEFAULT);
+        H5Tcommit2(file.id(), p.c_str(), type.id(), lcpl.id(), H5P_DEFAULT, H5P_DEFAULT);
         break;
       }
       default: {
         const std::string p = Path(c), target = Path(c);
         Id lcpl(LinkPlist());
-        H5Lcreate_external("missing.h5", target.c_str(), file.id, p.c_str(), lcpl.id, H5P_DEFAULT);
+        H5Lcreate_external("missing.h5", target.c_str(), file.id(), p.c_str(), lcpl.id(), H5P_DEFAULT);
         break;
       }
     }

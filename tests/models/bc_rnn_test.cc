@@ -6,6 +6,7 @@
 #include "plex/models/registry.h"
 #include "tests/golden.h"
 #include "tests/tiny_configs.h"
+#include "tests/tune_styles.h"
 
 namespace plex::models {
 namespace {
@@ -215,28 +216,9 @@ TEST(BcRnn, ApplyTuneStyles) {
   auto c = SmallConfig();
   c.action_head.hidden_layers = 1;
   BcRnn m(c);
-  auto trainable = [&](const std::string& name) { return m->named_parameters()[name].requires_grad(); };
-  TuneConfig t;
-  t.executor = "last_block";
-  m->ApplyTune(t);
-  for (const char* p : {"rnn.weight_ih_l0", "rnn.weight_hh_l0", "rnn.bias_ih_l0", "rnn.bias_hh_l0"})
-    EXPECT_FALSE(trainable(p)) << p;
-  for (const char* p : {"rnn.weight_ih_l1", "rnn.weight_hh_l1", "rnn.bias_ih_l1", "rnn.bias_hh_l1"})
-    EXPECT_TRUE(trainable(p)) << p;
-  EXPECT_TRUE(trainable("action_head.mlp.0.weight"));
-  EXPECT_TRUE(trainable("action_head.out.weight"));
-  t.executor = "linear_probe";
-  m->ApplyTune(t);
-  EXPECT_FALSE(trainable("rnn.weight_ih_l1"));
-  EXPECT_TRUE(trainable("action_head.out.weight"));
-  t.executor = "none";
-  m->ApplyTune(t);
-  EXPECT_FALSE(trainable("action_head.out.weight"));
-  t.executor = "all";
-  m->ApplyTune(t);
-  EXPECT_TRUE(trainable("rnn.weight_ih_l0"));
-  t.executor = "most";
-  EXPECT_THROW(m->ApplyTune(t), plex::UserError);
+  plex::testing::ExpectExecutorTuneStyles(*m,
+                                          {"rnn.weight_ih_l0", "rnn.weight_hh_l0", "rnn.bias_ih_l0", "rnn.bias_hh_l0"},
+                                          {"rnn.weight_ih_l1", "rnn.weight_hh_l1", "rnn.bias_ih_l1", "rnn.bias_hh_l1"});
 }
 
 TEST(BcRnn, TwoCamerasAndProprioFeedTheLstm) {

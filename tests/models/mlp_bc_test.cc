@@ -5,6 +5,7 @@
 #include "plex/core/error.h"
 #include "tests/golden.h"
 #include "tests/tiny_configs.h"
+#include "tests/tune_styles.h"
 
 namespace plex::models {
 namespace {
@@ -105,26 +106,7 @@ TEST(MlpBc, ApplyTuneStyles) {
   auto c = SmallConfig();
   c.action_head.hidden_layers = 1;
   MlpBc bc(c);
-  auto trainable = [&](const std::string& name) { return bc->named_parameters()[name].requires_grad(); };
-  TuneConfig t;
-  t.executor = "last_block";
-  bc->ApplyTune(t);
-  EXPECT_FALSE(trainable("mlp.0.weight"));
-  EXPECT_TRUE(trainable("mlp.2.weight"));
-  EXPECT_TRUE(trainable("action_head.mlp.0.weight"));
-  EXPECT_TRUE(trainable("action_head.out.weight"));
-  t.executor = "linear_probe";
-  bc->ApplyTune(t);
-  EXPECT_FALSE(trainable("mlp.2.weight"));
-  EXPECT_TRUE(trainable("action_head.out.weight"));
-  t.executor = "none";
-  bc->ApplyTune(t);
-  EXPECT_FALSE(trainable("action_head.out.weight"));
-  t.executor = "all";
-  bc->ApplyTune(t);
-  EXPECT_TRUE(trainable("mlp.0.weight"));
-  t.executor = "most";
-  EXPECT_THROW(bc->ApplyTune(t), plex::UserError);
+  plex::testing::ExpectExecutorTuneStyles(*bc, {"mlp.0.weight"}, {"mlp.2.weight"});
 }
 
 TEST(MlpBc, GaussianHeadOnTopOfTheMlp) {

@@ -82,7 +82,9 @@ TEST(PlexBehaviour, PlannerLossNeverReachesEncodersExecutorLossesDo) {
                            name.rfind("goal_combiner.", 0) == 0;
       if (!encoder) continue;
       const double g = p.value().grad().defined() ? p.value().grad().abs().sum().item<double>() : 0.0;
-      if (!encoders_expected) EXPECT_EQ(g, 0.0) << loss << " reached " << name;
+      if (!encoders_expected) {
+        EXPECT_EQ(g, 0.0) << loss << " reached " << name;
+      }
     }
     if (encoders_expected) {
       EXPECT_GT(GradNorm(*m, "obs_encoder.cameras.corner.trunk."), 0.0) << loss;
@@ -187,7 +189,9 @@ TEST(PlexBehaviour, FreezingChangesOnlyTunedParametersAfterAnOptimiserStep) {
     const bool tuned = p.key().rfind("planner.gpt.blocks.1.", 0) == 0 || p.key().rfind("planner.gpt.ln_f.", 0) == 0;
     const bool moved = !torch::equal(p.value(), before[p.key()]);
     EXPECT_EQ(p.value().requires_grad(), tuned) << p.key();
-    if (!tuned) EXPECT_FALSE(moved) << p.key();
+    if (!tuned) {
+      EXPECT_FALSE(moved) << p.key();
+    }
     changed += moved;
   }
   EXPECT_GT(changed, 5);

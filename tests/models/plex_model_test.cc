@@ -182,7 +182,9 @@ TEST(PlexGolden, ExportWritesReferenceNamesBack) {
   }
   // everything the reference holds is exported except the ignorable keys
   for (const auto& [k, v] : ref)
-    if (!exported.count(k)) EXPECT_TRUE(IsIgnorableReferenceKey(k) || k.rfind("return_encoder", 0) == 0) << k;
+    if (!exported.count(k)) {
+      EXPECT_TRUE(IsIgnorableReferenceKey(k) || k.rfind("return_encoder", 0) == 0) << k;
+    }
   // 106 reference entries minus 23 ignorable ones (mask buffers, inv_freq, wte, unused
   // heads and placeholders, embed_inv_d_ln, the BC-mode return encoder)
   EXPECT_EQ(compared, 83);

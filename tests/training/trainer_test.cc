@@ -164,7 +164,9 @@ TEST(Trainer, WritesCheckpointsMetricsAndRunRecord) {
   bool encoder_moved = false;
   for (const auto& kv : loaded->named_parameters()) {
     const bool same = torch::equal(kv.value(), named_init[kv.key()]);
-    if (kv.key().rfind("planner.", 0) == 0) EXPECT_TRUE(same) << kv.key();
+    if (kv.key().rfind("planner.", 0) == 0) {
+      EXPECT_TRUE(same) << kv.key();
+    }
     if (kv.key().rfind("obs_encoder.", 0) == 0 && !same) encoder_moved = true;
   }
   EXPECT_TRUE(encoder_moved);
