@@ -143,10 +143,9 @@ plex_cli_test(layering.forbidden_link_is_refused EXIT 1
 plex_cli_test(layering.allowed_links_pass MATCH "layering probe: no violation found"
               COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_link -B ${PLEX_PROBE}_ok
                       -DPLEX_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DPROBE_LAYER=learning)
-find_package(Python3 COMPONENTS Interpreter REQUIRED)
 plex_cli_test(layering.includes MATCH "layering: [0-9]+ files, [0-9]+ includes, no include from a higher layer"
-              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py ${PROJECT_SOURCE_DIR})
+              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py ${PROJECT_SOURCE_DIR})
 plex_cli_test(layering.includes_self_test MATCH "the 3 planted violations found"
-              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py --self-test)
+              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py --self-test)
 # docs/img/architecture.dot is what `cmake --graphviz` says today (scripts/architecture-graph.sh)
 add_test(NAME docs.architecture_graph_current COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/architecture-graph.sh --check)
