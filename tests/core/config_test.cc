@@ -6,12 +6,14 @@
 #include <limits>
 
 #include "plex/models/config.h"
+#include "tests/error_of.h"
 #include "tests/temp_dir.h"
 
 namespace plex {
 namespace {
 
 using models::ModelConfig;
+using testing::ErrorOf;
 
 TEST(Config, ReadsNestedFieldsAndKeepsDefaults) {
   ModelConfig c;
@@ -102,17 +104,6 @@ TEST(Config, AnEmptyListWhereTheDefaultIsMeantIsAnError) {
 
 // ---- rules declared beside the fields, checked by ConfigChecker ------------------------------
 
-// The message of the UserError `f` throws ("no error" if none).
-template <class F>
-std::string ErrorOf(F f) {
-  try {
-    f();
-  } catch (const UserError& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
 struct InnerConfig {
   int count = 1;
   double fraction = 0.5;
@@ -184,7 +175,7 @@ TEST(ConfigRules, AViolationInANestedStructNamesTheFullPathTheRuleAndTheValue) {
 TEST(ConfigRules, CheckedIfSkipsWhatTheChosenKindDoesNotUse) {
   OuterConfig c;
   c.second.count = 0;
-  EXPECT_EQ(ErrorOf([&] { CheckConfig(c, "f", ""); }), "no error");
+  EXPECT_EQ(ErrorOf([&] { CheckConfig(c, "f", ""); }), "(no error)");
   c.kind = "two";
   c.extra = 1;
   EXPECT_EQ(ErrorOf([&] { CheckConfig(c, "f", ""); }), "f: key 'second.count': must be >= 1, got 0");

@@ -12,22 +12,15 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/progress.h"
+#include "tests/error_of.h"
 #include "tests/temp_dir.h"
 
 namespace plex {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ErrorOf;
 using testing::TempDir;
-
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const UserError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 TEST(Csv, QuotesOnlyWhatNeedsIt) {
   EXPECT_EQ(CsvQuote("plain text 1.5e-05"), "plain text 1.5e-05");
@@ -53,7 +46,7 @@ TEST(Csv, RoundTripsCommasQuotesLineBreaksAndEmptyCells) {
   EXPECT_EQ(t.lines, (std::vector<int>{2, 3, 6, 7}));  // the second row spans three lines
   EXPECT_EQ(t.Where(2), "t.csv: line 6");
   EXPECT_EQ(t.Column("empty"), 2u);
-  EXPECT_NE(Message([&] { t.Column("missing"); }).find("t.csv: no column 'missing'"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { t.Column("missing"); }).find("t.csv: no column 'missing'"), std::string::npos);
 
   // a one-column file whose cell is empty reads back as that cell, not as a blank line
   CsvWriter one({"x"});
@@ -70,7 +63,7 @@ TEST(Csv, CellsAreTextWholeNumbersOrNumbersInAStatedFormat) {
   EXPECT_EQ(w.text(), "s,i,u,b,g,f\nx,-3,18446744073709551615,1,0.1,0.67\ny,0,1,0,1e-05,nan\n");
   EXPECT_EQ(FormatDouble(123456789.0, NumberFormat::General()), "1.23457e+08");  // as ostream << double
   EXPECT_EQ(FormatDouble(0.5, NumberFormat::General(3)), "0.5");
-  EXPECT_NE(Message([&] { w.Row({"only", 1}); }).find("has 2 cells for 6 columns"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { w.Row({"only", 1}); }).find("has 2 cells for 6 columns"), std::string::npos);
   EXPECT_THROW(CsvWriter(std::vector<std::string>{}), UserError);
 }
 
@@ -102,24 +95,24 @@ TEST(Csv, ReadsCrlfBlankLinesAndATornLastRecord) {
 
 TEST(Csv, MalformedInputIsNamedWithFileAndLine) {
   // an unterminated quote: the line where the field opened
-  EXPECT_NE(Message([] {
+  EXPECT_NE(ErrorOf([] {
               ParseCsv("a,b\n1,2\n3,\"four\n5,6\n", "runs.csv");
             }).find("runs.csv: line 3: a quoted field is not closed"),
             std::string::npos);
   // a row of the wrong width: the line it starts on (after a quoted line break)
   EXPECT_NE(
-      Message([] { ParseCsv("a,b\n\"x\ny\",2\n1,2,3\n", "w.csv"); }).find("w.csv: line 4: 3 cells, the header has 2"),
+      ErrorOf([] { ParseCsv("a,b\n\"x\ny\",2\n1,2,3\n", "w.csv"); }).find("w.csv: line 4: 3 cells, the header has 2"),
       std::string::npos);
-  EXPECT_NE(Message([] { ParseCsv("a,b\n1\n", "w.csv"); }).find("w.csv: line 2: 1 cells, the header has 2"),
+  EXPECT_NE(ErrorOf([] { ParseCsv("a,b\n1\n", "w.csv"); }).find("w.csv: line 2: 1 cells, the header has 2"),
             std::string::npos);
   // text after a closing quote
-  EXPECT_NE(Message([] { ParseCsv("a,b\n\"x\"y,2\n", "q.csv"); }).find("q.csv: line 2: text after the closing quote"),
+  EXPECT_NE(ErrorOf([] { ParseCsv("a,b\n\"x\"y,2\n", "q.csv"); }).find("q.csv: line 2: text after the closing quote"),
             std::string::npos);
   // no header at all
-  EXPECT_NE(Message([] { ParseCsv("\n\n", "h.csv"); }).find("h.csv: empty CSV file"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParseCsv("\n\n", "h.csv"); }).find("h.csv: empty CSV file"), std::string::npos);
   // a file that cannot be read is named too
   TempDir d;
-  EXPECT_NE(Message([&] { ReadCsv(d / "missing.csv"); }).find("missing.csv"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadCsv(d / "missing.csv"); }).find("missing.csv"), std::string::npos);
 }
 
 TEST(Progress, DurationsInUnitsAndAsAClock) {

@@ -12,26 +12,19 @@
 
 #include "plex/core/error.h"
 #include "plex/core/hash.h"
+#include "tests/error_of.h"
 #include "tests/temp_dir.h"
 
 namespace plex {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ErrorOf;
 using testing::TempDir;
 
 void Touch(const std::string& path, const std::string& text = "x") {
   fs::create_directories(fs::path(path).parent_path());
   std::ofstream(path) << text;
-}
-
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const UserError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(Files, WriteFileAtomicReplacesAFileAndLeavesNoTemporary) {
@@ -45,7 +38,7 @@ TEST(Files, WriteFileAtomicReplacesAFileAndLeavesNoTemporary) {
 TEST(Files, AFileIsNeverWrittenOverADirectory) {
   TempDir d;
   Touch(d / "results/mine.txt", "user data");
-  const std::string m = Message([&] { WriteFileAtomic(d / "results", "export"); });
+  const std::string m = ErrorOf([&] { WriteFileAtomic(d / "results", "export"); });
   EXPECT_NE(m.find("results: is a directory"), std::string::npos) << m;
   EXPECT_EQ(ReadFile(d / "results/mine.txt"), "user data");
 }
@@ -117,14 +110,14 @@ TEST(Files, CheckOutputFileRefusesDirectoriesAndInputs) {
   TempDir d;
   Touch(d / "ck/model.pt");
   Touch(d / "data.hdf5");
-  EXPECT_NE(Message([&] { CheckOutputFile(d / "ck", {d / "ck"}, "--out"); }).find("would overwrite the input"),
+  EXPECT_NE(ErrorOf([&] { CheckOutputFile(d / "ck", {d / "ck"}, "--out"); }).find("would overwrite the input"),
             std::string::npos);
-  EXPECT_NE(Message([&] { CheckOutputFile(d / "ck", {}, "--out"); }).find("is a directory"), std::string::npos);
-  EXPECT_NE(Message([&] { CheckOutputFile(d / "ck/model.pt", {d / "ck"}, "--out"); }).find("into the input directory"),
+  EXPECT_NE(ErrorOf([&] { CheckOutputFile(d / "ck", {}, "--out"); }).find("is a directory"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { CheckOutputFile(d / "ck/model.pt", {d / "ck"}, "--out"); }).find("into the input directory"),
             std::string::npos);
-  EXPECT_NE(Message([&] { CheckOutputFile(d / "ck/new.pt", {d / "ck"}, "--out"); }).find("into the input directory"),
+  EXPECT_NE(ErrorOf([&] { CheckOutputFile(d / "ck/new.pt", {d / "ck"}, "--out"); }).find("into the input directory"),
             std::string::npos);
-  EXPECT_NE(Message([&] { CheckOutputFile(d / "./data.hdf5", {d / "data.hdf5"}, "--csv"); }).find("--csv"),
+  EXPECT_NE(ErrorOf([&] { CheckOutputFile(d / "./data.hdf5", {d / "data.hdf5"}, "--csv"); }).find("--csv"),
             std::string::npos);
   EXPECT_NO_THROW(CheckOutputFile(d / "policy.pt", {d / "ck"}, "--out"));
   EXPECT_NO_THROW(CheckOutputFile(d / "ck2/policy.pt", {d / "ck"}, "--out"));
@@ -132,8 +125,8 @@ TEST(Files, CheckOutputFileRefusesDirectoriesAndInputs) {
 
 TEST(Files, ReadFileNamesWhatIsWrong) {
   TempDir d;
-  EXPECT_NE(Message([&] { ReadFile(d / "missing"); }).find("missing: cannot open"), std::string::npos);
-  EXPECT_NE(Message([&] { ReadFile(d.path()); }).find("is a directory"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadFile(d / "missing"); }).find("missing: cannot open"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadFile(d.path()); }).find("is a directory"), std::string::npos);
 }
 
 TEST(Hash, Fnv1a64MatchesTheReferenceValuesAndFiles) {

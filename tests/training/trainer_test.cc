@@ -18,11 +18,13 @@
 #include "plex/models/registry.h"
 #include "plex/training/trainer.h"
 #include "tests/datasets/test_util.h"
+#include "tests/error_of.h"
 
 namespace plex::training {
 namespace {
 
 namespace fs = std::filesystem;
+using plex::testing::ErrorOf;
 using plex::testing::TempDir;
 using plex::testing::TinyEpisode;
 
@@ -323,15 +325,6 @@ TEST(Checkpoint, LoadingRefusesMismatchedWeights) {
     EXPECT_NE(std::string(e.what()).find("has shape"), std::string::npos) << e.what();
   }
   EXPECT_THROW(checkpoint::LoadPolicy(d / "nothing"), UserError);
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const UserError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 // A flipped byte or a truncation in any checkpoint file is found by the hashes meta.json
