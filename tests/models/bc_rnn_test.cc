@@ -5,6 +5,7 @@
 #include "plex/core/error.h"
 #include "plex/models/registry.h"
 #include "tests/golden.h"
+#include "tests/lowdim_baseline.h"
 #include "tests/tiny_configs.h"
 #include "tests/tune_styles.h"
 
@@ -15,29 +16,13 @@ using plex::testing::AllClose;
 using torch::indexing::Slice;
 
 ModelConfig SmallConfig() {
-  ModelConfig c;
-  c.kind = "bc_rnn";
-  c.hidden = 16;
-  c.obs.kind = "lowdim";
-  c.obs.lowdim_dim = 5;
-  c.proprio_dim = 3;
-  c.masked = {};
-  c.action_dim = 2;
+  ModelConfig c = plex::testing::LowDimBaselineConfig("bc_rnn");
   c.planner.context = 4;
   plex::testing::UseTinyRnn(&c);  // 2 x 8, horizon 4
-  c.action_head.kind = "deterministic";
-  c.action_head.hidden_layers = 0;
   return c;
 }
 
-Batch RandomBatch(int64_t B, int64_t T) {
-  Batch b;
-  b.obs["state"] = torch::randn({B, T, 5});
-  b.proprio = torch::randn({B, T, 3});
-  b.actions = torch::rand({B, T, 2}) * 1.6 - 0.8;
-  b.mask = torch::ones({B, T});
-  return b;
-}
+Batch RandomBatch(int64_t B, int64_t T) { return plex::testing::RandomLowDimBatch(B, T); }
 
 // Steps [from, to) of every time-indexed tensor of `b`.
 Batch Steps(const Batch& b, int64_t from, int64_t to) {

@@ -4,6 +4,7 @@
 
 #include "plex/core/error.h"
 #include "tests/golden.h"
+#include "tests/lowdim_baseline.h"
 #include "tests/tiny_configs.h"
 #include "tests/tune_styles.h"
 
@@ -14,28 +15,12 @@ using plex::testing::AllClose;
 using torch::indexing::Slice;
 
 ModelConfig SmallConfig() {
-  ModelConfig c;
-  c.kind = "mlp_bc";
-  c.hidden = 16;
-  c.obs.kind = "lowdim";
-  c.obs.lowdim_dim = 5;
-  c.proprio_dim = 3;
-  c.masked = {};
-  c.action_dim = 2;
+  ModelConfig c = plex::testing::LowDimBaselineConfig("mlp_bc");
   c.mlp_hidden = {32, 32};
-  c.action_head.kind = "deterministic";
-  c.action_head.hidden_layers = 0;
   return c;
 }
 
-Batch RandomBatch(int64_t B, int64_t T) {
-  Batch b;
-  b.obs["state"] = torch::randn({B, T, 5});
-  b.proprio = torch::randn({B, T, 3});
-  b.actions = torch::rand({B, T, 2}) * 1.6 - 0.8;
-  b.mask = torch::ones({B, T});
-  return b;
-}
+Batch RandomBatch(int64_t B, int64_t T) { return plex::testing::RandomLowDimBatch(B, T); }
 
 TEST(MlpBc, ShapesAndParameterNames) {
   torch::manual_seed(0);
