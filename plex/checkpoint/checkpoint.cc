@@ -26,17 +26,6 @@ std::string Require(const std::string& dir, const std::string& name) {
   return p;
 }
 
-std::string Indent(const std::string& yaml) {
-  std::string out = "  ";
-  for (char c : yaml) {
-    out += c;
-    if (c == '\n') out += "  ";
-  }
-  while (!out.empty() && out.back() == ' ') out.pop_back();
-  if (out.empty() || out.back() != '\n') out += '\n';
-  return out;
-}
-
 }  // namespace
 
 void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta& meta, const std::string& dir,
@@ -49,7 +38,7 @@ void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta
       dir,
       [&](const std::string& tmp) {
         fs::create_directories(tmp);
-        WriteFileAtomic((fs::path(tmp) / "config.yaml").string(), "model:\n" + Indent(ToYaml(policy.config())));
+        WriteFileAtomic((fs::path(tmp) / "config.yaml").string(), ModelConfigFileText(policy.config()));
         // flat archive under dotted names (named_parameters style), so a reader needs no module
         torch::serialize::OutputArchive ar;
         for (const auto& kv : policy.named_parameters()) ar.write(kv.key(), kv.value());
@@ -155,6 +144,18 @@ models::Policy LoadPolicy(const std::string& dir, const torch::Device& device) {
   policy->to(device);
   policy->eval();
   return policy;
+}
+
+std::string ModelConfigFileText(const models::ModelConfig& config) {
+  // every line of the config's YAML indented under `model:`
+  std::string out = "model:\n  ";
+  for (char c : ToYaml(config)) {
+    out += c;
+    if (c == '\n') out += "  ";
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  if (out.back() != '\n') out += '\n';
+  return out;
 }
 
 }  // namespace plex::checkpoint

@@ -39,6 +39,10 @@ void SavePolicyCheckpoint(const models::PolicyImpl& policy, const CheckpointMeta
 // edited file is a UserError naming it. (Checkpoints from before checksums pass unchecked.)
 void VerifyCheckpointFile(const std::string& dir, const std::string& name);
 
+// The text of a checkpoint's config.yaml for `config`: the resolved ModelConfig under a
+// `model:` key (also what a TorchScript export embeds, so both read back the same way).
+std::string ModelConfigFileText(const models::ModelConfig& config);
+
 // The resolved model config of a checkpoint directory (UserError naming the file if absent).
 models::ModelConfig LoadCheckpointConfig(const std::string& dir);
 CheckpointMeta LoadCheckpointMeta(const std::string& dir);

@@ -650,17 +650,6 @@ jit::Module BuildDt(models::DecisionTransformerImpl& model) {
   return m;
 }
 
-std::string Indent(const std::string& yaml) {
-  std::string out = "  ";
-  for (char ch : yaml) {
-    out += ch;
-    if (ch == '\n') out += "  ";
-  }
-  while (!out.empty() && out.back() == ' ') out.pop_back();
-  if (out.empty() || out.back() != '\n') out += '\n';
-  return out;
-}
-
 std::string Join(const std::vector<std::string>& v) {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
@@ -745,7 +734,7 @@ void ExportTorchScript(const models::PolicyImpl& policy, const std::string& out_
                          {"executor_position", c.executor.position},
                          {"action_head", c.action_head.kind},
                          {"trunk", c.obs.image.trunk}};
-  jit::ExtraFilesMap extra{{kConfigExtra, "model:\n" + Indent(ToYaml(c))}, {kMetaExtra, meta.dump(2) + "\n"}};
+  jit::ExtraFilesMap extra{{kConfigExtra, checkpoint::ModelConfigFileText(c)}, {kMetaExtra, meta.dump(2) + "\n"}};
   WriteAtomically(out_path, [&](const std::string& tmp) {
     try {
       module.save(tmp, extra);

@@ -47,3 +47,14 @@ void InitHdf5Fuzzing();
 void RunHdf5Input(const uint8_t* data, size_t size, const std::function<void(const std::string& path)>& read);
 
 }  // namespace plex::fuzz
+
+// The libFuzzer entry points of an HDF5 reader target: `read(path)` runs on each built file.
+#define PLEX_HDF5_FUZZ_TARGET(read)                                         \
+  extern "C" int LLVMFuzzerInitialize(int*, char***) {                      \
+    plex::fuzz::InitHdf5Fuzzing();                                          \
+    return 0;                                                               \
+  }                                                                         \
+  extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) { \
+    plex::fuzz::RunHdf5Input(data, size, read);                             \
+    return 0;                                                               \
+  }

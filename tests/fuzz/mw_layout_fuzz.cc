@@ -110,12 +110,4 @@ void Run(const std::string& path) {
 
 }  // namespace
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  plex::fuzz::InitHdf5Fuzzing();
-  return 0;
-}
-
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  plex::fuzz::RunHdf5Input(data, size, Run);
-  return 0;
-}
+PLEX_HDF5_FUZZ_TARGET(Run)
