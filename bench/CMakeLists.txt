@@ -22,3 +22,4 @@ plex_add_bench(bench_datasets plex::datasets TORCH)  # windows/s, memory, planne
 plex_add_bench(bench_training plex::training TORCH)  # optimiser steps/s per stage (EX, PL +- cache, FT, BC)
 plex_add_bench(bench_deploy plex::deploy TORCH)      # ms per action, incremental embeddings vs re-encoding
 plex_add_bench(bench_eval plex::eval TORCH)          # env steps/s with batched inference over envs and threads
+plex_add_bench(bench_distributed plex::training TORCH)  # data-parallel EX steps at 1, 2, ... processes

@@ -9,7 +9,8 @@
 #               plex::datasets_io               HDF5 files and data generation
 #   models      plex::models                    torch::nn modules, model configs, registry
 #   runtime     plex::checkpoint, plex::deploy, a trained policy on its own: checkpoint files,
-#               plex::export                    closed-loop control, TorchScript export
+#               plex::export,                   closed-loop control, TorchScript export; c10d
+#               plex::distributed               process groups for data-parallel training
 #   learning    plex::datasets, plex::training, window sampling and the embedding cache, the
 #               plex::eval                      trainer, evaluation in the task suites
 #   experiment  plex::experiment                the paper's protocols

@@ -43,12 +43,26 @@ plex_add_library(deploy LAYER runtime TORCH SOURCES deploy/controller.cc
 plex_add_library(export LAYER runtime TORCH SOURCES export/reference_checkpoint.cc export/torchscript.cc
   DEPS plex::checkpoint PRIVATE nlohmann_json::nlohmann_json)
 
+# data parallelism on torch.distributed's c10d (docs/distributed.md): ProcessGroupGloo's header
+# includes gloo's (Debian: libgloo-dev; the library itself is inside libtorch_cpu). A CUDA
+# LibTorch brings ProcessGroupNCCL as well.
+find_path(PLEX_GLOO_INCLUDE_DIR gloo/config.h)
+if(NOT PLEX_GLOO_INCLUDE_DIR)
+  message(FATAL_ERROR "gloo's headers (gloo/config.h) were not found: install libgloo-dev (bash scripts/install-deps.sh)")
+endif()
+plex_add_library(distributed LAYER runtime TORCH SOURCES distributed/group.cc distributed/launch.cc DEPS plex::core)
+target_include_directories(plex_distributed PRIVATE ${PLEX_GLOO_INCLUDE_DIR})
+if(TARGET torch_cuda OR TORCH_CUDA_LIBRARIES)
+  # the define changes what the c10d headers declare, so this one file does without the shared PCH
+  set_source_files_properties(distributed/group.cc PROPERTIES COMPILE_DEFINITIONS PLEX_WITH_NCCL SKIP_PRECOMPILE_HEADERS ON)
+endif()
+
 plex_add_library(training LAYER learning TORCH
   SOURCES
     training/config.cc
     training/trainer.cc
-  DEPS plex::checkpoint plex::datasets plex::report nlohmann_json::nlohmann_json)
-plex_add_library(eval LAYER learning TORCH SOURCES eval/evaluator.cc DEPS plex::deploy plex::datasets_io plex::envs_video)
+  DEPS plex::checkpoint plex::datasets plex::distributed plex::report nlohmann_json::nlohmann_json)
+plex_add_library(eval LAYER learning TORCH SOURCES eval/evaluator.cc DEPS plex::deploy plex::datasets_io plex::distributed plex::envs_video)
 
 # experiment protocols (the paper's experiments as library calls; experiments/ holds thin mains)
 plex_add_library(experiment LAYER experiment TORCH

@@ -6,6 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
   libtorch-dev                      # LibTorch 1.13 (CPU)
+  libgloo-dev                       # gloo's headers, for c10d's ProcessGroupGloo (data-parallel training)
   libopenblas0-pthread              # the default libblas.so.3 is netlib's slow reference BLAS
   libmujoco-dev libqhull-dev        # MuJoCo 2.2; its CMake config needs libqhull_r headers
   libmujoco-samples                 # mujoco-compile / mujoco-simulate: open `plex envs xml` scenes (tested)

@@ -131,6 +131,7 @@ set_tests_properties(reliability.interrupt PROPERTIES TIMEOUT 1500 PROCESSORS 2)
 
 # Layering (docs/architecture.md): the deploy-only program, and probes that show the checks fail.
 add_subdirectory(deploy_only)
+add_subdirectory(distributed)
 set(PLEX_PROBE ${CMAKE_CURRENT_BINARY_DIR}/layering_probe)
 plex_cli_test(layering.upward_link_is_refused EXIT 1
               MATCH "layering: plex_deploy_probe \\(layer runtime\\) links plex::trainer_probe"

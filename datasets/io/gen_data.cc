@@ -114,6 +114,9 @@ GenDataReport GenerateData(const GenDataOptions& options) {
     throw plex::UserError("gen-data: --kind must be video, play or target, not '" + o.kind + "'");
   if (o.episodes <= 0) throw plex::UserError("gen-data: --episodes must be positive");
   if (o.out_dir.empty()) throw plex::UserError("gen-data: --out DIR is required");
+  if (o.shard_count < 1 || o.shard_rank < 0 || o.shard_rank >= o.shard_count)
+    throw plex::UserError("gen-data: shard " + std::to_string(o.shard_rank) + " of " + std::to_string(o.shard_count) +
+                          " does not exist");
   const double noise = o.noise_std >= 0 ? o.noise_std : (o.kind == "play" ? 1.0 : 0.0);
   const auto tasks = plex::envs::ResolveTasks(o.tasks);
   for (const auto& t : tasks)
@@ -140,9 +143,11 @@ GenDataReport GenerateData(const GenDataOptions& options) {
   if (ec) throw plex::UserError("gen-data: cannot create '" + o.out_dir + "': " + ec.message());
 
   // a temporary file left by an interrupted run is never resumed from: removed, unless the
-  // process that writes it is still running
-  for (const auto& line : RecoverAtomic(o.out_dir))
-    if (o.progress) std::fprintf(stderr, "%s\n", line.c_str());
+  // process that writes it is still running (other ranks' files in progress are kept that way;
+  // rank 0 alone looks)
+  if (o.shard_rank == 0)
+    for (const auto& line : RecoverAtomic(o.out_dir))
+      if (o.progress) std::fprintf(stderr, "%s\n", line.c_str());
 
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   GenDataReport report;
@@ -154,7 +159,9 @@ GenDataReport GenerateData(const GenDataOptions& options) {
     std::string task, path, settings;
   };
   std::vector<Job> jobs;
-  for (const auto& task : tasks) {
+  for (size_t ti = 0; ti < tasks.size(); ++ti) {
+    if (static_cast<int>(ti % o.shard_count) != o.shard_rank) continue;  // another rank's file
+    const auto& task = tasks[ti];
     const std::string path = (fs::path(o.out_dir) / (task + ".hdf5")).string();
     const std::string settings = GenSettings(o, task, noise);
     if (fs::exists(path)) {

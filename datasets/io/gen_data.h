@@ -38,6 +38,11 @@ struct GenDataOptions {
   int gzip = 4;
   bool next_obs = true;
   bool progress = true;  // progress bar on stderr
+  // One rank of a data-parallel job (`plex gen-data --nproc N`): this process writes the files
+  // of tasks j with j % shard_count == shard_rank (in the selection's order). Every file depends
+  // only on its task, so the ranks together write what one process would.
+  int shard_rank = 0;
+  int shard_count = 1;
 };
 
 struct GenDataReport {

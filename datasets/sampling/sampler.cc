@@ -353,10 +353,23 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
 
 // ---- loader -------------------------------------------------------------------------------
 
+SampledBatch WindowSampler::Sample(Split split, uint64_t batch_index, Shard shard) const {
+  std::vector<WindowRef> all = Draw(split, batch_index);
+  if (shard.count == 1) return Assemble(all);
+  const int64_t B = static_cast<int64_t>(all.size());
+  if (shard.count < 1 || shard.rank < 0 || shard.rank >= shard.count || B % shard.count != 0)
+    throw plex::UserError("data.batch_size " + std::to_string(B) + " cannot be split into " +
+                          std::to_string(shard.count) + " equal shards (rank " + std::to_string(shard.rank) +
+                          "): data.batch_size is the global batch and must be a multiple of the process count");
+  const int64_t per = B / shard.count;
+  return Assemble(std::vector<WindowRef>(all.begin() + shard.rank * per, all.begin() + (shard.rank + 1) * per));
+}
+
 BatchLoader::BatchLoader(std::shared_ptr<const WindowSampler> sampler, Split split, int threads, int prefetch,
-                         uint64_t first_batch)
+                         uint64_t first_batch, Shard shard)
     : sampler_(std::move(sampler)),
       split_(split),
+      shard_(shard),
       prefetch_(std::max(1, prefetch)),
       next_out_(first_batch),
       next_job_(first_batch) {
@@ -384,7 +397,7 @@ void BatchLoader::Work() {
     SampledBatch b;
     std::string err;
     try {
-      b = sampler_->Sample(split_, job);
+      b = sampler_->Sample(split_, job, shard_);
     } catch (const std::exception& e) {
       err = e.what();
     }
@@ -398,7 +411,7 @@ void BatchLoader::Work() {
 }
 
 SampledBatch BatchLoader::Next() {
-  if (threads_.empty()) return sampler_->Sample(split_, next_out_++);
+  if (threads_.empty()) return sampler_->Sample(split_, next_out_++, shard_);
   std::unique_lock<std::mutex> lock(mu_);
   cv_ready_.wait(lock, [&] { return !error_.empty() || ready_.count(next_out_); });
   if (!error_.empty()) throw plex::UserError(error_);

@@ -60,6 +60,15 @@ struct WindowRef {
   int64_t goal_step = -1;
 };
 
+// One process's part of every batch in data-parallel training: rows
+// [rank * B / count, (rank + 1) * B / count) of the batch drawn for (seed, split, i), so the
+// processes together see exactly the one-process batch (B = data.batch_size, a multiple of
+// count).
+struct Shard {
+  int rank = 0;
+  int count = 1;
+};
+
 struct SampledBatch {
   models::Batch batch;
   torch::Tensor has_actions;  // [B] float, 1 where actions are real (not video-only data)
@@ -79,7 +88,7 @@ class WindowSampler {
 
   std::vector<WindowRef> Draw(Split split, uint64_t batch_index) const;
   SampledBatch Assemble(const std::vector<WindowRef>& windows) const;
-  SampledBatch Sample(Split split, uint64_t batch_index) const { return Assemble(Draw(split, batch_index)); }
+  SampledBatch Sample(Split split, uint64_t batch_index, Shard shard = {}) const;
 
   // Fill Batch::returns from now on; every trajectory must have what the convention reads
   // (rewards; success flags for sparse or a discount < 1: UserError naming the dataset and
@@ -123,7 +132,7 @@ class WindowSampler {
 class BatchLoader {
  public:
   BatchLoader(std::shared_ptr<const WindowSampler> sampler, Split split, int threads, int prefetch,
-              uint64_t first_batch = 0);
+              uint64_t first_batch = 0, Shard shard = {});
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -135,6 +144,7 @@ class BatchLoader {
 
   std::shared_ptr<const WindowSampler> sampler_;
   Split split_;
+  Shard shard_;
   int prefetch_;
   uint64_t next_out_, next_job_;
   std::map<uint64_t, SampledBatch> ready_;

@@ -1,4 +1,7 @@
 // plex data inspect FILE | plex gen-data ...: datasets from the command line (datasets/).
+#include <torch/torch.h>
+
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -8,6 +11,7 @@
 #include "datasets/io/robomimic.h"
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
+#include "plex/distributed/group.h"
 
 namespace plex::cli {
 namespace {
@@ -30,10 +34,35 @@ int Inspect(const std::string& path, bool all) {
   return 2;
 }
 
-int GenData(const plex::datasets::GenDataOptions& o) {
-  const auto r = plex::datasets::GenerateData(o);
+int GenData(plex::datasets::GenDataOptions o, double timeout_s) {
+  // several ranks (--nproc, torchrun, srun): the tasks are split, the counts summed for rank 0
+  plex::distributed::DistributedConfig dc;
+  dc.timeout_s = timeout_s;
+  auto group = plex::distributed::JoinFromEnvironment(dc, "cpu");
+  if (group) {
+    o.shard_rank = group->rank();
+    o.shard_count = group->size();
+    o.progress = o.progress && group->rank() == 0;
+  }
+  plex::datasets::GenDataReport r;
+  try {
+    r = plex::datasets::GenerateData(o);
+  } catch (const std::exception& e) {
+    if (group) group->ReportFailure(plex::DescribeError(e));
+    throw;
+  }
   for (const auto& p : r.written) std::printf("wrote %s\n", p.c_str());
   for (const auto& p : r.skipped) std::printf("skipped %s (complete)\n", p.c_str());
+  if (group) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto counts = torch::tensor({double(r.episodes), double(r.steps), double(r.successes)}, torch::kFloat64);
+    group->AllReduceSum({counts});
+    r.episodes = static_cast<int64_t>(counts[0].item<double>());
+    r.steps = static_cast<int64_t>(counts[1].item<double>());
+    r.successes = static_cast<int64_t>(counts[2].item<double>());
+    r.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();  // the slowest rank
+    if (group->rank() != 0) return 0;
+  }
   if (r.episodes > 0)
     std::printf("%lld episodes, %lld steps, %.1f%% successful, %.1f s (%.0f steps/s)\n",
                 static_cast<long long>(r.episodes), static_cast<long long>(r.steps), 100.0 * r.successes / r.episodes,
@@ -76,7 +105,12 @@ void AddDataCommands(CLI::App& app, std::vector<Command>* out) {
   gen->add_option("--gzip", o->gzip, "gzip level, 0 = none")->check(WholeNumber(0, 9));
   gen->add_flag("!--no-next-obs", o->next_obs, "do not write next_obs/ (halves the file)");
   gen->add_flag("!--no-progress", o->progress, "no progress bar");
-  out->push_back({gen, [o] { return GenData(*o); }});
+  auto nproc = std::make_shared<int>(0);
+  auto timeout = std::make_shared<double>(3600);
+  gen->add_option("--nproc", *nproc, "split the tasks over N local processes (torchrun and srun work too)")
+      ->check(WholeNumber(1, 1024));
+  gen->add_option("--timeout", *timeout, "seconds a rank waits for the others (several processes)")->check(Positive());
+  out->push_back({gen, [o, nproc, timeout] { return *nproc > 1 ? LaunchSelf(*nproc) : GenData(*o, *timeout); }});
 }
 
 }  // namespace plex::cli

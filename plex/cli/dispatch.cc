@@ -100,11 +100,12 @@ int Dispatch(const std::vector<Command>& commands, const char* program) {
     for (const auto& c : commands)
       if (c.app->parsed()) return c.run();
   } catch (const plex::UserError& e) {
-    std::cerr << program << ": " << e.what() << "\n";
+    // one write per message: the ranks of a job share a terminal and must not interleave
+    std::cerr << (std::string(program) + ": " + e.what() + "\n") << std::flush;
     return 2;
   } catch (const std::exception& e) {
     // not plainly the user's fault (a MuJoCo, GL or LibTorch failure): say what failed
-    std::cerr << program << ": error: " << plex::DescribeError(e) << "\n";
+    std::cerr << (std::string(program) + ": error: " + plex::DescribeError(e) + "\n") << std::flush;
     return 1;
   } catch (...) {
     std::cerr << program << ": error: an unknown exception\n";

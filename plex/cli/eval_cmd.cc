@@ -1,4 +1,5 @@
-// plex eval CHECKPOINT_DIR --task T ...: closed-loop evaluation of a checkpoint (plex/eval).
+// plex eval CHECKPOINT_DIR --task T ... [--nproc N]: closed-loop evaluation of a checkpoint (plex/eval), in
+// one process or with its episodes split over the ranks of a job (docs/distributed.md).
 #include <torch/torch.h>
 
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/runtime.h"
+#include "plex/distributed/group.h"
 #include "plex/eval/evaluator.h"
 
 namespace plex::cli {
@@ -20,6 +22,8 @@ struct EvalArgs {
   std::string checkpoint;
   std::string device = "cpu";
   std::string csv, json;
+  int nproc = 0;
+  double timeout_s = 3600;
   eval::EvalConfig config;
 };
 
@@ -61,8 +65,20 @@ int Eval(EvalArgs& a) {
   }
   if (device.is_cuda() && !torch::cuda::is_available())
     throw UserError("--device " + a.device + ": this LibTorch build has no usable CUDA device (use --device cpu)");
-  auto model = checkpoint::LoadPolicy(a.checkpoint, device);
-  const auto r = eval::Evaluate(model, a.config);
+  // ranks wait for the slowest one's episodes at the final gather: a long timeout
+  distributed::DistributedConfig dc;
+  dc.timeout_s = a.timeout_s;
+  auto group = distributed::JoinFromEnvironment(dc, a.device);
+  if (group && device.is_cuda() && !device.has_index())
+    device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(group->local_rank()));
+  eval::EvalResult r;
+  try {
+    r = eval::Evaluate(checkpoint::LoadPolicy(a.checkpoint, device), a.config, group.get());
+  } catch (const std::exception& e) {
+    if (group) group->ReportFailure(DescribeError(e));
+    throw;
+  }
+  if (group && group->rank() != 0) return 0;  // rank 0 reports and writes
   double length = 0;
   for (const auto& e : r.episodes) length += static_cast<double>(e.length) / r.episodes.size();
   std::printf("%s: %s, %zu episodes (seeds %llu..%llu), mode %s\n", a.checkpoint.c_str(), r.task.c_str(),
@@ -113,7 +129,10 @@ void AddEvalCommands(CLI::App& app, std::vector<Command>* out) {
   ev->add_option("--device", a->device, "torch device (cpu, cuda, cuda:N)");
   ev->add_option("--csv", a->csv, "one row per episode");
   ev->add_option("--json", a->json, "summary and episodes as JSON");
-  out->push_back({ev, [a] { return Eval(*a); }});
+  ev->add_option("--nproc", a->nproc, "split the episodes over N local processes")->check(WholeNumber(1, 1024));
+  ev->add_option("--timeout", a->timeout_s, "seconds a rank waits for the others (several processes)")
+      ->check(Positive());
+  out->push_back({ev, [a] { return a->nproc > 1 ? LaunchSelf(a->nproc) : Eval(*a); }});
 }
 
 }  // namespace plex::cli

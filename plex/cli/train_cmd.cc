@@ -1,5 +1,7 @@
-// `plex train --config RUN.yaml --out DIR [--set key=value ...] [--resume | --overwrite]`: one training stage
-// (EX / PL / FT / BC, or a baseline) through plex::training::Trainer.
+// `plex train --config RUN.yaml --out DIR [--set key=value ...] [--resume | --overwrite] [--nproc N]`: one
+// training stage (EX / PL / FT / BC, or a baseline) through plex::training::Trainer, in one
+// process or data-parallel over several (launched by torchrun, srun or --nproc:
+// docs/distributed.md).
 #include <torch/cuda.h>
 
 #include <cstdio>
@@ -7,6 +9,8 @@
 
 #include "plex/cli/commands.h"
 #include "plex/core/error.h"
+#include "plex/distributed/group.h"
+#include "plex/distributed/launch.h"
 #include "plex/models/process.h"
 #include "plex/training/trainer.h"
 
@@ -19,6 +23,7 @@ struct TrainArgs {
   std::vector<std::string> sets;
   bool resume = false, overwrite = false, quiet = false;
   int64_t stop_after = -1;
+  int nproc = 0;
   std::string command;
 };
 
@@ -31,13 +36,21 @@ int RunTrain(const TrainArgs& a) {
   // the process's settings are the program's to make, not the trainer's (plex/models/process.h)
   ConfigureProcess(cfg.train.threads);
   training::TrainerOptions opt;
+  opt.group = distributed::JoinFromEnvironment(cfg.train.distributed, cfg.train.device);
   opt.resume = a.resume;
   opt.overwrite = a.overwrite;
   opt.progress = !a.quiet;
   opt.stop_after_steps = a.stop_after;
   opt.command = a.command;
-  training::Trainer trainer(cfg, a.out, opt);
-  const auto r = trainer.Run();
+  training::TrainResult r;
+  try {
+    training::Trainer trainer(cfg, a.out, opt);
+    r = trainer.Run();
+  } catch (const std::exception& e) {
+    if (opt.group) opt.group->ReportFailure(DescribeError(e));  // the other ranks name this one and why
+    throw;
+  }
+  if (opt.group && opt.group->rank() != 0) return 0;  // rank 0 reports for the job
   if (r.iterations.empty()) {
     std::printf("no iteration completed (%.2f steps/s)\n", r.steps_per_s);
     return 0;
@@ -50,6 +63,23 @@ int RunTrain(const TrainArgs& a) {
 }
 
 }  // namespace
+
+int LaunchSelf(int nproc) {
+  if (distributed::LaunchFromEnvironment().world_size > 1)
+    throw UserError("--nproc " + std::to_string(nproc) +
+                    ": this process is already one rank of a launched job (RANK / WORLD_SIZE are set)");
+  std::vector<std::string> args;
+  const auto own = distributed::OwnCommandLine();
+  for (size_t i = 0; i < own.size(); ++i) {
+    if (own[i] == "--nproc") {
+      ++i;  // and its value
+      continue;
+    }
+    if (own[i].rfind("--nproc=", 0) == 0) continue;
+    args.push_back(own[i]);
+  }
+  return distributed::LaunchLocal(nproc, args);
+}
 
 void AddTrainCommands(CLI::App& app, std::vector<Command>* out) {
   auto a = std::make_shared<TrainArgs>();
@@ -64,7 +94,10 @@ void AddTrainCommands(CLI::App& app, std::vector<Command>* out) {
   train->add_flag("--quiet", a->quiet, "no progress lines");
   train->add_option("--stop-after", a->stop_after, "stop after this many steps in total (to test --resume)")
       ->check(WholeNumber(1, 9223372036854775807LL));
+  train->add_option("--nproc", a->nproc, "run as N local processes, data-parallel (torchrun's variables set for each)")
+      ->check(WholeNumber(1, 1024));
   out->push_back({train, [a, train] {
+                    if (a->nproc > 1) return LaunchSelf(a->nproc);
                     a->command = "plex train --config " + a->config + " --out " + a->out;
                     for (const auto& s : a->sets) a->command += " --set " + s;
                     if (a->resume) a->command += " --resume";

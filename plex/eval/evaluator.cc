@@ -20,6 +20,7 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/deploy/controller.h"
+#include "plex/distributed/group.h"
 #include "plex/models/policy.h"
 
 namespace plex::eval {
@@ -243,12 +244,18 @@ double EpisodeTargetReturn(const EvalConfig& c, uint64_t episode_seed) {
   return c.target_return_low + rng.Uniform() * (c.target_return_high - c.target_return_low);
 }
 
-EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& c) {
-  c.Validate("eval");
+namespace {
+
+// Runs the episodes `mine` (ascending) of the config; out.episodes holds them in that order.
+EvalResult RunEpisodes(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& c,
+                       const std::vector<int>& mine) {
   if (!model) throw UserError("eval: no model");
+  EvalResult out;
+  out.task = c.task;
+  if (mine.empty()) return out;
   const auto& mc = model->config();
   const envs::EnvConfig env_config = MakeEnvConfig(mc, c);
-  const int E = std::min(c.num_envs, c.episodes);
+  const int E = std::min<int>(c.num_envs, static_cast<int>(mine.size()));
   std::vector<int> all_slots(E);
   for (int i = 0; i < E; ++i) all_slots[i] = i;
   ThreadTeam team(std::min(c.threads, E));
@@ -302,11 +309,11 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     std::vector<int> flags;
   };
   std::vector<Slot> slots(E);
-  EvalResult out;
-  out.task = c.task;
   out.goal_fallbacks = goals.fallbacks;
-  out.episodes.resize(c.episodes);
-  int next = 0;
+  out.episodes.resize(mine.size());
+  std::vector<int> position(c.episodes, -1);  // episode -> its row of out.episodes
+  for (size_t k = 0; k < mine.size(); ++k) position[mine[k]] = static_cast<int>(k);
+  size_t next = 0;
   auto is_video = [&](int ep) {
     return std::find(c.video_episodes.begin(), c.video_episodes.end(), ep) != c.video_episodes.end();
   };
@@ -340,14 +347,14 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
       envs::WriteLabelledVideo(s.result.video, s.frames);
       s.frames.clear();
     }
-    out.episodes[s.episode] = s.result;
+    out.episodes[position[s.episode]] = s.result;
     s.episode = -1;
   };
 
   const auto t0 = std::chrono::steady_clock::now();
   {
     std::vector<int> first;
-    for (int i = 0; i < E; ++i) first.push_back(next++);
+    for (int i = 0; i < E; ++i) first.push_back(mine[next++]);
     ForOwned(team, all_slots, [&](int i) { start(i, first[i]); });
     for (int i = 0; i < E; ++i) {
       policy.Reset(i, goals.obs[first[i] % goals.obs.size()]);
@@ -390,9 +397,9 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     // refill finished slots in episode order
     std::vector<int> refill, episode_of(E, -1);
     for (int i : active)
-      if (done[i] && next < c.episodes) {
+      if (done[i] && next < mine.size()) {
         refill.push_back(i);
-        episode_of[i] = next++;
+        episode_of[i] = mine[next++];
       }
     if (refill.empty()) continue;
     ForOwned(team, refill, [&](int i) { start(i, episode_of[i]); });
@@ -407,7 +414,60 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     successes += e.success;
     out.env_steps += e.length;
   }
+  out.success_rate = static_cast<double>(successes) / mine.size();
+  return out;
+}
+
+}  // namespace
+
+EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& c) {
+  c.Validate("eval");
+  std::vector<int> all(c.episodes);
+  for (int i = 0; i < c.episodes; ++i) all[i] = i;
+  return RunEpisodes(model, c, all);
+}
+
+EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& c, distributed::Group* group) {
+  if (!group || group->size() == 1) return Evaluate(model, c);
+  c.Validate("eval");
+  const int rank = group->rank(), n = group->size();
+  std::vector<int> mine;
+  for (int i = rank; i < c.episodes; i += n) mine.push_back(i);
+  const auto t0 = std::chrono::steady_clock::now();
+  EvalResult part = RunEpisodes(model, c, mine);
+  // every rank's rows into one table: [success, length, first_success, target_return] per
+  // episode, then the goal fallbacks (each rank builds the same goals: rank 0's count)
+  constexpr int F = 4;
+  auto table = torch::zeros({c.episodes * F + 1}, torch::kFloat64);
+  auto* t = table.data_ptr<double>();
+  for (const auto& e : part.episodes) {
+    t[e.episode * F + 0] = e.success;
+    t[e.episode * F + 1] = e.length;
+    t[e.episode * F + 2] = e.first_success;
+    t[e.episode * F + 3] = e.target_return;
+  }
+  if (rank == 0) t[c.episodes * F] = part.goal_fallbacks;
+  group->AllReduceSum({table});
+  EvalResult out;
+  out.task = c.task;
+  out.goal_fallbacks = static_cast<int>(t[c.episodes * F]);
+  int successes = 0;
+  for (int i = 0; i < c.episodes; ++i) {
+    EpisodeResult e;
+    e.episode = i;
+    e.seed = c.seed + i;
+    e.success = t[i * F + 0] > 0.5;
+    e.length = static_cast<int>(t[i * F + 1]);
+    e.first_success = static_cast<int>(t[i * F + 2]);
+    e.target_return = t[i * F + 3];
+    if (std::find(c.video_episodes.begin(), c.video_episodes.end(), i) != c.video_episodes.end())
+      e.video = VideoName(c, i, e.success);  // written by the rank that ran it
+    successes += e.success;
+    out.env_steps += e.length;
+    out.episodes.push_back(e);
+  }
   out.success_rate = static_cast<double>(successes) / c.episodes;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 

@@ -22,6 +22,9 @@
 namespace plex::models {
 class PolicyImpl;
 }
+namespace plex::distributed {
+class Group;
+}
 
 namespace plex::eval {
 
@@ -117,6 +120,14 @@ struct EvalResult {
 // <video_dir>/<task>-epNNN-<success|failure>.mp4. Batched inference makes results equal across
 // num_envs and threads up to floating-point differences of batch composition.
 EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& config);
+// The same over the ranks of a data-parallel job (`plex eval --nproc N`, torchrun): rank r of N
+// runs episodes r, r + N, r + 2N, ... and every rank returns the whole result, gathered with an
+// all-reduce. Episode i keeps env seed seed + i and goal i mod n, so the episodes are those of
+// one process (up to the batch-composition differences noted above); each video is written by
+// the rank that ran its episode; `seconds` is the wall time of the whole evaluation. A null or
+// one-rank group is the one-process call.
+EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& config,
+                    distributed::Group* group);
 
 // The initial return-to-go of the episode with env seed `episode_seed` (see EvalConfig).
 double EpisodeTargetReturn(const EvalConfig& config, uint64_t episode_seed);

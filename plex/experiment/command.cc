@@ -7,6 +7,7 @@
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/distributed/launch.h"
 
 namespace plex::experiment {
 
@@ -31,6 +32,12 @@ int ExperimentCommand(int argc, char** argv, const std::string& program, const s
   }
   if (debug) SetDebugOutput(true);
   try {
+    // The protocols train, evaluate and write tables from one process; started as several ranks
+    // each would run the whole experiment into the same directory (docs/distributed.md).
+    if (const auto l = distributed::LaunchFromEnvironment(); l.world_size > 1)
+      throw UserError("started as rank " + std::to_string(l.rank) + " of " + std::to_string(l.world_size) + " (" +
+                      l.source + "): the experiment programs run as one process; train a stage data-parallel " +
+                      "with `plex train --nproc N` (docs/distributed.md)");
     run(config, sets, out, flags);
     std::cout << "\n" << ReadFile(out + "/results.md") << "\nwrote " << out << "/results.{csv,md,png}\n";
   } catch (const UserError& e) {

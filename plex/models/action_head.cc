@@ -125,11 +125,12 @@ torch::Tensor ActionHeadImpl::Sample(const torch::Tensor& raw, torch::Generator&
   return x.clamp(-1.0, 1.0);
 }
 
-torch::Tensor MaskedMean(const torch::Tensor& per_position, const torch::Tensor& mask) {
+torch::Tensor MaskedMean(const torch::Tensor& per_position, const torch::Tensor& mask, torch::Tensor* positions) {
   TORCH_CHECK(per_position.sizes() == mask.sizes(), "MaskedMean: per-position loss ", per_position.sizes(),
               " and mask ", mask.sizes(), " must have the same shape [B,T]");
   auto m = mask.to(per_position.dtype());  // [B,T]
   auto total = m.sum();
+  if (positions) *positions = total.detach();
   // all padding: the numerator is 0 (and keeps the graph), so divide by 1
   auto denom = torch::where(total > 0, total, torch::ones_like(total));
   return (per_position * m).sum() / denom;

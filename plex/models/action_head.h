@@ -46,6 +46,9 @@ class ActionHeadImpl : public torch::nn::Module {
 TORCH_MODULE(ActionHead);
 
 // Masked mean over (b, t) of a per-position loss [B,T] with mask [B,T] (1 = real).
-torch::Tensor MaskedMean(const torch::Tensor& per_position, const torch::Tensor& mask);
+// `positions`, when given, gets the number of real positions (a detached scalar): what
+// PolicyOutput::loss_counts reports.
+torch::Tensor MaskedMean(const torch::Tensor& per_position, const torch::Tensor& mask,
+                         torch::Tensor* positions = nullptr);
 
 }  // namespace plex::models

@@ -73,8 +73,10 @@ PolicyOutput BcRnnImpl::Forward(const Batch& b, const LossWeights& w) {
   torch::Tensor total = torch::zeros({}, raw.options());
   if (w.action != 0) {
     CheckShape(b.actions, {B, T, config_.action_dim}, "actions (targets)");
-    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.ActionLossMask());  // NLL (gmm) or MSE
+    torch::Tensor n;
+    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.ActionLossMask(), &n);  // NLL (gmm) or MSE
     out.losses["action"] = l;
+    out.loss_counts["action"] = n;
     total = total + w.action * l;
   }
   out.losses["total"] = total;

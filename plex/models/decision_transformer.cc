@@ -95,8 +95,10 @@ PolicyOutput DecisionTransformerImpl::Forward(const Batch& b, const LossWeights&
   torch::Tensor total = torch::zeros({}, raw.options());
   if (w.action != 0) {
     CheckShape(b.actions, {b.batch_size(), b.length(), config_.action_dim}, "actions (targets)");
-    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.ActionLossMask());
+    torch::Tensor n;
+    auto l = MaskedMean(action_head->Loss(raw, b.actions), b.ActionLossMask(), &n);
     out.losses["action"] = l;
+    out.loss_counts["action"] = n;
     total = total + w.action * l;
   }
   out.losses["total"] = total;

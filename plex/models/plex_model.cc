@@ -116,10 +116,13 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
     return b.actions.index({Slice(), now});
   };
   auto executor_loss = [&](const torch::Tensor& f, bool pos_on_f, const std::string& path) {
+    torch::Tensor n;
     auto raw = executor(e.integrated.index({Slice(), now}), f, e.action.index({Slice(), now}), mask, steps,
                         pos_on_f);  // [B,K,P]
     out.outputs["actions_" + path + "_path"] = executor->action_head->Mode(raw);
-    return MaskedMean(executor->action_head->Loss(raw, act_targets()), action_mask);
+    auto l = MaskedMean(executor->action_head->Loss(raw, act_targets()), action_mask, &n);
+    out.loss_counts[path] = n;
+    return l;
   };
 
   if (w.predicted != 0) {
@@ -139,8 +142,10 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
     auto pred_sg = planner(e.goal.detach(), ret, img.detach(), mask, steps);  // [B,K,h]
     out.outputs["pred_obs_emb_sg"] = pred_sg;
     out.outputs["current_obs_emb"] = img;  // the copy-the-current-frame baseline of the future loss
-    auto l = MaskedMean((pred_sg - target.detach()).pow(2).mean(-1), mask);
+    torch::Tensor n;
+    auto l = MaskedMean((pred_sg - target.detach()).pow(2).mean(-1), mask, &n);
     out.losses["future"] = l;
+    out.loss_counts["future"] = n;
     total = total + w.future * l;
   }
   out.losses["total"] = total;

@@ -12,6 +12,14 @@ LossWeights StageLossWeights(const std::string& stage) {
   throw UserError("unknown training stage '" + stage + "' (valid: ex | pl | ft | bc | all)");
 }
 
+double LossWeights::Of(const std::string& term) const {
+  if (term == "grounded") return grounded;
+  if (term == "predicted") return predicted;
+  if (term == "future") return future;
+  if (term == "action") return action;
+  throw UserError("unknown loss term '" + term + "' (valid: grounded | predicted | future | action)");
+}
+
 std::vector<ComponentSpec> PolicyImpl::Components() const {
   std::vector<ComponentSpec> rows;
   for (const auto& child : named_children()) rows.push_back({child.key(), "", 0, ""});

@@ -21,7 +21,17 @@ struct LossWeights {
   double predicted = 1.0;  // executor action loss with the planner's prediction
   double future = 1.0;     // planner embedding-prediction loss (stop-gradient pass)
   double action = 1.0;     // baselines' action loss
+
+  // The weight of a loss term by its name in PolicyOutput::losses (grounded | predicted |
+  // future | action); UserError for another name.
+  double Of(const std::string& term) const;
 };
+
+// The loss terms a model may report, in the order data-parallel training reduces them.
+inline const std::vector<std::string>& LossTermNames() {
+  static const std::vector<std::string> names{"action", "future", "grounded", "predicted"};
+  return names;
+}
 
 // The paper's stages: "ex" 1/0/0 (executor + encoders on visuomotor data), "pl" 0/0/1
 // (planner on video-only data), "ft" 0/1/1 (finetuning on target-task demos), "bc" 0/1/1
@@ -32,6 +42,11 @@ LossWeights StageLossWeights(const std::string& stage);
 struct PolicyOutput {
   TensorMap outputs;  // named tensors (actions per path, predicted embeddings, ...)
   TensorMap losses;   // named scalar losses, weighted sum under "total"
+  // Per term of `losses` ("total" aside): how many positions its masked mean divided by (a
+  // scalar tensor). Data-parallel training weighs each rank's terms by these so that N
+  // processes follow the one-process batch mean exactly (plex/training/trainer.cc); a term
+  // without a count is averaged over ranks instead.
+  TensorMap loss_counts;
 };
 
 // One row of the parameter report (plex model-summary, freezing).

@@ -161,6 +161,25 @@ double SignTestP(int a_wins, int b_wins) {
   return std::min(1.0, 2.0 * RegularizedIncompleteBeta(m - k, k + 1, 0.5));
 }
 
+std::vector<double> RegressionFit::Moments() const {
+  std::vector<double> m{static_cast<double>(n_)};
+  for (const auto* v : {&sse_, &sum_, &sum_sq_}) m.insert(m.end(), v->begin(), v->end());
+  return m;
+}
+
+void RegressionFit::SetMoments(const std::vector<double>& m) {
+  const size_t d = sse_.size();
+  if (m.size() != 1 + 3 * d)
+    throw UserError("regression fit: " + std::to_string(m.size()) + " moments for " + std::to_string(d) +
+                    " dims, expected " + std::to_string(1 + 3 * d));
+  n_ = static_cast<int64_t>(std::llround(m[0]));
+  for (size_t i = 0; i < d; ++i) {
+    sse_[i] = m[1 + i];
+    sum_[i] = m[1 + d + i];
+    sum_sq_[i] = m[1 + 2 * d + i];
+  }
+}
+
 void RegressionFit::Add(const float* prediction, const float* target, int dims) {
   if (dims != this->dims())
     throw UserError("regression fit: a sample of " + std::to_string(dims) + " dims, expected " +

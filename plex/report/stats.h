@@ -45,6 +45,11 @@ class RegressionFit {
   double constant_mse() const;     // the same for the per-dimension target mean
   std::vector<double> r2() const;  // per dimension; NaN where the targets do not vary
   double mean_r2() const;          // over the dimensions whose R^2 is defined; NaN if none
+  // The sums behind the figures, flat: [count, sse x dims, sum x dims, sum_sq x dims].
+  // Fits of several processes merge by adding these element-wise (data-parallel validation).
+  std::vector<double> Moments() const;
+  // Replaces the sums with `m` (a Moments() layout of this fit's dims; UserError otherwise).
+  void SetMoments(const std::vector<double>& m);
 
  private:
   std::vector<double> sse_, sum_, sum_sq_;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "datasets/sampling/config.h"
+#include "plex/distributed/config.h"
 #include "plex/models/config.h"
 
 namespace plex::training {
@@ -41,6 +42,7 @@ struct TrainConfig {
   int threads = 1;                       // torch intra-op threads
   std::string device = "cpu";            // cpu | cuda | cuda:N (needs a CUDA LibTorch)
   uint64_t seed = 0;                     // dropout stream (parameter init and crops: model.seed; batches: data.seed)
+  distributed::DistributedConfig distributed;  // backend and timeouts when launched as several processes
 
   template <class A>
   void Serialize(A* a) {
@@ -61,6 +63,7 @@ struct TrainConfig {
     a->Visit("threads", &threads, AtLeast(1));
     a->Visit("device", &device);  // cpu | cuda | cuda:N (Check)
     a->Visit("seed", &seed);
+    a->Visit("distributed", &distributed);
   }
   void Check(ConfigChecker* c) const;
   // A train config as it sits in a run config: keys are named train.*.

@@ -19,6 +19,7 @@
 #include "plex/core/files.h"
 #include "plex/core/hash.h"
 #include "plex/core/progress.h"
+#include "plex/distributed/group.h"
 #include "plex/models/freezing.h"
 #include "plex/models/image_encoder.h"
 #include "plex/models/plex_model.h"
@@ -80,6 +81,18 @@ std::map<std::string, double> Diagnostics(const json& j) {
   return d;
 }
 
+// Rank r > 0 of a data-parallel run draws its own dropout and crops: a stream derived from the
+// one-process seed, the rank and the step it starts at (a resumed run's ranks > 0 start afresh
+// from there; rank 0 continues the saved one).
+uint64_t RankSeed(uint64_t seed, int rank, int64_t step) {
+  return SplitMix64(SplitMix64(seed ^ SplitMix64(static_cast<uint64_t>(rank))) ^ static_cast<uint64_t>(step));
+}
+
+void SeedRankStreams(models::PolicyImpl& p, uint64_t dropout_seed, int rank, int64_t step) {
+  torch::manual_seed(RankSeed(dropout_seed, rank, step));
+  for (auto* g : CropGenerators(p)) g->set_current_seed(RankSeed(g->current_seed(), rank, step));
+}
+
 bool EncoderFrozen(models::PlexModelImpl& m) {
   for (const auto& p : m.obs_encoder->parameters())
     if (p.requires_grad()) return false;
@@ -126,6 +139,9 @@ struct Trainer::State {
   std::vector<torch::Tensor> params;
   std::unique_ptr<torch::optim::AdamW> optim;
   models::LossWeights weights;
+  std::shared_ptr<distributed::Group> group;  // null: one process
+  int rank = 0, world = 1;
+  bool lead() const { return rank == 0; }  // the one rank that writes
 
   // progress, restored on resume
   int64_t step = 0;
@@ -148,6 +164,18 @@ struct Trainer::State {
     return w > 0 ? cfg.train.lr * std::min(1.0, double(s + 1) / w) : cfg.train.lr;
   }
   models::Batch Prepare(const datasets::SampledBatch& sb, models::LossWeights* w) const;
+  datasets::Shard shard() const { return {rank, world}; }
+  // Several processes: this rank's share of the global batch loss (terms weighted by their
+  // positions over the positions of all ranks), and in `global` the batch's terms and total
+  // as one process would report them. One process: the model's total as it is.
+  torch::Tensor ShardLoss(const models::PolicyOutput& out, const models::LossWeights& w,
+                          std::map<std::string, double>* global) const;
+  // Gradients summed over ranks (a parameter that got none anywhere keeps none), after the
+  // loss values `local` (ShardLoss's shares) are summed into `global`.
+  void ReduceGradients(const std::map<std::string, double>& local, std::map<std::string, double>* global);
+  void Barrier() const {
+    if (group) group->Barrier();
+  }
   // mean validation losses; `diagnostics` gets IterationReport::diagnostics
   std::map<std::string, double> Validate(std::map<std::string, double>* diagnostics);
   void SaveLatest() const;
@@ -170,11 +198,25 @@ models::PolicyImpl& Trainer::policy() { return *s_->policy; }
 void Trainer::State::Setup() {
   const auto& t = cfg.train;
   cfg.Validate(dir + "/config.yaml");
-  PrepareRunDirectory();
+  group = opt.group;
+  if (group) {
+    rank = group->rank();
+    world = group->size();
+    opt.progress = opt.progress && lead();
+    if (cfg.data.batch_size % world != 0)
+      throw UserError(dir + "/config.yaml: key 'data.batch_size': " + std::to_string(cfg.data.batch_size) +
+                      " is the global batch and must be a multiple of the " + std::to_string(world) +
+                      " processes (WORLD_SIZE)");
+  }
+  if (lead()) PrepareRunDirectory();
+  Barrier();
   // train.threads and the allocator are process-wide settings: the program applies them before
   // it builds a trainer (plex::ConfigureProcess, plex/models/process.h); run.json records the
   // thread count the run actually had.
   device = torch::Device(t.device);
+  // one GPU per process: "cuda" means the rank's own (LOCAL_RANK)
+  if (group && device.is_cuda() && !device.has_index())
+    device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(group->local_rank()));
   if (device.is_cuda() && !torch::cuda::is_available())
     throw UserError("train.device: '" + t.device + "' asked for, but this LibTorch has no usable CUDA device");
   weights = models::StageLossWeights(t.stage);
@@ -197,6 +239,7 @@ void Trainer::State::Setup() {
   // The dropout stream: torch's default generator, seeded here from train.seed whatever
   // MakePolicy or anything before it drew (the crops draw from their own generators).
   torch::manual_seed(t.seed);
+  if (rank > 0) SeedRankStreams(*policy, t.seed, rank, 0);
 
   // data; the embedding cache when the encoder is frozen
   sampler = datasets::WindowSampler::FromConfig(cfg.data);
@@ -217,6 +260,7 @@ void Trainer::State::Setup() {
     throw UserError("train.embedding_cache: on needs a PLEX model with image observations");
   }
   if (cache) {
+    if (!lead()) Barrier();  // rank 0 builds what is missing, the others then load it
     const std::string cache_dir = t.cache_dir.empty() ? (fs::path(dir).parent_path() / "cache").string() : t.cache_dir;
     std::vector<std::shared_ptr<const datasets::EmbeddingTable>> tables;
     for (const auto& st : sampler->stores()) {
@@ -227,13 +271,23 @@ void Trainer::State::Setup() {
                     tables.back()->path.c_str());
     }
     sampler->UseEmbeddings(std::move(tables));
+    if (lead()) Barrier();
   }
 
   optim = std::make_unique<torch::optim::AdamW>(params, torch::optim::AdamWOptions(t.lr).weight_decay(t.weight_decay));
-  fs::create_directories(fs::path(dir) / "checkpoints");
+  if (lead()) fs::create_directories(fs::path(dir) / "checkpoints");
   if (opt.resume) Resume();
-  WriteFileAtomic((fs::path(dir) / "config.yaml").string(), ToYaml(cfg));
-  WriteRunRecord();
+  if (group) {
+    // every rank starts from rank 0's weights (the same init, unless a machine computes it
+    // differently), then from the same step
+    std::vector<torch::Tensor> state = policy->parameters();
+    for (const auto& b : policy->buffers()) state.push_back(b);
+    group->Broadcast(state, 0);
+  }
+  if (lead()) {
+    WriteFileAtomic((fs::path(dir) / "config.yaml").string(), ToYaml(cfg));
+    WriteRunRecord();
+  }
 }
 
 // A new run never mixes with an old one: a non-empty run directory needs --resume (continue
@@ -277,7 +331,9 @@ void Trainer::State::WriteRunRecord() const {
             {"trainable_parameters", params.trainable},
             {"parameters", params.total},
             {"torch_threads", torch::get_num_threads()},
-            {"device", device.str()}};
+            {"device", device.str()},
+            {"world_size", world},
+            {"backend", group ? group->backend() : "none"}};
   WriteFileAtomic((fs::path(dir) / "run.json").string(), j.dump(2) + "\n");
 }
 
@@ -288,8 +344,14 @@ void Trainer::State::Resume() {
       std::printf("[%s] --resume: no checkpoint in %s, starting fresh\n", cfg.train.stage.c_str(), latest.c_str());
     return;
   }
-  const std::string saved = ReadFile((fs::path(dir) / "config.yaml").string());
-  if (saved != ToYaml(cfg))
+  const std::string saved_file = (fs::path(dir) / "config.yaml").string(), saved = ReadFile(saved_file);
+  bool same = saved == ToYaml(cfg);
+  if (!same) {  // written by an earlier version (a key added since): the same config read back?
+    try {
+      same = ToYaml(ParseRunConfig(saved, saved_file)) == ToYaml(cfg);
+    } catch (const UserError&) {}
+  }
+  if (!same)
     throw UserError(dir +
                     "/config.yaml: --resume with a different config; resume with the same config and --set values");
   for (const char* name : {"optimizer.pt", "rng.pt", "trainer.json"}) checkpoint::VerifyCheckpointFile(latest, name);
@@ -313,6 +375,7 @@ void Trainer::State::Resume() {
       rng.read("crop" + std::to_string(i), state);
       crops[i]->set_state(state);
     }
+    // the saved streams are rank 0's; the other ranks derive theirs (after the progress below)
   } catch (const c10::Error& e) {
     throw UserError(rng_file + ": cannot restore the generator states: " + e.what_without_backtrace());
   }
@@ -322,6 +385,7 @@ void Trainer::State::Resume() {
   } catch (const json::exception& e) {
     throw UserError(trainer_file + ": " + e.what());
   }
+  if (rank > 0) SeedRankStreams(*policy, cfg.train.seed, rank, step);
   if (opt.progress)
     std::printf("[%s] resumed from %s at step %lld (iteration %d)\n", cfg.train.stage.c_str(), latest.c_str(),
                 static_cast<long long>(step), iteration);
@@ -370,6 +434,74 @@ models::Batch Trainer::State::Prepare(const datasets::SampledBatch& sb, models::
   return b;
 }
 
+// The global batch mean of term t is sum_r n_rt * mean_rt / sum_r n_rt (n: the positions each
+// rank's masked mean divided by), so rank r backpropagates sum_t w_t * n_rt / N_t * mean_rt and
+// the gradients summed over ranks are the one-process gradients. The position counts are
+// summed before the backward pass; a term without a count is averaged over the ranks that
+// have it.
+torch::Tensor Trainer::State::ShardLoss(const models::PolicyOutput& out, const models::LossWeights& w,
+                                        std::map<std::string, double>* shares) const {
+  const auto& total = out.losses.at("total");
+  shares->clear();
+  if (!group) {
+    for (const auto& [k, v] : out.losses) (*shares)[k] = v.item<double>();
+    return total;
+  }
+  const auto& names = models::LossTermNames();
+  const int64_t n = static_cast<int64_t>(names.size());
+  std::vector<double> local(n, 0.0);
+  for (int64_t i = 0; i < n; ++i) {
+    if (!out.losses.count(names[i])) continue;
+    auto c = out.loss_counts.find(names[i]);
+    local[i] = c != out.loss_counts.end() ? c->second.item<double>() : 1.0;
+  }
+  auto counts = torch::tensor(local, torch::kFloat64).to(device);
+  group->AllReduceSum({counts});
+  const auto all = counts.cpu();
+  torch::Tensor share = torch::zeros({}, total.options());
+  for (int64_t i = 0; i < n; ++i) {
+    auto it = out.losses.find(names[i]);
+    if (it == out.losses.end()) continue;
+    const double N = all[i].item<double>();
+    const double k = N > 0 ? local[i] / N : 0.0;
+    share = share + (w.Of(names[i]) * k) * it->second;
+    (*shares)[names[i]] = k * it->second.item<double>();
+  }
+  (*shares)["total"] = share.item<double>();
+  return share;
+}
+
+void Trainer::State::ReduceGradients(const std::map<std::string, double>& shares,
+                                     std::map<std::string, double>* global) {
+  const auto& names = models::LossTermNames();
+  const int64_t P = static_cast<int64_t>(params.size()), n = static_cast<int64_t>(names.size());
+  // [has gradient x P, present x n, share x n, total share]
+  std::vector<double> small(P + 2 * n + 1, 0.0);
+  for (int64_t i = 0; i < P; ++i) small[i] = params[i].grad().defined() ? 1.0 : 0.0;
+  for (int64_t i = 0; i < n; ++i) {
+    auto it = shares.find(names[i]);
+    if (it == shares.end()) continue;
+    small[P + i] = 1.0;
+    small[P + n + i] = it->second;
+  }
+  small[P + 2 * n] = shares.at("total");
+  auto t = torch::tensor(small, torch::kFloat64).to(device);
+  group->AllReduceSum({t});
+  const auto all = t.cpu();
+  const double* a = all.data_ptr<double>();
+  std::vector<torch::Tensor> grads;
+  for (int64_t i = 0; i < P; ++i) {
+    if (a[i] == 0) continue;  // no rank computed it: the optimiser skips it, as in one process
+    if (!params[i].grad().defined()) params[i].mutable_grad() = torch::zeros_like(params[i]);
+    grads.push_back(params[i].grad());
+  }
+  group->AllReduceSum(grads);
+  global->clear();
+  for (int64_t i = 0; i < n; ++i)
+    if (a[P + i] > 0) (*global)[names[i]] = a[P + n + i];
+  (*global)["total"] = a[P + 2 * n];
+}
+
 namespace {
 
 // Adds the steps of `pred` / `target` [B,K,D] where `mask` [B,K] is set to `fit`.
@@ -409,10 +541,34 @@ std::map<std::string, double> Trainer::State::Validate(std::map<std::string, dou
   stats::RegressionFit actions(cfg.model.action_dim), future(cfg.model.hidden), copy(cfg.model.hidden);
   for (int i = 0; i < cfg.train.valid_batches; ++i) {
     models::LossWeights w;
-    auto b = Prepare(sampler->Sample(datasets::Split::kValid, i), &w);
+    auto b = Prepare(sampler->Sample(datasets::Split::kValid, i, shard()), &w);
     auto out = policy->Forward(b, w);
-    for (const auto& [k, v] : out.losses) {
-      sums[k] += v.item<double>();
+    std::map<std::string, double> terms;  // this validation batch's, over every rank's shard
+    if (group) {
+      std::map<std::string, double> shares;
+      ShardLoss(out, w, &shares);
+      std::vector<double> v;
+      for (const auto& name : models::LossTermNames()) {
+        v.push_back(shares.count(name) ? 1.0 : 0.0);
+        v.push_back(shares.count(name) ? shares[name] : 0.0);
+      }
+      auto t = torch::tensor(v, torch::kFloat64).to(device);
+      group->AllReduceSum({t});
+      const auto all = t.cpu();
+      // the total as one process forms it: the stage's weight of each term the batch has
+      double total = 0;
+      for (size_t k = 0; k < models::LossTermNames().size(); ++k)
+        if (all[2 * k].item<double>() > 0) {
+          const auto& name = models::LossTermNames()[k];
+          terms[name] = all[2 * k + 1].item<double>();
+          total += weights.Of(name) * terms[name];
+        }
+      terms["total"] = total;
+    } else {
+      for (const auto& [k, v] : out.losses) terms[k] = v.item<double>();
+    }
+    for (const auto& [k, v] : terms) {
+      sums[k] += v;
       counts[k] += 1;
     }
     const torch::Tensor* act = ActionOutput(out);
@@ -430,6 +586,24 @@ std::map<std::string, double> Trainer::State::Validate(std::map<std::string, dou
     }
   }
   for (auto& [k, v] : sums) v /= counts[k];
+  if (group) {  // the fits of every rank's shards
+    std::vector<stats::RegressionFit*> fits{&actions, &future, &copy};
+    std::vector<double> m;
+    for (auto* f : fits) {
+      const auto fm = f->Moments();
+      m.insert(m.end(), fm.begin(), fm.end());
+    }
+    auto t = torch::tensor(m, torch::kFloat64).to(device);
+    group->AllReduceSum({t});
+    const auto all = t.cpu();
+    const double* a = all.data_ptr<double>();
+    size_t off = 0;
+    for (auto* f : fits) {
+      const size_t len = f->Moments().size();
+      f->SetMoments(std::vector<double>(a + off, a + off + len));
+      off += len;
+    }
+  }
   auto& diag = *diagnostics;
   if (actions.count() > 1) {
     diag["action_mse"] = actions.mse();
@@ -530,6 +704,8 @@ TrainResult Trainer::Run() {
   const int64_t total = s.total_steps();
   const int64_t start_step = s.step;
   const auto t0 = Clock::now();
+  const double reduce_s0 = s.group ? s.group->reduce_seconds() : 0;
+  const int64_t reduce_bytes0 = s.group ? s.group->reduced_bytes() : 0;
   TrainResult result;
   auto finish = [&] {
     const double el = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -538,6 +714,12 @@ TrainResult Trainer::Run() {
     result.best_checkpoint = s.best_iteration > 0 ? s.Ckpt("best") : "";
     result.latest_checkpoint = s.iteration > 0 ? s.Ckpt("latest") : "";
     result.steps_per_s = el > 0 ? (s.step - start_step) / el : 0;
+    if (s.group) {
+      result.world_size = s.world;
+      result.allreduce_s = s.group->reduce_seconds() - reduce_s0;
+      result.allreduce_bytes = s.group->reduced_bytes() - reduce_bytes0;
+      s.group->Barrier();  // rank 0's last writes are done when every rank returns
+    }
     return result;
   };
 
@@ -545,7 +727,7 @@ TrainResult Trainer::Run() {
     const int it = s.iteration + 1;  // 1-based for people
     // batch index = global step: a resumed run draws exactly the batches it would have
     datasets::BatchLoader loader(s.sampler, datasets::Split::kTrain, s.cfg.data.threads, s.cfg.data.prefetch,
-                                 static_cast<uint64_t>(s.step));
+                                 static_cast<uint64_t>(s.step), s.shard());
     TrainMode(*s.policy);
     double loss_sum = 0;
     int loss_n = 0;
@@ -565,18 +747,21 @@ TrainResult Trainer::Run() {
       const double lr = s.Lr(s.step);
       for (auto& g : s.optim->param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
       auto out = s.policy->Forward(b, w);
+      std::map<std::string, double> losses;  // the batch's (all ranks') loss terms and total
+      torch::Tensor objective = s.ShardLoss(out, w, &losses);
       s.optim->zero_grad();
-      out.losses.at("total").backward();
+      objective.backward();
+      if (s.group) s.ReduceGradients(std::map<std::string, double>(losses), &losses);
       if (t.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, t.grad_clip);
       s.optim->step();
       ++s.step;
-      const double loss = out.losses.at("total").item<double>();
+      const double loss = losses.at("total");
       if (!std::isfinite(loss))
         throw std::runtime_error("training diverged: loss " + std::to_string(loss) + " at step " +
                                  std::to_string(s.step));
       loss_sum += loss;
       ++loss_n;
-      for (const auto& [k, v] : out.losses) window[k] += v.item<double>();
+      for (const auto& [k, v] : losses) window[k] += v;
       ++window_n;
       if (s.step % t.log_every == 0 || s.step == it_end) {
         const double el = std::chrono::duration<double>(Clock::now() - t_log).count();
@@ -620,7 +805,7 @@ TrainResult Trainer::Run() {
       for (const auto& [k, v] : diag.items()) row["diag_" + k] = v;
       s.rows.push_back(row);
     }
-    if (!rep.diagnostics.empty()) {
+    if (!rep.diagnostics.empty() && s.lead()) {
       json d = DiagnosticsJson(rep.diagnostics);
       d["iteration"] = it;
       d["step"] = s.step;
@@ -630,11 +815,18 @@ TrainResult Trainer::Run() {
     char name[32];
     std::snprintf(name, sizeof name, "iter_%03d", it);
     rep.checkpoint = t.save_iterations ? s.Ckpt(name) : s.Ckpt("latest");
-    if (t.save_iterations) checkpoint::SavePolicyCheckpoint(*s.policy, meta, rep.checkpoint);
+    if (t.save_iterations && s.lead()) checkpoint::SavePolicyCheckpoint(*s.policy, meta, rep.checkpoint);
     if (s.opt.on_iteration) {
+      s.Barrier();  // the iteration's checkpoint is on disk for every rank's callback
       s.policy->eval();
       rep.score = s.opt.on_iteration(rep, s.policy);
       TrainMode(*s.policy);
+      if (s.group) {  // rank 0's score decides "best" everywhere
+        auto sc = torch::tensor({rep.score ? 1.0 : 0.0, rep.score ? *rep.score : 0.0}, torch::kFloat64).to(s.device);
+        s.group->Broadcast({sc}, 0);
+        const auto v = sc.cpu();
+        rep.score = v[0].item<double>() > 0 ? std::optional<double>(v[1].item<double>()) : std::nullopt;
+      }
     }
     // best: the highest score when a callback scores iterations (iterations it skips are not
     // candidates), else the lowest validation loss (the training loss without validation)
@@ -643,12 +835,14 @@ TrainResult Trainer::Run() {
     if (candidate && (s.best_iteration == 0 || value > s.best_value)) {
       s.best_value = value;
       s.best_iteration = it;
-      checkpoint::SavePolicyCheckpoint(*s.policy, meta, s.Ckpt("best"));
+      if (s.lead()) checkpoint::SavePolicyCheckpoint(*s.policy, meta, s.Ckpt("best"));
     }
     s.reports.push_back(rep);
     s.iteration = it;
-    s.SaveLatest();
-    s.WriteMetrics();
+    if (s.lead()) {
+      s.SaveLatest();
+      s.WriteMetrics();
+    }
     if (s.opt.progress) {
       std::printf("[%s] iteration %d/%d: train loss %.4f", t.stage.c_str(), it, t.iterations, rep.train_loss);
       if (std::isfinite(rep.valid_loss)) std::printf(", valid loss %.4f", rep.valid_loss);

@@ -27,6 +27,13 @@
 // (plex/models/process.h) before it constructs a Trainer (plex train, the experiment mains,
 // bench_training, the test main).
 //
+// Data parallelism (docs/distributed.md): with TrainerOptions::group, each of the N processes
+// trains on its shard of every batch (data.batch_size is the global batch), losses are
+// normalised by the global number of positions, gradients are summed over ranks before the
+// clip and the step, and the parameters follow the one-process run. Rank 0 alone prepares the
+// run directory and writes config, metrics, plots and checkpoints; every rank reads the
+// checkpoint it resumes from, at any world size.
+//
 // Mixed batches: samples without actions (video-only data) are left out of the action losses
 // (Batch::action_valid); a batch with no actions at all skips the executor passes.
 #pragma once
@@ -41,6 +48,10 @@
 #include "datasets/sampling/sampler.h"
 #include "plex/checkpoint/checkpoint.h"
 #include "plex/training/config.h"
+
+namespace plex::distributed {
+class Group;
+}
 
 namespace plex::training {
 
@@ -66,6 +77,9 @@ struct TrainResult {
   int best_iteration = 0;
   std::string best_checkpoint, latest_checkpoint;
   double steps_per_s = 0;  // optimiser steps per second over this process's steps
+  int world_size = 1;
+  double allreduce_s = 0;       // seconds in gradient and loss all-reduces (several processes)
+  int64_t allreduce_bytes = 0;  // bytes all-reduced by this process over its steps
 };
 
 struct TrainerOptions {
@@ -79,6 +93,9 @@ struct TrainerOptions {
   // best finetuning iteration by success rate).
   using IterationCallback = std::function<std::optional<double>(const IterationReport&, const models::Policy&)>;
   IterationCallback on_iteration;
+  // The data-parallel group this process belongs to (distributed::JoinFromEnvironment);
+  // nullptr: one process. The callback above then runs on every rank; rank 0's score counts.
+  std::shared_ptr<distributed::Group> group;
 };
 
 class Trainer {

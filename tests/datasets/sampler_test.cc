@@ -294,6 +294,40 @@ TEST(Sampler, SeededSplitCapsAndDeterminism) {
   }
 }
 
+// Data-parallel shards: rank r of N gets rows [rB/N, (r+1)B/N) of the batch one process draws,
+// through Sample and through loaders; a batch that does not split evenly is refused.
+TEST(Sampler, ShardsOfABatchAreItsRowsInRankOrder) {
+  std::vector<Episode> eps;
+  for (int i = 0; i < 6; ++i) eps.push_back(TinyEpisode("demo_" + std::to_string(i), 5 + i, 6, 8, 2, i));
+  auto s =
+      std::make_shared<WindowSampler>(Config(3, 1, 8), std::vector<std::shared_ptr<const TrajectoryStore>>{Store(eps)});
+  for (uint64_t i : {0, 7}) {
+    const auto whole = s->Sample(Split::kTrain, i);
+    for (int n : {2, 4}) {
+      std::vector<torch::Tensor> obs, mask, actions;
+      for (int r = 0; r < n; ++r) {
+        BatchLoader loader(s, Split::kTrain, r % 2, 2, i, Shard{r, n});
+        const auto part = loader.Next();
+        EXPECT_EQ(part.batch.batch_size(), 8 / n);
+        EXPECT_EQ(part.windows.front().end, whole.windows.at(r * 8 / n).end);
+        obs.push_back(part.batch.obs.at("corner"));
+        mask.push_back(part.batch.mask);
+        actions.push_back(part.batch.actions);
+      }
+      EXPECT_TRUE(torch::equal(torch::cat(obs), whole.batch.obs.at("corner"))) << n;
+      EXPECT_TRUE(torch::equal(torch::cat(mask), whole.batch.mask)) << n;
+      EXPECT_TRUE(torch::equal(torch::cat(actions), whole.batch.actions)) << n;
+    }
+  }
+  try {
+    s->Sample(Split::kTrain, 0, Shard{0, 3});
+    FAIL();
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("data.batch_size 8 cannot be split into 3 equal shards"), std::string::npos)
+        << e.what();
+  }
+}
+
 // split: train puts every trajectory of a dataset in training whatever valid_fraction says
 // (FT on all target demos), split: valid holds a whole dataset out (separate validation
 // episodes); a training batch never draws from a validation-only dataset and vice versa.

@@ -142,7 +142,9 @@ TEST(Evaluator, EpisodeBookkeepingAndDeterminism) {
     EXPECT_EQ(e.seed, 1000u + i);
     EXPECT_GE(e.length, 1);
     EXPECT_LE(e.length, 20);
-    if (!e.success) EXPECT_EQ(e.length, 20) << "a failed episode runs to the horizon";
+    if (!e.success) {
+      EXPECT_EQ(e.length, 20) << "a failed episode runs to the horizon";
+    }
     steps += e.length;
   }
   EXPECT_EQ(one.env_steps, steps);

@@ -24,6 +24,7 @@ FOLDERS = {
     "plex/checkpoint": "runtime",
     "plex/deploy": "runtime",
     "plex/export": "runtime",
+    "plex/distributed": "runtime",
     "datasets/sampling": "learning",
     "plex/training": "learning",
     "plex/eval": "learning",

@@ -303,6 +303,17 @@ TEST(Registry, EveryModelBuildsTrainsAndActs) {
       auto out = p->Forward(b, LossWeights{});
       ASSERT_TRUE(out.losses.count("total")) << e.kind;
       EXPECT_TRUE(std::isfinite(out.losses.at("total").item<double>())) << e.kind << " " << obs;
+      // every term names its weight and reports the positions behind its mean (what
+      // data-parallel training normalises by)
+      double weighted = 0;
+      for (const auto& [term, v] : out.losses) {
+        if (term == "total") continue;
+        weighted += LossWeights{}.Of(term) * v.item<double>();
+        ASSERT_TRUE(out.loss_counts.count(term)) << e.kind << " " << term;
+        const double n = out.loss_counts.at(term).item<double>();
+        EXPECT_TRUE(n > 0 && n <= b.mask.numel() && n == std::floor(n)) << e.kind << " " << term << ": " << n;
+      }
+      EXPECT_NEAR(weighted, out.losses.at("total").item<double>(), 1e-5) << e.kind;
       out.losses.at("total").backward();
       p->eval();
       torch::NoGradGuard ng;

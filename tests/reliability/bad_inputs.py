@@ -725,6 +725,18 @@ def cases():
     add(Case("CLI", "inspect-directory", "data inspect of a directory", ["data", "inspect", "{C}/adir"],
              allof(lit("{C}/adir"), "directory"), [mkdir("adir")]))
 
+    # ---- several processes (docs/distributed.md) --------------------------------------------------
+    add(Case("distributed", "nproc-batch-indivisible", "train --nproc 2 with a global batch of 3",
+             TRAIN_FX + ["--nproc", "2", "--set", "data.batch_size=3"],
+             allof("data.batch_size", r"\b3\b", "multiple of the 2 processes")))
+    add(Case("distributed", "nproc-nccl-on-cpu", "train --nproc 2 with backend nccl on a CPU LibTorch",
+             TRAIN_FX + ["--nproc", "2", "--set", "train.distributed.backend=nccl"], allof("nccl", "CUDA LibTorch")))
+    add(Case("distributed", "dist-backend-unknown", "train.distributed.backend: mpi",
+             TRAIN_FX + ["--set", "train.distributed.backend=mpi"], allof("train.distributed.backend", "mpi", "gloo")))
+    add(Case("distributed", "dist-timeout-zero", "train.distributed.timeout_s: 0",
+             TRAIN_FX + ["--set", "train.distributed.timeout_s=0"], allof("train.distributed.timeout_s", "> 0")))
+    add(Case("distributed", "nproc-zero", "train --nproc 0", TRAIN_FX + ["--nproc", "0"], allof("--nproc", r"\b0\b")))
+
     # ---- numbers on the command line -------------------------------------------------------------
     GEN = ["gen-data", "--tasks", "reach", "--max-steps", "3", "--image-size", "16", "--out", "{C}/data", "--no-progress"]
     GEN1 = GEN + ["--episodes", "1"]

@@ -88,6 +88,29 @@ TEST(Stats, RegressionFitScoresConstantPerfectAndNoisyPredictors) {
   EXPECT_THROW(empty.Add(one, one, 1), UserError);
 }
 
+// Fits of several processes merge by adding their moments: two halves give the whole.
+TEST(Stats, RegressionFitsMergeByTheirMoments) {
+  std::mt19937 gen(3);
+  std::normal_distribution<float> d(0.5f, 1.5f);
+  RegressionFit whole(2), a(2), b(2);
+  for (int i = 0; i < 200; ++i) {
+    const float p[2] = {d(gen), d(gen)}, y[2] = {d(gen), 2 * d(gen)};
+    whole.Add(p, y, 2);
+    (i < 70 ? a : b).Add(p, y, 2);
+  }
+  auto m = a.Moments();
+  const auto mb = b.Moments();
+  ASSERT_EQ(m.size(), 1u + 3 * 2);
+  for (size_t i = 0; i < m.size(); ++i) m[i] += mb[i];
+  RegressionFit merged(2);
+  merged.SetMoments(m);
+  EXPECT_EQ(merged.count(), 200);
+  EXPECT_NEAR(merged.mse(), whole.mse(), 1e-12);
+  EXPECT_NEAR(merged.constant_mse(), whole.constant_mse(), 1e-12);
+  EXPECT_NEAR(merged.mean_r2(), whole.mean_r2(), 1e-12);
+  EXPECT_THROW(merged.SetMoments({1, 2, 3}), UserError);
+}
+
 TEST(Stats, WilsonIntervalHoldsTheRateAtTheEdges) {
   for (int n : {1, 7, 10, 30, 50, 1000}) {
     const auto none = SummarizeProportion(0, n), all = SummarizeProportion(n, n);
