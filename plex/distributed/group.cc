@@ -56,7 +56,7 @@ struct Group::Impl {
   Launch launch;
   DistributedConfig config;
   std::string backend;
-  std::string where;  // "MASTER_ADDR:MASTER_PORT"
+  std::string where;                      // "MASTER_ADDR:MASTER_PORT"
   c10::intrusive_ptr<c10d::Store> store;  // prefixed: plex/<restart>/
   c10::intrusive_ptr<c10d::ProcessGroup> pg;
   int64_t bytes = 0;
@@ -102,10 +102,11 @@ void Group::Impl::Connect() {
     tcp = c10::make_intrusive<c10d::TCPStore>(launch.master_addr, o);
   } catch (const std::exception& e) {
     if (o.isServer)
-      throw DistributedError(Me() + ": cannot host the rendezvous store on port " +
-                             std::to_string(launch.master_port) + " (MASTER_PORT): " + Text(e));
-    throw DistributedError(Me() + ": cannot reach the rendezvous store at " + where + " (MASTER_ADDR:MASTER_PORT) within " +
-                           Seconds(config.timeout_s) + ": is rank 0 running? " + Text(e));
+      throw DistributedError(Me() + ": cannot host the rendezvous store on port " + std::to_string(launch.master_port) +
+                             " (MASTER_PORT): " + Text(e));
+    throw DistributedError(Me() + ": cannot reach the rendezvous store at " + where +
+                           " (MASTER_ADDR:MASTER_PORT) within " + Seconds(config.timeout_s) + ": is rank 0 running? " +
+                           Text(e));
   }
   const char* restart = std::getenv("TORCHELASTIC_RESTART_COUNT");
   store = c10::make_intrusive<c10d::PrefixStore>("plex/" + std::string(restart ? restart : "0"), tcp);
@@ -122,8 +123,8 @@ void Group::Impl::Join() {
     if (missing.empty()) return;
     if (Clock::now() >= deadline)
       throw DistributedError(Me() + ": " + RankList(missing) + " of " + std::to_string(launch.world_size) +
-                             " did not join within " + Seconds(config.timeout_s) + " (train.distributed.timeout_s; store " +
-                             where + ")");
+                             " did not join within " + Seconds(config.timeout_s) +
+                             " (train.distributed.timeout_s; store " + where + ")");
     std::this_thread::sleep_for(milliseconds(50));
   }
 }
@@ -313,8 +314,7 @@ void Group::Barrier() {
 void Group::ReportFailure(const std::string& message) noexcept {
   try {
     impl_->store->set("failed/" + std::to_string(impl_->launch.rank), Bytes(message));
-  } catch (...) {
-  }
+  } catch (...) {}
 }
 
 int64_t Group::reduced_bytes() const { return impl_->bytes; }

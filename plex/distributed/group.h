@@ -40,7 +40,7 @@ class Group {
 
   int rank() const;
   int size() const;
-  int local_rank() const;  // this process's index on its node (a CUDA run's device index)
+  int local_rank() const;              // this process's index on its node (a CUDA run's device index)
   const std::string& backend() const;  // gloo | nccl
 
   // Element-wise sum over ranks, in place. Tensors share one device and dtype; they are packed

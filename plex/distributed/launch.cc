@@ -91,7 +91,8 @@ Launch LaunchFromEnvironment() {
     return l;
   }
   if (l.world_size > 1) {
-    if (const char* addr = Env("MASTER_ADDR")) l.master_addr = addr;
+    if (const char* addr = Env("MASTER_ADDR"))
+      l.master_addr = addr;
     else if (l.source == "slurm")
       throw UserError("environment: SLURM_NTASKS=" + std::to_string(l.world_size) +
                       " but MASTER_ADDR is not set: export MASTER_ADDR (the first node's address) and MASTER_PORT "

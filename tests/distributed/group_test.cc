@@ -56,8 +56,14 @@ TEST(Launch, TorchrunThenSlurmThenOneProcess) {
     EXPECT_EQ(l.source, "none");
   }
   {
-    Env e{{"RANK", "3"}, {"WORLD_SIZE", "4"}, {"LOCAL_RANK", "1"}, {"MASTER_ADDR", "node0"}, {"MASTER_PORT", "29511"},
-          {"TORCHELASTIC_USE_AGENT_STORE", "True"}, {"SLURM_PROCID", "0"}, {"SLURM_NTASKS", "2"}};
+    Env e{{"RANK", "3"},
+          {"WORLD_SIZE", "4"},
+          {"LOCAL_RANK", "1"},
+          {"MASTER_ADDR", "node0"},
+          {"MASTER_PORT", "29511"},
+          {"TORCHELASTIC_USE_AGENT_STORE", "True"},
+          {"SLURM_PROCID", "0"},
+          {"SLURM_NTASKS", "2"}};
     const auto l = LaunchFromEnvironment();
     EXPECT_EQ(l.source, "torchrun");  // torchrun's variables win over SLURM's
     EXPECT_EQ(l.rank, 3);
@@ -140,7 +146,8 @@ TEST(Group, ARankThatNeverJoinsIsNamedWithinTheTimeout) {
   EXPECT_NE(msg.find("rank 0 of 3: ranks 1, 2 of 3 did not join within 1 s"), std::string::npos) << msg;
   cfg.backend = "nccl";
   const int port = FreePort();
-  auto peer = std::async(std::launch::async, [&] { return ErrorOf([&] { Group g(Loopback(1, 2, port), cfg, "cpu"); }); });
+  auto peer =
+      std::async(std::launch::async, [&] { return ErrorOf([&] { Group g(Loopback(1, 2, port), cfg, "cpu"); }); });
   const std::string nccl = ErrorOf([&] { Group g(Loopback(0, 2, port), cfg, "cpu"); });
   peer.get();
   if (!HasNccl()) {
