@@ -30,9 +30,6 @@ void AddReferenceCommands(CLI::App& app, std::vector<Command>* out);
 
 // train_cmd.cc: `plex train` (plex/training).
 void AddTrainCommands(CLI::App& app, std::vector<Command>* out);
-// `--nproc N` of train and eval: this same command line, without --nproc, as N local ranks of
-// one job (plex/distributed/launch.h); the launcher's exit status.
-int LaunchSelf(int nproc);
 // eval_cmd.cc: `plex eval CHECKPOINT_DIR --task T ...` (plex/eval/evaluator.h).
 void AddEvalCommands(CLI::App& app, std::vector<Command>* out);
 

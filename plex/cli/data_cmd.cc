@@ -110,7 +110,9 @@ void AddDataCommands(CLI::App& app, std::vector<Command>* out) {
   gen->add_option("--nproc", *nproc, "split the tasks over N local processes (torchrun and srun work too)")
       ->check(WholeNumber(1, 1024));
   gen->add_option("--timeout", *timeout, "seconds a rank waits for the others (several processes)")->check(Positive());
-  out->push_back({gen, [o, nproc, timeout] { return *nproc > 1 ? LaunchSelf(*nproc) : GenData(*o, *timeout); }});
+  out->push_back({gen, [o, nproc, timeout] {
+                    return *nproc > 1 ? plex::distributed::LaunchSelf(*nproc) : GenData(*o, *timeout);
+                  }});
 }
 
 }  // namespace plex::cli

@@ -132,7 +132,7 @@ void AddEvalCommands(CLI::App& app, std::vector<Command>* out) {
   ev->add_option("--nproc", a->nproc, "split the episodes over N local processes")->check(WholeNumber(1, 1024));
   ev->add_option("--timeout", a->timeout_s, "seconds a rank waits for the others (several processes)")
       ->check(Positive());
-  out->push_back({ev, [a] { return a->nproc > 1 ? LaunchSelf(a->nproc) : Eval(*a); }});
+  out->push_back({ev, [a] { return a->nproc > 1 ? distributed::LaunchSelf(a->nproc) : Eval(*a); }});
 }
 
 }  // namespace plex::cli

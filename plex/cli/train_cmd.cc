@@ -64,23 +64,6 @@ int RunTrain(const TrainArgs& a) {
 
 }  // namespace
 
-int LaunchSelf(int nproc) {
-  if (distributed::LaunchFromEnvironment().world_size > 1)
-    throw UserError("--nproc " + std::to_string(nproc) +
-                    ": this process is already one rank of a launched job (RANK / WORLD_SIZE are set)");
-  std::vector<std::string> args;
-  const auto own = distributed::OwnCommandLine();
-  for (size_t i = 0; i < own.size(); ++i) {
-    if (own[i] == "--nproc") {
-      ++i;  // and its value
-      continue;
-    }
-    if (own[i].rfind("--nproc=", 0) == 0) continue;
-    args.push_back(own[i]);
-  }
-  return distributed::LaunchLocal(nproc, args);
-}
-
 void AddTrainCommands(CLI::App& app, std::vector<Command>* out) {
   auto a = std::make_shared<TrainArgs>();
   auto* train = app.add_subcommand("train", "train one stage (ex | pl | ft | bc) from a run YAML (model, data, train)");
@@ -97,7 +80,7 @@ void AddTrainCommands(CLI::App& app, std::vector<Command>* out) {
   train->add_option("--nproc", a->nproc, "run as N local processes, data-parallel (torchrun's variables set for each)")
       ->check(WholeNumber(1, 1024));
   out->push_back({train, [a, train] {
-                    if (a->nproc > 1) return LaunchSelf(a->nproc);
+                    if (a->nproc > 1) return distributed::LaunchSelf(a->nproc);
                     a->command = "plex train --config " + a->config + " --out " + a->out;
                     for (const auto& s : a->sets) a->command += " --set " + s;
                     if (a->resume) a->command += " --resume";

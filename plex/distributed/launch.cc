@@ -102,6 +102,23 @@ Launch LaunchFromEnvironment() {
   return l;
 }
 
+int LaunchSelf(int nproc) {
+  if (LaunchFromEnvironment().world_size > 1)
+    throw UserError("--nproc " + std::to_string(nproc) +
+                    ": this process is already one rank of a launched job (RANK / WORLD_SIZE are set)");
+  std::vector<std::string> args;
+  const auto own = OwnCommandLine();
+  for (size_t i = 0; i < own.size(); ++i) {
+    if (own[i] == "--nproc") {
+      ++i;  // and its value
+      continue;
+    }
+    if (own[i].rfind("--nproc=", 0) == 0) continue;
+    args.push_back(own[i]);
+  }
+  return LaunchLocal(nproc, args);
+}
+
 std::vector<std::string> OwnCommandLine() {
   std::ifstream in("/proc/self/cmdline", std::ios::binary);
   const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -37,4 +37,8 @@ int LaunchLocal(int nproc, const std::vector<std::string>& argv, double grace_s 
 // This program's own command line (from /proc/self/cmdline), for re-running itself.
 std::vector<std::string> OwnCommandLine();
 
+// `--nproc N` of the programs: this same command line without `--nproc N` (or `--nproc=N`),
+// run by LaunchLocal as N ranks. UserError when this process already is a rank of a job.
+int LaunchSelf(int nproc);
+
 }  // namespace plex::distributed

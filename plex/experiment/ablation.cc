@@ -191,7 +191,7 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
     throw UserError(out + ": no experiment here (no experiment.yaml) to report on");
   fs::create_directories(out);
   // the config the results files describe (processes sharing out by seed each wrote their own)
-  WriteFileAtomic(JoinPath(out, "experiment.yaml"), ToYaml(cfg));
+  if (Lead()) WriteFileAtomic(JoinPath(out, "experiment.yaml"), ToYaml(cfg));
 
   // data: one file per task, generated once
   const auto& d = cfg.data;
@@ -227,7 +227,9 @@ std::vector<ResultRow> RunAblation(const AblationConfig& cfg, const std::string&
                {"plex_abs", "dt_global"},
                {"dt_global_returns", "dt_global"}};
   std::vector<ResultRow> rows;
-  auto publish = [&] { WriteCurveResults(rows, ro, JoinPath(out, "results")); };
+  auto publish = [&] {
+    if (Lead()) WriteCurveResults(rows, ro, JoinPath(out, "results"));
+  };
 
   const size_t total = cfg.seeds.size() * cfg.tasks.size() * cfg.ttd_sizes.size() * ro.condition_order.size();
   size_t visited = 0;

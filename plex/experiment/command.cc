@@ -7,7 +7,9 @@
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/distributed/group.h"
 #include "plex/distributed/launch.h"
+#include "plex/experiment/protocol.h"
 
 namespace plex::experiment {
 
@@ -21,6 +23,12 @@ int ExperimentCommand(int argc, char** argv, const std::string& program, const s
   app.add_option("--set", sets, "override a key, e.g. --set seeds=[0] (repeatable)");
   bool debug = false;
   app.add_flag("--debug", debug, "show LibTorch's C++ backtraces in error messages");
+  int nproc = 0;
+  double timeout_s = 3600;
+  app.add_option("--nproc", nproc, "run as N local processes, data-parallel (docs/distributed.md)")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--timeout", timeout_s, "seconds a rank waits for the others (several processes)")
+      ->check(CLI::PositiveNumber);
   ExperimentFlags flags;
   if (finished_only_flag)
     app.add_flag("--finished-only", flags.finished_only,
@@ -32,13 +40,24 @@ int ExperimentCommand(int argc, char** argv, const std::string& program, const s
   }
   if (debug) SetDebugOutput(true);
   try {
-    // The protocols train, evaluate and write tables from one process; started as several ranks
-    // each would run the whole experiment into the same directory (docs/distributed.md).
-    if (const auto l = distributed::LaunchFromEnvironment(); l.world_size > 1)
-      throw UserError("started as rank " + std::to_string(l.rank) + " of " + std::to_string(l.world_size) + " (" +
-                      l.source + "): the experiment programs run as one process; train a stage data-parallel " +
-                      "with `plex train --nproc N` (docs/distributed.md)");
-    run(config, sets, out, flags);
+    if (nproc > 1) return distributed::LaunchSelf(nproc);
+    // several ranks (torchrun, srun, --nproc): the protocol runs on all of them in step, rank 0
+    // writing (plex/experiment/protocol.h); a long timeout, as ranks wait for each other's
+    // share of data generation and evaluation
+    if (distributed::LaunchFromEnvironment().world_size > 1) {
+      distributed::DistributedConfig dc;
+      dc.timeout_s = timeout_s;
+      UseGroup(distributed::JoinFromEnvironment(dc, "cpu"));
+    }
+    try {
+      run(config, sets, out, flags);
+    } catch (const std::exception& e) {
+      if (ExperimentGroup()) ExperimentGroup()->ReportFailure(DescribeError(e));
+      throw;
+    }
+    const bool lead = Lead();
+    UseGroup(nullptr);
+    if (!lead) return 0;  // rank 0 reports
     std::cout << "\n" << ReadFile(out + "/results.md") << "\nwrote " << out << "/results.{csv,md,png}\n";
   } catch (const UserError& e) {
     std::cerr << program << ": " << e.what() << "\n";

@@ -84,13 +84,17 @@ ResultRow ZeroShot(const Ctx& c, const std::string& task, const std::string& con
   if (!fs::exists(record)) {
     Say(condition + " on " + task + " (seed " + std::to_string(seed) + ")");
     const std::string stem = record.substr(0, record.size() - 5);  // without ".json"
-    const auto res = eval::Evaluate(checkpoint::LoadPolicy(ckpt), EvalFor(c, task, mode, seed, stem + "_videos"));
-    eval::WriteEpisodesCsv(res, stem + "_episodes.csv");
-    WriteFileAtomic(record, json({{"success", res.success_rate},
-                                  {"episodes", res.episodes.size()},
-                                  {"env_steps_per_s", res.env_steps_per_s()}})
-                                    .dump(2) +
-                                "\n");
+    const auto res = eval::Evaluate(checkpoint::LoadPolicy(ckpt), EvalFor(c, task, mode, seed, stem + "_videos"),
+                                    ExperimentGroup().get());
+    if (Lead()) {
+      eval::WriteEpisodesCsv(res, stem + "_episodes.csv");
+      WriteFileAtomic(record, json({{"success", res.success_rate},
+                                    {"episodes", res.episodes.size()},
+                                    {"env_steps_per_s", res.env_steps_per_s()}})
+                                      .dump(2) +
+                                  "\n");
+    }
+    Sync();  // the record is there for every rank
   }
   json j = json::parse(ReadFile(record));
   row.success = j.at("success");
@@ -155,7 +159,7 @@ GeneralizationConfig LoadGeneralizationConfig(const std::string& file, const std
 std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const std::string& out) {
   Ctx c{cfg, out, P(out, "data")};
   fs::create_directories(out);
-  WriteFileAtomic(P(out, "experiment.yaml"), ToYaml(cfg));
+  if (Lead()) WriteFileAtomic(P(out, "experiment.yaml"), ToYaml(cfg));
 
   // data: MTVD, VMT, TTD (skipped when complete)
   const auto& d = cfg.data;
@@ -220,7 +224,9 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
                       {"plex_ft_full", "plex_ft_video"},
                       {"plex_bc", "plex_ft_full"}})
     if (Has(cfg.conditions, a) && Has(cfg.conditions, b)) ro.paired.push_back({a, b});
-  auto publish = [&] { WriteResults(rows, ro, P(out, "results")); };
+  auto publish = [&] {
+    if (Lead()) WriteResults(rows, ro, P(out, "results"));
+  };
 
   // the diagnostics of every pretraining run, one row per seed and stage
   stats::ResultsTable diag(
@@ -237,7 +243,7 @@ std::vector<ResultRow> RunGeneralization(const GeneralizationConfig& cfg, const 
     };
     diag.AddRow({std::to_string(seed), stage, cell("action_mse"), cell("action_const_mse"), cell("action_r2"),
                  cell("future_mse"), cell("future_copy_mse")});
-    diag.WriteCsv(P(out, "diagnostics.csv"));
+    if (Lead()) diag.WriteCsv(P(out, "diagnostics.csv"));
   };
 
   for (uint64_t seed : cfg.seeds) {

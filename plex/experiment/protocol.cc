@@ -8,6 +8,7 @@
 
 #include "plex/core/error.h"
 #include "plex/core/files.h"
+#include "plex/distributed/group.h"
 #include "plex/report/stats.h"
 #include "plex/training/trainer.h"
 
@@ -17,6 +18,11 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+std::shared_ptr<distributed::Group>& GroupSlot() {
+  static std::shared_ptr<distributed::Group> group;
+  return group;
+}
 
 std::string EvalCsv(const std::string& dir, int iteration) {
   char name[48];
@@ -57,9 +63,13 @@ std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationC
   opt.resume = true;
   opt.on_iteration = on_iteration;
   opt.command = "plex-experiment (" + s.dir + ")";
+  opt.group = ExperimentGroup();
   Say("training " + run.train.stage + " -> " + s.dir);
-  training::Trainer trainer(run, s.dir, opt);
-  const auto r = trainer.Run();
+  training::TrainResult r;
+  {
+    training::Trainer trainer(run, s.dir, opt);
+    r = trainer.Run();
+  }
   json j = {{"checkpoint", r.best_checkpoint},
             {"latest", r.latest_checkpoint},
             {"best_iteration", r.best_iteration},
@@ -67,22 +77,37 @@ std::string Stage(const StageSpec& s, const training::TrainerOptions::IterationC
   json scores = json::array();
   for (const auto& it : r.iterations) scores.push_back(it.score ? json(*it.score) : json(nullptr));
   j["scores"] = scores;
-  WriteFileAtomic(done, j.dump(2) + "\n");
+  if (Lead()) WriteFileAtomic(done, j.dump(2) + "\n");
+  Sync();  // done.json is there for every rank
   return HandedOn(j, s.dir, s.handoff);
 }
 
 }  // namespace
 
+void UseGroup(std::shared_ptr<distributed::Group> group) { GroupSlot() = std::move(group); }
+const std::shared_ptr<distributed::Group>& ExperimentGroup() { return GroupSlot(); }
+bool Lead() { return !GroupSlot() || GroupSlot()->rank() == 0; }
+void Sync() {
+  if (GroupSlot()) GroupSlot()->Barrier();
+}
+
 std::string JoinPath(const std::string& a, const std::string& b) { return (fs::path(a) / b).string(); }
 
 void Say(const std::string& line) {
+  if (!Lead()) return;
   std::printf("[experiment] %s\n", line.c_str());
   std::fflush(stdout);
 }
 
 void GenerateDataLogged(const datasets::GenDataOptions& options, const std::string& what) {
   Say("data: " + what);
-  const auto rep = datasets::GenerateData(options);
+  datasets::GenDataOptions o = options;
+  if (const auto& g = ExperimentGroup()) {  // the tasks split over the ranks; every rank needs every file
+    o.shard_rank = g->rank();
+    o.shard_count = g->size();
+  }
+  const auto rep = datasets::GenerateData(o);
+  Sync();
   Say("  " + std::to_string(rep.written.size()) + " files written, " + std::to_string(rep.skipped.size()) +
       " already complete");
 }
@@ -99,10 +124,12 @@ ResultRow TrainEvaluated(const StageSpec& spec, const eval::EvalConfig& eval, in
     const std::string name = EvalCsv(spec.dir, r.iteration);
     eval::EvalConfig e = eval;
     if (!e.video_episodes.empty()) e.video_dir = name + "_videos";
-    const auto res = eval::Evaluate(p, e);
-    eval::WriteEpisodesCsv(res, name + ".csv");
-    std::printf("[experiment] %s %s iteration %d: success %.1f%% (%.0f env steps/s)\n", condition.c_str(), task.c_str(),
-                r.iteration, 100 * res.success_rate, res.env_steps_per_s());
+    const auto res = eval::Evaluate(p, e, ExperimentGroup().get());
+    if (Lead()) {
+      eval::WriteEpisodesCsv(res, name + ".csv");
+      std::printf("[experiment] %s %s iteration %d: success %.1f%% (%.0f env steps/s)\n", condition.c_str(),
+                  task.c_str(), r.iteration, 100 * res.success_rate, res.env_steps_per_s());
+    }
     return res.success_rate;
   };
   Stage(spec, on_iteration);

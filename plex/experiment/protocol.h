@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,12 +23,26 @@
 #include "plex/models/config.h"
 #include "plex/training/config.h"
 
+namespace plex::distributed {
+class Group;
+}
+
 namespace plex::experiment {
+
+// Several processes (an experiment program launched by torchrun, srun or `--nproc N`): every
+// rank runs the whole protocol in step. Data generation splits the tasks, training splits the
+// batches, evaluation splits the episodes; rank 0 alone writes records, tables and figures,
+// and the ranks meet at a barrier wherever one reads what rank 0 wrote (docs/distributed.md).
+// nullptr (the default): one process.
+void UseGroup(std::shared_ptr<distributed::Group> group);
+const std::shared_ptr<distributed::Group>& ExperimentGroup();
+bool Lead();  // rank 0, or the only process: the one that writes
+void Sync();  // a barrier across the ranks (nothing with one process)
 
 // a / b as a path string.
 std::string JoinPath(const std::string& a, const std::string& b);
 
-// A progress line "[experiment] ..." on stdout, flushed.
+// A progress line "[experiment] ..." on stdout, flushed (rank 0's only).
 void Say(const std::string& line);
 
 // One training run: `seed` seeds the model init, the batches and the dropout stream.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Data-parallel training end to end on a tiny task (docs/distributed.md). Usage:
-#   distributed.sh MODE PLEX COMPARE WORKDIR
+#   distributed.sh MODE PLEX COMPARE WORKDIR [EXPERIMENT]
 # MODE:
 #   follow    1 process vs `plex train --nproc 2` (Gloo over loopback): after 20 steps the
 #             weights agree to 1e-5 and the logged losses to 1e-5 (relative). Then the same with
@@ -15,6 +15,10 @@
 #             the one-process episode table, byte for byte (one env per process: batches of 1)
 #   gen_data  `plex gen-data --nproc 2` splits the tasks over the ranks and writes the files one
 #             process writes: every dataset and attribute equal
+#   experiment  a tiny generalisation experiment (EX, PL, zero-shot and finetuned evaluation)
+#             run by EXPERIMENT (mw_generalization) with --nproc 2 against one process: the
+#             stages' weights agree (as `follow`'s encoder-trained run), the evaluations'
+#             episode tables are equal, rank 0 wrote the results
 #   faults    a rank that never joins, a rank killed mid-run (by hand and under --nproc): the
 #             survivors exit non-zero naming it, within the timeout
 # Windows are padded (context 4 over episodes that start at step 0), so the losses' position
@@ -31,6 +35,7 @@ mode=$1
 plex=$2
 compare=$3
 work=$4
+experiment=${5:-}
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$plex" gen-data --tasks reach --episodes 4 --image-size 16 --max-steps 12 --out data --no-progress > /dev/null
 
@@ -164,6 +169,45 @@ print(f"{n} datasets and attributes agree")
 PY
     grep -q "^6 episodes" g2.log || { cat g2.log; fail "rank 0 does not report all 6 episodes"; }
     echo "distributed: gen-data over 2 processes writes the one-process files"
+    ;;
+  experiment)
+    cat > exp.yaml <<YAML
+seeds: [0]
+conditions: [ex_zero_shot, plex_zero_shot, plex_ft_video]
+data: {video_tasks: "reach,push", target_tasks: door-lock, video_episodes: 2, play_episodes: 2,
+       target_episodes: 2, play_valid_episodes: 1, video_valid_episodes: 1, image_size: 16,
+       max_episode_steps: 10, threads: 1, cameras: [corner]}
+model:
+  hidden: 16
+  obs: {kind: image, image: {cameras: [corner], image_size: 16, crop_size: 16, trunk: light,
+                             light_channels: 4, keypoints: 4, feature_dim: 8}}
+  proprio_dim: 8
+  action_dim: 4
+  planner: {layers: 1, heads: 2, context: 4, resid_dropout: 0, attn_dropout: 0, embd_dropout: 0}
+  executor: {layers: 1, heads: 2, context: 4, resid_dropout: 0, attn_dropout: 0, embd_dropout: 0}
+sampler: {context: 4, batch_size: 4, threads: 1, valid_fraction: 0}
+ex: {iterations: 2, steps_per_iteration: 3, warmup_steps: 1, valid_batches: 1, threads: 1}
+pl: {iterations: 2, steps_per_iteration: 3, warmup_steps: 1, valid_batches: 1, threads: 1}
+ft: {iterations: 2, steps_per_iteration: 3, warmup_steps: 1, valid_batches: 1, threads: 1}
+eval: {episodes: 3, num_envs: 1, threads: 1, max_steps: 10}
+eval_every: 1
+YAML
+    "$experiment" --config exp.yaml --out e1 > e1.log 2>&1 || { cat e1.log; fail "the experiment (1 process)"; }
+    "$experiment" --config exp.yaml --out e2 --nproc 2 > e2.log 2>&1 || { cat e2.log; fail "the experiment --nproc 2"; }
+    grep -q "wrote e2/results" e2.log || { cat e2.log; fail "rank 0 did not report the results"; }
+    [ "$(grep -c '^\[experiment\] training' e2.log)" = "$(grep -c '^\[experiment\] training' e1.log)" ] ||
+      fail "rank 0 alone should speak: the 2-process log has another number of stage lines"
+    for st in ex pl door-lock/plex_ft_video; do
+      # EX trains the image encoder: the tolerance of `follow`'s encoder-trained run
+      "$compare" "e1/seed_0/$st/checkpoints/latest" "e2/seed_0/$st/checkpoints/latest" 1e-4 pool.nets.bias ||
+        fail "stage $st differs"
+    done
+    for f in door-lock/ex_zero_shot_episodes.csv door-lock/plex_zero_shot_episodes.csv \
+             door-lock/plex_ft_video/eval_iter_002.csv; do
+      cmp "e1/seed_0/$f" "e2/seed_0/$f" || fail "$f differs"
+    done
+    cmp <(cut -d, -f1-6 e1/results_runs.csv) <(cut -d, -f1-6 e2/results_runs.csv) || fail "results_runs.csv differs"
+    echo "distributed: the experiment over 2 processes follows one process (weights, episodes, results)"
     ;;
   faults)
     # a rank that never joins
