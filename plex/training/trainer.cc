@@ -165,14 +165,15 @@ struct Trainer::State {
   }
   models::Batch Prepare(const datasets::SampledBatch& sb, models::LossWeights* w) const;
   datasets::Shard shard() const { return {rank, world}; }
-  // Several processes: this rank's share of the global batch loss (terms weighted by their
-  // positions over the positions of all ranks), and in `global` the batch's terms and total
-  // as one process would report them. One process: the model's total as it is.
+  // Several processes: the loss this rank backpropagates, its share of the global batch loss
+  // (terms weighted by their positions over the positions of all ranks); `shares` gets its
+  // share of each term and of the total, which summed over ranks are the batch's values. One
+  // process: the model's total as it is, and its terms' values.
   torch::Tensor ShardLoss(const models::PolicyOutput& out, const models::LossWeights& w,
-                          std::map<std::string, double>* global) const;
-  // Gradients summed over ranks (a parameter that got none anywhere keeps none), after the
-  // loss values `local` (ShardLoss's shares) are summed into `global`.
-  void ReduceGradients(const std::map<std::string, double>& local, std::map<std::string, double>* global);
+                          std::map<std::string, double>* shares) const;
+  // Gradients summed over ranks (a parameter that got none anywhere keeps none); `global` gets
+  // the sums over ranks of `shares`: the batch's terms and total as one process reports them.
+  void ReduceGradients(const std::map<std::string, double>& shares, std::map<std::string, double>* global);
   void Barrier() const {
     if (group) group->Barrier();
   }
