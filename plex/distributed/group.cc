@@ -21,6 +21,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
+#include <functional>
 #include <mutex>
 #include <thread>
 
@@ -114,12 +115,24 @@ void Group::Impl::Connect() {
 
 // Every rank announces itself, then waits until all have: a rank that never comes is named.
 void Group::Impl::Join() {
-  store->set("join/" + std::to_string(launch.rank), Bytes("1"));
+  // the store can go away meanwhile: rank 0, which hosts it, failed before the others joined
+  auto check = [&](const std::function<bool()>& op) {
+    try {
+      return op();
+    } catch (const std::exception& e) {
+      throw DistributedError(Me() + ": lost the rendezvous store at " + where + " while joining" +
+                             (launch.agent_store ? "" : " (rank 0, which hosts it, stopped?)") + ": " + Text(e));
+    }
+  };
+  check([&] {
+    store->set("join/" + std::to_string(launch.rank), Bytes("1"));
+    return true;
+  });
   const auto deadline = Clock::now() + timeout();
   for (;;) {
     std::vector<int> missing;
     for (int r = 0; r < launch.world_size; ++r)
-      if (!store->check({"join/" + std::to_string(r)})) missing.push_back(r);
+      if (!check([&] { return store->check({"join/" + std::to_string(r)}); })) missing.push_back(r);
     if (missing.empty()) return;
     if (Clock::now() >= deadline)
       throw DistributedError(Me() + ": " + RankList(missing) + " of " + std::to_string(launch.world_size) +
