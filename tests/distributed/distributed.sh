@@ -4,8 +4,8 @@
 # MODE:
 #   follow    1 process vs `plex train --nproc 2` (Gloo over loopback): after 20 steps the
 #             weights agree to 1e-5 and the logged losses to 1e-5 (relative). Then the same with
-#             the image encoder trained too: losses to 1e-5, weights to 1e-4 but for one bias
-#             (below)
+#             the image encoder trained too: losses to 1e-5, weights to 1e-5 but for two biases,
+#             which agree to 1e-3 (below)
 #   launch    the same run started by hand with the torch.distributed variables, and by
 #             torchrun --no-python (skipped, exit 77, without torchrun; torch 1.13's torchrun
 #             spells its flags with underscores, later ones accept both)
@@ -17,7 +17,7 @@
 #             process writes: every dataset and attribute equal
 #   experiment  a tiny generalisation experiment (EX, PL, zero-shot and finetuned evaluation)
 #             run by EXPERIMENT (mw_generalization) with --nproc 2 against one process: the
-#             stages' weights agree (as `follow`'s encoder-trained run), the evaluations'
+#             stages' weights agree (1e-4, the two biases of `follow` 1e-3), the evaluations'
 #             episode tables are equal, rank 0 wrote the results
 #   faults    a rank that never joins, a rank killed mid-run (by hand and under --nproc): the
 #             survivors exit non-zero naming it, within the timeout
@@ -27,9 +27,9 @@
 # rank 0 builds). Trained, the light trunk's last bias and the spatial softmax's bias get
 # gradients that are zero or nearly zero in exact arithmetic (a per-channel shift before a
 # softmax over positions), so what they receive is rounding, and Adam turns rounding into
-# steps of size lr: the two runs part there by ~2e-5 after 20 steps (the trunk's bias) and by
-# ~7e-5 (the softmax's, whose gradient is exactly 0: it is left out), for any change in
-# summation order (docs/distributed.md).
+# steps of size lr: the two runs part there by 2e-5 to 8e-5 after 20 steps (data seeds 0-6),
+# for any change in summation order, while every other parameter agrees to ~1e-7
+# (docs/distributed.md).
 set -euo pipefail
 mode=$1
 plex=$2
@@ -99,8 +99,9 @@ case $mode in
     train --out one_enc "${enc[@]}" > one_enc.log
     "$plex" train --config tiny.yaml --out two_enc --nproc 2 "${enc[@]}" > two_enc.log 2>&1 || { cat two_enc.log; fail "--nproc 2 (encoder trained) failed"; }
     same_losses two_enc one_enc
-    same_weights two_enc one_enc 1e-4 pool.nets.bias
-    echo "distributed: 2 processes follow 1 process with the image encoder trained (weights to 1e-4, losses)"
+    same_weights two_enc one_enc 1e-5 pool.nets.bias trunk.conv4.bias
+    same_weights two_enc one_enc 1e-3
+    echo "distributed: 2 processes follow 1 process with the image encoder trained (weights, losses)"
     ;;
   launch)
     port=$(free_port)
@@ -198,9 +199,11 @@ YAML
     [ "$(grep -c '^\[experiment\] training' e2.log)" = "$(grep -c '^\[experiment\] training' e1.log)" ] ||
       fail "rank 0 alone should speak: the 2-process log has another number of stage lines"
     for st in ex pl door-lock/plex_ft_video; do
-      # EX trains the image encoder: the tolerance of `follow`'s encoder-trained run
-      "$compare" "e1/seed_0/$st/checkpoints/latest" "e2/seed_0/$st/checkpoints/latest" 1e-4 pool.nets.bias ||
-        fail "stage $st differs"
+      # EX trains the image encoder (see `follow`); PL and FT start from its weights, so its two
+      # biases' rounding walk reaches them (measured: 4e-6 there): 1e-4 for all but those two
+      "$compare" "e1/seed_0/$st/checkpoints/latest" "e2/seed_0/$st/checkpoints/latest" 1e-4 pool.nets.bias \
+        trunk.conv4.bias || fail "stage $st differs"
+      "$compare" "e1/seed_0/$st/checkpoints/latest" "e2/seed_0/$st/checkpoints/latest" 1e-3 || fail "stage $st differs"
     done
     for f in door-lock/ex_zero_shot_episodes.csv door-lock/plex_zero_shot_episodes.csv \
              door-lock/plex_ft_video/eval_iter_002.csv; do
