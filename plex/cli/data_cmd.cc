@@ -1,6 +1,4 @@
 // plex data inspect FILE | plex gen-data ...: datasets from the command line (datasets/).
-#include <torch/torch.h>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -55,11 +53,10 @@ int GenData(plex::datasets::GenDataOptions o, double timeout_s) {
   for (const auto& p : r.skipped) std::printf("skipped %s (complete)\n", p.c_str());
   if (group) {
     const auto t0 = std::chrono::steady_clock::now();
-    auto counts = torch::tensor({double(r.episodes), double(r.steps), double(r.successes)}, torch::kFloat64);
-    group->AllReduceSum({counts});
-    r.episodes = static_cast<int64_t>(counts[0].item<double>());
-    r.steps = static_cast<int64_t>(counts[1].item<double>());
-    r.successes = static_cast<int64_t>(counts[2].item<double>());
+    const auto n = group->SumValues({double(r.episodes), double(r.steps), double(r.successes)});
+    r.episodes = static_cast<int64_t>(n[0]);
+    r.steps = static_cast<int64_t>(n[1]);
+    r.successes = static_cast<int64_t>(n[2]);
     r.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();  // the slowest rank
     if (group->rank() != 0) return 0;
   }

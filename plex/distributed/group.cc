@@ -60,6 +60,7 @@ struct Group::Impl {
   std::string where;                      // "MASTER_ADDR:MASTER_PORT"
   c10::intrusive_ptr<c10d::Store> store;  // prefixed: plex/<restart>/
   c10::intrusive_ptr<c10d::ProcessGroup> pg;
+  torch::Device device{torch::kCPU};  // where SumValues' buffer lives
   int64_t bytes = 0;
   double seconds = 0;
 
@@ -151,6 +152,7 @@ void Group::Impl::MakeProcessGroup(const std::string& device) {
     auto o = c10d::ProcessGroupNCCL::Options::create();
     o->timeout = timeout();
     pg = c10::make_intrusive<c10d::ProcessGroupNCCL>(pg_store, launch.rank, launch.world_size, o);
+    device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(launch.local_rank));
     return;
 #else
     throw DistributedError(
@@ -322,6 +324,20 @@ void Group::Barrier() {
   } catch (const std::exception& e) {
     impl_->Fail("barrier", e);
   }
+}
+
+std::vector<double> Group::SumValues(const std::vector<double>& values) {
+  auto t = torch::tensor(values, torch::kFloat64).to(impl_->device);
+  AllReduceSum({t});
+  t = t.cpu();
+  return {t.data_ptr<double>(), t.data_ptr<double>() + t.numel()};
+}
+
+std::vector<double> Group::BroadcastValues(const std::vector<double>& values, int root) {
+  auto t = torch::tensor(values, torch::kFloat64).to(impl_->device);
+  Broadcast({t}, root);
+  t = t.cpu();
+  return {t.data_ptr<double>(), t.data_ptr<double>() + t.numel()};
 }
 
 void Group::ReportFailure(const std::string& message) noexcept {

@@ -50,6 +50,11 @@ class Group {
   void Broadcast(const std::vector<torch::Tensor>& tensors, int root = 0);
   void Barrier();
 
+  // A few numbers (counts, losses, scores, flags) summed over ranks / taken from `root`, in
+  // double precision, through a buffer on the backend's device (NCCL wants CUDA tensors).
+  std::vector<double> SumValues(const std::vector<double>& values);
+  std::vector<double> BroadcastValues(const std::vector<double>& values, int root = 0);
+
   // Tells the other ranks why this one is about to exit (best effort, never throws).
   void ReportFailure(const std::string& message) noexcept;
 

@@ -38,10 +38,11 @@ int IntVar(const char* name, int lo, int hi) {
   return static_cast<int>(x);
 }
 
-// A port nothing listens on now (the kernel's pick for port 0).
-int FreePort() {
+}  // namespace
+
+int FreeLocalPort() {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) throw UserError(std::string("--nproc: cannot open a socket: ") + std::strerror(errno));
+  if (fd < 0) throw UserError(std::string("cannot open a socket to find a free port: ") + std::strerror(errno));
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
@@ -50,11 +51,13 @@ int FreePort() {
   if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
       getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
     close(fd);
-    throw UserError(std::string("--nproc: cannot find a free port: ") + std::strerror(errno));
+    throw UserError(std::string("cannot find a free port: ") + std::strerror(errno));
   }
   close(fd);
   return ntohs(a.sin_port);
 }
+
+namespace {
 
 std::string Status(int status) {
   if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
@@ -139,7 +142,7 @@ std::vector<std::string> OwnCommandLine() {
 int LaunchLocal(int nproc, const std::vector<std::string>& argv, double grace_s) {
   if (nproc < 1) throw UserError("--nproc " + std::to_string(nproc) + ": must be >= 1");
   if (argv.empty()) throw UserError("LaunchLocal: no command");
-  const std::string port = std::to_string(FreePort());
+  const std::string port = std::to_string(FreeLocalPort());
   std::fflush(stdout);
   std::fflush(stderr);
   std::vector<pid_t> pids(nproc, -1);

@@ -34,6 +34,9 @@ Launch LaunchFromEnvironment();
 // rank's exit code (128 + signal for a signal).
 int LaunchLocal(int nproc, const std::vector<std::string>& argv, double grace_s = 10);
 
+// A TCP port on 127.0.0.1 that nothing listens on now (the kernel's pick for port 0).
+int FreeLocalPort();
+
 // This program's own command line (from /proc/self/cmdline), for re-running itself.
 std::vector<std::string> OwnCommandLine();
 

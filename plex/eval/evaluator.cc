@@ -246,6 +246,17 @@ double EpisodeTargetReturn(const EvalConfig& c, uint64_t episode_seed) {
 
 namespace {
 
+// The success rate and env steps of r.episodes (not empty).
+void Tally(EvalResult* r) {
+  int successes = 0;
+  r->env_steps = 0;
+  for (const auto& e : r->episodes) {
+    successes += e.success;
+    r->env_steps += e.length;
+  }
+  r->success_rate = static_cast<double>(successes) / r->episodes.size();
+}
+
 // Runs the episodes `mine` (ascending) of the config; out.episodes holds them in that order.
 EvalResult RunEpisodes(const std::shared_ptr<models::PolicyImpl>& model, const EvalConfig& c,
                        const std::vector<int>& mine) {
@@ -409,12 +420,7 @@ EvalResult RunEpisodes(const std::shared_ptr<models::PolicyImpl>& model, const E
     }
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  int successes = 0;
-  for (const auto& e : out.episodes) {
-    successes += e.success;
-    out.env_steps += e.length;
-  }
-  out.success_rate = static_cast<double>(successes) / mine.size();
+  Tally(&out);
   return out;
 }
 
@@ -438,8 +444,7 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
   // every rank's rows into one table: [success, length, first_success, target_return] per
   // episode, then the goal fallbacks (each rank builds the same goals: rank 0's count)
   constexpr int F = 4;
-  auto table = torch::zeros({c.episodes * F + 1}, torch::kFloat64);
-  auto* t = table.data_ptr<double>();
+  std::vector<double> t(c.episodes * F + 1, 0.0);
   for (const auto& e : part.episodes) {
     t[e.episode * F + 0] = e.success;
     t[e.episode * F + 1] = e.length;
@@ -447,11 +452,10 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     t[e.episode * F + 3] = e.target_return;
   }
   if (rank == 0) t[c.episodes * F] = part.goal_fallbacks;
-  group->AllReduceSum({table});
+  t = group->SumValues(t);
   EvalResult out;
   out.task = c.task;
   out.goal_fallbacks = static_cast<int>(t[c.episodes * F]);
-  int successes = 0;
   for (int i = 0; i < c.episodes; ++i) {
     EpisodeResult e;
     e.episode = i;
@@ -462,11 +466,9 @@ EvalResult Evaluate(const std::shared_ptr<models::PolicyImpl>& model, const Eval
     e.target_return = t[i * F + 3];
     if (std::find(c.video_episodes.begin(), c.video_episodes.end(), i) != c.video_episodes.end())
       e.video = VideoName(c, i, e.success);  // written by the rank that ran it
-    successes += e.success;
-    out.env_steps += e.length;
     out.episodes.push_back(e);
   }
-  out.success_rate = static_cast<double>(successes) / c.episodes;
+  Tally(&out);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -171,9 +171,13 @@ struct Trainer::State {
   // process: the model's total as it is, and its terms' values.
   torch::Tensor ShardLoss(const models::PolicyOutput& out, const models::LossWeights& w,
                           std::map<std::string, double>* shares) const;
-  // Gradients summed over ranks (a parameter that got none anywhere keeps none); `global` gets
-  // the sums over ranks of `shares`: the batch's terms and total as one process reports them.
-  void ReduceGradients(const std::map<std::string, double>& shares, std::map<std::string, double>* global);
+  // `shares` summed over ranks: the batch's terms (those any rank has) and total as one
+  // process reports them. `extra` values, when given, are summed in the same collective.
+  std::map<std::string, double> SumShares(const std::map<std::string, double>& shares,
+                                          std::vector<double>* extra = nullptr) const;
+  // Gradients summed over ranks (a parameter that got none anywhere keeps none); returns
+  // SumShares(shares).
+  std::map<std::string, double> ReduceGradients(const std::map<std::string, double>& shares);
   void Barrier() const {
     if (group) group->Barrier();
   }
@@ -456,14 +460,12 @@ torch::Tensor Trainer::State::ShardLoss(const models::PolicyOutput& out, const m
     auto c = out.loss_counts.find(names[i]);
     local[i] = c != out.loss_counts.end() ? c->second.item<double>() : 1.0;
   }
-  auto counts = torch::tensor(local, torch::kFloat64).to(device);
-  group->AllReduceSum({counts});
-  const auto all = counts.cpu();
+  const auto all = group->SumValues(local);
   torch::Tensor share = torch::zeros({}, total.options());
   for (int64_t i = 0; i < n; ++i) {
     auto it = out.losses.find(names[i]);
     if (it == out.losses.end()) continue;
-    const double N = all[i].item<double>();
+    const double N = all[i];
     const double k = N > 0 ? local[i] / N : 0.0;
     share = share + (w.Of(names[i]) * k) * it->second;
     (*shares)[names[i]] = k * it->second.item<double>();
@@ -472,35 +474,41 @@ torch::Tensor Trainer::State::ShardLoss(const models::PolicyOutput& out, const m
   return share;
 }
 
-void Trainer::State::ReduceGradients(const std::map<std::string, double>& shares,
-                                     std::map<std::string, double>* global) {
+std::map<std::string, double> Trainer::State::SumShares(const std::map<std::string, double>& shares,
+                                                        std::vector<double>* extra) const {
   const auto& names = models::LossTermNames();
-  const int64_t P = static_cast<int64_t>(params.size()), n = static_cast<int64_t>(names.size());
-  // [has gradient x P, present x n, share x n, total share]
-  std::vector<double> small(P + 2 * n + 1, 0.0);
-  for (int64_t i = 0; i < P; ++i) small[i] = params[i].grad().defined() ? 1.0 : 0.0;
-  for (int64_t i = 0; i < n; ++i) {
-    auto it = shares.find(names[i]);
-    if (it == shares.end()) continue;
-    small[P + i] = 1.0;
-    small[P + n + i] = it->second;
-  }
-  small[P + 2 * n] = shares.at("total");
-  auto t = torch::tensor(small, torch::kFloat64).to(device);
-  group->AllReduceSum({t});
-  const auto all = t.cpu();
-  const double* a = all.data_ptr<double>();
+  const size_t n = names.size(), e = extra ? extra->size() : 0;
+  // [extra..., present x n, share x n, total share]
+  std::vector<double> v(extra ? *extra : std::vector<double>{});
+  v.resize(e + 2 * n + 1, 0.0);
+  for (size_t i = 0; i < n; ++i)
+    if (auto it = shares.find(names[i]); it != shares.end()) {
+      v[e + i] = 1.0;
+      v[e + n + i] = it->second;
+    }
+  v[e + 2 * n] = shares.at("total");
+  v = group->SumValues(v);
+  if (extra) extra->assign(v.begin(), v.begin() + e);
+  std::map<std::string, double> global;
+  for (size_t i = 0; i < n; ++i)
+    if (v[e + i] > 0) global[names[i]] = v[e + n + i];
+  global["total"] = v[e + 2 * n];
+  return global;
+}
+
+std::map<std::string, double> Trainer::State::ReduceGradients(const std::map<std::string, double>& shares) {
+  // which parameters got a gradient, summed with the losses in one collective
+  std::vector<double> has(params.size());
+  for (size_t i = 0; i < params.size(); ++i) has[i] = params[i].grad().defined() ? 1.0 : 0.0;
+  auto global = SumShares(shares, &has);
   std::vector<torch::Tensor> grads;
-  for (int64_t i = 0; i < P; ++i) {
-    if (a[i] == 0) continue;  // no rank computed it: the optimiser skips it, as in one process
+  for (size_t i = 0; i < params.size(); ++i) {
+    if (has[i] == 0) continue;  // no rank computed it: the optimiser skips it, as in one process
     if (!params[i].grad().defined()) params[i].mutable_grad() = torch::zeros_like(params[i]);
     grads.push_back(params[i].grad());
   }
   group->AllReduceSum(grads);
-  global->clear();
-  for (int64_t i = 0; i < n; ++i)
-    if (a[P + i] > 0) (*global)[names[i]] = a[P + n + i];
-  (*global)["total"] = a[P + 2 * n];
+  return global;
 }
 
 namespace {
@@ -545,29 +553,8 @@ std::map<std::string, double> Trainer::State::Validate(std::map<std::string, dou
     auto b = Prepare(sampler->Sample(datasets::Split::kValid, i, shard()), &w);
     auto out = policy->Forward(b, w);
     std::map<std::string, double> terms;  // this validation batch's, over every rank's shard
-    if (group) {
-      std::map<std::string, double> shares;
-      ShardLoss(out, w, &shares);
-      std::vector<double> v;
-      for (const auto& name : models::LossTermNames()) {
-        v.push_back(shares.count(name) ? 1.0 : 0.0);
-        v.push_back(shares.count(name) ? shares[name] : 0.0);
-      }
-      auto t = torch::tensor(v, torch::kFloat64).to(device);
-      group->AllReduceSum({t});
-      const auto all = t.cpu();
-      // the total as one process forms it: the stage's weight of each term the batch has
-      double total = 0;
-      for (size_t k = 0; k < models::LossTermNames().size(); ++k)
-        if (all[2 * k].item<double>() > 0) {
-          const auto& name = models::LossTermNames()[k];
-          terms[name] = all[2 * k + 1].item<double>();
-          total += weights.Of(name) * terms[name];
-        }
-      terms["total"] = total;
-    } else {
-      for (const auto& [k, v] : out.losses) terms[k] = v.item<double>();
-    }
+    ShardLoss(out, w, &terms);
+    if (group) terms = SumShares(terms);
     for (const auto& [k, v] : terms) {
       sums[k] += v;
       counts[k] += 1;
@@ -594,15 +581,12 @@ std::map<std::string, double> Trainer::State::Validate(std::map<std::string, dou
       const auto fm = f->Moments();
       m.insert(m.end(), fm.begin(), fm.end());
     }
-    auto t = torch::tensor(m, torch::kFloat64).to(device);
-    group->AllReduceSum({t});
-    const auto all = t.cpu();
-    const double* a = all.data_ptr<double>();
-    size_t off = 0;
+    m = group->SumValues(m);
+    auto at = m.begin();
     for (auto* f : fits) {
-      const size_t len = f->Moments().size();
-      f->SetMoments(std::vector<double>(a + off, a + off + len));
-      off += len;
+      const auto len = static_cast<std::ptrdiff_t>(f->Moments().size());
+      f->SetMoments(std::vector<double>(at, at + len));
+      at += len;
     }
   }
   auto& diag = *diagnostics;
@@ -752,7 +736,7 @@ TrainResult Trainer::Run() {
       torch::Tensor objective = s.ShardLoss(out, w, &losses);
       s.optim->zero_grad();
       objective.backward();
-      if (s.group) s.ReduceGradients(std::map<std::string, double>(losses), &losses);
+      if (s.group) losses = s.ReduceGradients(losses);
       if (t.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, t.grad_clip);
       s.optim->step();
       ++s.step;
@@ -823,10 +807,8 @@ TrainResult Trainer::Run() {
       rep.score = s.opt.on_iteration(rep, s.policy);
       TrainMode(*s.policy);
       if (s.group) {  // rank 0's score decides "best" everywhere
-        auto sc = torch::tensor({rep.score ? 1.0 : 0.0, rep.score ? *rep.score : 0.0}, torch::kFloat64).to(s.device);
-        s.group->Broadcast({sc}, 0);
-        const auto v = sc.cpu();
-        rep.score = v[0].item<double>() > 0 ? std::optional<double>(v[1].item<double>()) : std::nullopt;
+        const auto v = s.group->BroadcastValues({rep.score ? 1.0 : 0.0, rep.score.value_or(0.0)}, 0);
+        rep.score = v[0] > 0 ? std::optional<double>(v[1]) : std::nullopt;
       }
     }
     // best: the highest score when a callback scores iterations (iterations it skips are not

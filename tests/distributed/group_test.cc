@@ -1,9 +1,6 @@
 // The launch variables (torchrun's, SLURM's) and the c10d group in one process: two ranks on
 // two threads over loopback (Gloo), bucketed all-reduce and broadcast, a rank that never joins.
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <future>
@@ -35,18 +32,6 @@ class Env {
       unsetenv(k);
   }
 };
-
-int FreePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  close(fd);
-  return ntohs(a.sin_port);
-}
 
 TEST(Launch, TorchrunThenSlurmThenOneProcess) {
   {
@@ -117,7 +102,7 @@ TEST(Group, BucketedAllReduceAndBroadcastOverTwoRanks) {
   DistributedConfig cfg;
   cfg.timeout_s = 30;
   cfg.bucket_mb = 64.0 / (1024 * 1024);
-  const int port = FreePort();
+  const int port = FreeLocalPort();
   auto rank = [&](int r) {
     Group g(Loopback(r, 2, port), cfg, "cpu");
     EXPECT_EQ(g.backend(), "gloo");
@@ -142,10 +127,10 @@ TEST(Group, BucketedAllReduceAndBroadcastOverTwoRanks) {
 TEST(Group, ARankThatNeverJoinsIsNamedWithinTheTimeout) {
   DistributedConfig cfg;
   cfg.timeout_s = 1;
-  const std::string msg = ErrorOf([&] { Group g(Loopback(0, 3, FreePort()), cfg, "cpu"); });
+  const std::string msg = ErrorOf([&] { Group g(Loopback(0, 3, FreeLocalPort()), cfg, "cpu"); });
   EXPECT_NE(msg.find("rank 0 of 3: ranks 1, 2 of 3 did not join within 1 s"), std::string::npos) << msg;
   cfg.backend = "nccl";
-  const int port = FreePort();
+  const int port = FreeLocalPort();
   auto peer =
       std::async(std::launch::async, [&] { return ErrorOf([&] { Group g(Loopback(1, 2, port), cfg, "cpu"); }); });
   const std::string nccl = ErrorOf([&] { Group g(Loopback(0, 2, port), cfg, "cpu"); });
