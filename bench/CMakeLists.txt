@@ -23,3 +23,4 @@ plex_add_bench(bench_training plex::training TORCH)  # optimiser steps/s per sta
 plex_add_bench(bench_deploy plex::deploy TORCH)      # ms per action, incremental embeddings vs re-encoding
 plex_add_bench(bench_eval plex::eval TORCH)          # env steps/s with batched inference over envs and threads
 plex_add_bench(bench_distributed plex::training TORCH)  # data-parallel EX steps at 1, 2, ... processes
+plex_add_bench(bench_trunk plex::models TORCH)       # SGEMM peak and the image trunk's share of it

@@ -1,18 +1,26 @@
 // Training throughput per stage through plex::training::Trainer on real generated data:
 // optimiser steps/s for EX (visuomotor play, grounded loss), PL with and without the
 // embedding cache (video demos, future loss), FT (planner last block) and BC (everything).
+// ms/step is the sum of the step's phases (plex/core/phase_timer.h: data wait, forward,
+// loss values, backward, optimiser), so run set-up, checkpoints and the loader's start are
+// left out; --breakdown also prints every phase per stage (encoder, planner, executor,
+// losses, cache reads, ...).
 // Usage: bench_training [--config RUN_MODEL.yaml] [--steps N] [--batch B] [--threads N]
-//                       [--episodes N]
+//                       [--episodes N] [--breakdown] [--only ex|pl|pl_cache|ft|bc [--trace FILE.json]]
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <string>
 
 #include "datasets/io/gen_data.h"
 #include "plex/core/config.h"
+#include "plex/core/phase_timer.h"
 #include "plex/models/freezing.h"
 #include "plex/models/process.h"
 #include "plex/training/trainer.h"
@@ -24,7 +32,18 @@ namespace fs = std::filesystem;
 struct Args {
   std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
   int steps = 20, batch = 32, threads = 2, episodes = 4;
+  bool breakdown = false;
+  std::string trace;  // chrome://tracing file of every torch op of the timed steps (one stage)
+  std::string only;   // one stage row: ex | pl | pl_cache | ft | bc
 };
+
+// phases named "step.*" make up a training step; the others nest inside them or run on the loader's thread
+double StepSeconds(const std::map<std::string, plex::PhaseTotal>& phases) {
+  double s = 0;
+  for (const auto& [name, t] : phases)
+    if (name.rfind("step.", 0) == 0) s += t.seconds;
+  return s;
+}
 
 }  // namespace
 
@@ -37,6 +56,10 @@ int main(int argc, char** argv) {
   app.add_option("--batch", a.batch, "windows per batch")->check(CLI::Range(1, 1 << 20));
   app.add_option("--threads", a.threads, "torch and OpenBLAS threads (train.threads)")->check(CLI::Range(1, 1024));
   app.add_option("--episodes", a.episodes, "generated episodes per task")->check(CLI::Range(1, 1 << 20));
+  app.add_flag("--breakdown", a.breakdown, "also print ms per step of every phase, per stage");
+  app.add_option("--only", a.only, "time one stage only")->check(CLI::IsMember({"ex", "pl", "pl_cache", "ft", "bc"}));
+  app.add_option("--trace", a.trace, "write the timed steps' torch ops as a chrome://tracing JSON (needs --only)")
+      ->needs("--only");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -70,9 +93,15 @@ int main(int argc, char** argv) {
     const char* cache;
   };
   std::string ex_ckpt;
+  std::vector<std::pair<std::string, std::pair<long, std::map<std::string, plex::PhaseTotal>>>> breakdown;
   for (const Row& r :
        {Row{"ex", "play", "visuomotor", "off"}, Row{"pl", "video", "video", "off"}, Row{"pl", "video", "video", "on"},
         Row{"ft", "video", "full", "on"}, Row{"bc", "play", "full", "off"}}) {
+    const std::string stage = r.stage, row = stage + (stage == "pl" && std::string(r.cache) == "on" ? "_cache" : "");
+    const bool timed = a.only.empty() || a.only == row;
+    // PL and FT start from the EX checkpoint: --only pl|pl_cache|ft still trains EX first (one step, untimed)
+    const bool init_only = !timed && stage == "ex" && a.only != "bc";
+    if (!timed && !init_only) continue;
     plex::training::RunConfig run;
     run.model = model;
     run.data.context = K;
@@ -92,21 +121,60 @@ int main(int argc, char** argv) {
     run.train.threads = a.threads;
     run.train.embedding_cache = r.cache;
     run.train.cache_dir = (tmp / "cache").string();
-    if (std::string(r.stage) != "ex" && std::string(r.stage) != "bc") run.train.init = ex_ckpt;
+    if (stage != "ex" && stage != "bc") run.train.init = ex_ckpt;
     plex::training::TrainerOptions warm;
     warm.progress = false;
     warm.stop_after_steps = 3;
-    const std::string dir = (tmp / (std::string(r.stage) + "_" + r.cache)).string();
+    const std::string dir = (tmp / (stage + "_" + r.cache)).string();
+    if (init_only) {
+      run.train.steps_per_iteration = 1;
+      ex_ckpt = plex::training::Trainer(run, dir, warm).Run().latest_checkpoint;
+      continue;
+    }
     plex::training::Trainer(run, dir + "_warm", warm).Run();
+    run.train.steps_per_iteration = a.steps;
     plex::training::TrainerOptions opt;
     opt.progress = false;
     plex::training::Trainer trainer(run, dir, opt);
-    const auto res = trainer.Run();
-    if (std::string(r.stage) == "ex") ex_ckpt = res.latest_checkpoint;
+    plex::EnablePhaseTimes(true);
+    plex::training::TrainResult res;
+    {
+      std::unique_ptr<torch::autograd::profiler::RecordProfile> trace;
+      if (!a.trace.empty()) trace = std::make_unique<torch::autograd::profiler::RecordProfile>(a.trace);
+      res = trainer.Run();
+    }
+    const auto phases = plex::PhaseTimes();
+    plex::EnablePhaseTimes(false);
+    if (stage == "ex") ex_ckpt = res.latest_checkpoint;
     const auto params = plex::models::ReportParameters(trainer.policy());
-    std::printf("| %s | %s (%s) | %s | %lld | %.2f | %.0f |\n", r.stage, r.kind, r.modality, r.cache,
-                static_cast<long long>(params.trainable), res.steps_per_s, 1000.0 / res.steps_per_s);
+    const long steps = phases.count("step.forward") ? phases.at("step.forward").calls : 0;
+    const double ms = steps ? 1000.0 * StepSeconds(phases) / steps : NAN;
+    std::printf("| %s | %s (%s) | %s | %lld | %.2f | %.1f |\n", r.stage, r.kind, r.modality, r.cache,
+                static_cast<long long>(params.trainable), 1000.0 / ms, ms);
     std::fflush(stdout);
+    breakdown.push_back({stage + ", cache " + r.cache, {steps, phases}});
+  }
+  if (a.breakdown) {
+    std::printf("\nms per step by phase (phases nest: forward.* inside step.forward, data.* on the loader thread)\n\n");
+    std::printf("| phase |");
+    for (const auto& [name, p] : breakdown) std::printf(" %s |", name.c_str());
+    std::printf("\n|---|");
+    for (size_t i = 0; i < breakdown.size(); ++i) std::printf("---:|");
+    std::printf("\n");
+    std::set<std::string> names;
+    for (const auto& [name, p] : breakdown)
+      for (const auto& [phase, t] : p.second) names.insert(phase);
+    for (const auto& phase : names) {
+      std::printf("| %s |", phase.c_str());
+      for (const auto& [name, p] : breakdown) {
+        const auto it = p.second.find(phase);
+        if (it == p.second.end())
+          std::printf(" - |");
+        else
+          std::printf(" %.1f |", 1000.0 * it->second.seconds / p.first);
+      }
+      std::printf("\n");
+    }
   }
   std::error_code ec;
   fs::remove_all(tmp, ec);

@@ -1,5 +1,5 @@
 plex_add_library(core LAYER ground
-  SOURCES core/config.cc core/csv.cc core/error.cc core/files.cc core/hash.cc core/pickle.cc core/progress.cc core/runtime.cc core/version.cc
+  SOURCES core/config.cc core/csv.cc core/error.cc core/files.cc core/hash.cc core/phase_timer.cc core/pickle.cc core/progress.cc core/runtime.cc core/version.cc
   DEPS yaml-cpp ${CMAKE_DL_LIBS})
 # the one version number: project(VERSION) in the top-level CMakeLists.txt (only version.cc sees it)
 set_source_files_properties(core/version.cc PROPERTIES COMPILE_DEFINITIONS PLEX_VERSION="${PROJECT_VERSION}")

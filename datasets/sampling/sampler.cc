@@ -9,6 +9,7 @@
 #include "envs/core/rng.h"
 #include "plex/core/error.h"
 #include "plex/core/hash.h"
+#include "plex/core/phase_timer.h"
 
 namespace plex::datasets {
 namespace {
@@ -354,6 +355,7 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
 // ---- loader -------------------------------------------------------------------------------
 
 SampledBatch WindowSampler::Sample(Split split, uint64_t batch_index, Shard shard) const {
+  ScopedPhase phase(tables_.empty() ? "data.sample" : "data.sample_cached");
   std::vector<WindowRef> all = Draw(split, batch_index);
   if (shard.count == 1) return Assemble(all);
   const int64_t B = static_cast<int64_t>(all.size());

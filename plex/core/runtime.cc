@@ -22,4 +22,10 @@ bool SetBlasThreads(int threads) {
   return true;
 }
 
+std::string BlasCoreName() {
+  using Fn = char* (*)();
+  auto fn = reinterpret_cast<Fn>(dlsym(RTLD_DEFAULT, "openblas_get_corename"));
+  return fn ? std::string(fn()) : std::string();
+}
+
 }  // namespace plex

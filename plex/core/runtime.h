@@ -10,6 +10,8 @@
 // them, only untuned.
 #pragma once
 
+#include <string>
+
 namespace plex {
 
 // glibc serves every allocation above 32 MiB with a fresh mmap and returns it on free, so a
@@ -22,5 +24,9 @@ void KeepFreedMemory();
 // the BLAS in use; its threads spin while waiting, which costs more than they give on a
 // busy 2-core machine. Returns false when no OpenBLAS is loaded.
 bool SetBlasThreads(int threads);
+
+// OpenBLAS's kernel family in use ("Haswell", "SkylakeX", ...; OPENBLAS_CORETYPE overrides
+// its own choice), for benchmark records; "" when OpenBLAS is not loaded.
+std::string BlasCoreName();
 
 }  // namespace plex

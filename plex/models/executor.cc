@@ -14,7 +14,7 @@ ExecutorImpl::ExecutorImpl(const TransformerConfig& c, const ActionHeadConfig& h
 
 torch::Tensor ExecutorImpl::forward(const torch::Tensor& obs, const torch::Tensor& targets,
                                     const torch::Tensor& actions, const torch::Tensor& mask,
-                                    const torch::Tensor& timesteps, bool pos_on_targets) {
+                                    const torch::Tensor& timesteps, bool pos_on_targets, bool last_step_only) {
   const int64_t B = obs.size(0), T = obs.size(1), H = obs.size(2);
   // fold [B,T] into [B*T/C, C] chunks when the planner's window is longer than ours
   const int64_t C = std::min(context_, T);
@@ -34,9 +34,13 @@ torch::Tensor ExecutorImpl::forward(const torch::Tensor& obs, const torch::Tenso
   }
   auto tokens = torch::stack({o, f, a}, 2).reshape({n, 3 * C, H});         // [n,3C,h]
   auto token_mask = m.unsqueeze(2).expand({n, C, 3}).reshape({n, 3 * C});  // [n,3C]
-  auto out = gpt(tokens, token_mask).reshape({n, C, 3, H}).select(2, 1);   // [n,C,h] at f_t
-  auto raw = action_head(out);                                             // [n,C,P]
-  return raw.reshape({B, T, raw.size(-1)});                                // [B,T,P]
+  if (last_step_only && n == B) {  // one chunk per window: only the last target token f_{C-1}
+    auto out = gpt(tokens, token_mask, TokenRows{3 * C - 2, 3, 1});  // [B,1,h]
+    return action_head(out);                                         // [B,1,P]
+  }
+  auto out = gpt(tokens, token_mask, TokenRows{1, 3, C});  // [n,C,h] at f_t (positions 1, 4, ...)
+  auto raw = action_head(out).reshape({B, T, -1});         // [B,T,P]
+  return last_step_only ? raw.narrow(1, T - 1, 1) : raw;
 }
 
 }  // namespace plex::models

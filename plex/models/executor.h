@@ -23,9 +23,12 @@ class ExecutorImpl : public torch::nn::Module {
 
   // obs [B,T,h], targets [B,T,h], actions [B,T,h] (embeddings or placeholders), mask [B,T],
   // timesteps [B,T] -> raw action-head output [B,T,P]. `pos_on_targets` adds the
-  // absolute/global table to the target tokens too.
+  // absolute/global table to the target tokens too. `last_step_only` (deployment): the last
+  // step's output alone, [B,1,P], through only its token in the last block, when the window
+  // is one executor context long (otherwise every step is computed and the last one kept).
   torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& targets, const torch::Tensor& actions,
-                        const torch::Tensor& mask, const torch::Tensor& timesteps, bool pos_on_targets);
+                        const torch::Tensor& mask, const torch::Tensor& timesteps, bool pos_on_targets,
+                        bool last_step_only = false);
 
   GPT2 gpt{nullptr};
   PositionTable positions{nullptr};

@@ -23,14 +23,49 @@ SelfAttentionImpl::SelfAttentionImpl(const GPT2Options& o) : o_(o) {
   resid_drop = register_module("resid_drop", torch::nn::Dropout(o.resid_dropout()));
 }
 
-torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
-                                         const torch::Tensor& pos_table, torch::Tensor* scores_out) {
-  const int64_t B = x.size(0), N = x.size(1), H = o_.hidden(), nh = o_.heads(), d = H / nh;
-  auto qkv_out = qkv(x).split(H, -1);  // 3 x [B,N,H]
-  auto heads = [&](const torch::Tensor& t) { return t.view({B, N, nh, d}).transpose(1, 2); };
-  auto q = heads(qkv_out[0]), k = heads(qkv_out[1]), v = heads(qkv_out[2]);  // [B,nh,N,d]
+namespace {
 
-  torch::Tensor s;  // [B,nh,N,N]
+// dropout of the rows `rows` (along `dim`) of a tensor whose full shape is `full`: the mask is
+// drawn for the full shape, as torch::nn::Dropout draws it on CPU (bernoulli(1-p) / (1-p),
+// times the input), then sliced, so the random stream and the kept values match the full pass
+torch::Tensor DropRows(const torch::nn::Dropout& drop, const torch::Tensor& x, c10::IntArrayRef full, int64_t dim,
+                       const TokenRows& rows) {
+  const double p = drop->options.p();
+  if (!drop->is_training() || p == 0) return x;
+  auto noise = torch::empty(full, x.options()).bernoulli_(1 - p).div_(1 - p);
+  return x * noise.slice(dim, rows.start, rows.end(), rows.step);
+}
+
+}  // namespace
+
+torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
+                                         const torch::Tensor& pos_table, torch::Tensor* scores_out,
+                                         const std::optional<TokenRows>& rows) {
+  const int64_t B = x.size(0), N = x.size(1), H = o_.hidden(), nh = o_.heads(), d = H / nh;
+  const int64_t M = rows ? rows->count : N;  // queries
+  auto heads = [&](const torch::Tensor& t) { return t.view({B, t.size(1), nh, d}).transpose(1, 2); };
+  torch::Tensor q, k, v;  // [B,nh,M,d], [B,nh,N,d], [B,nh,N,d]
+  if (rows) {
+    TORCH_CHECK(rows->count >= 1 && rows->step >= 1 && rows->start >= 0 && rows->end() <= N,
+                "attention rows out of range for ", N, " tokens");
+    auto x_rows = x.slice(1, rows->start, rows->end(), rows->step);  // [B,M,H]
+    q = heads(torch::nn::functional::linear(x_rows, qkv->weight.narrow(0, 0, H), qkv->bias.narrow(0, 0, H)));
+    auto kv = torch::nn::functional::linear(x, qkv->weight.narrow(0, H, 2 * H), qkv->bias.narrow(0, H, 2 * H))
+                  .split(H, -1);  // 2 x [B,N,H]
+    k = heads(kv[0]);
+    v = heads(kv[1]);
+  } else {
+    auto qkv_out = qkv(x).split(H, -1);  // 3 x [B,N,H]
+    q = heads(qkv_out[0]);
+    k = heads(qkv_out[1]);
+    v = heads(qkv_out[2]);
+  }
+  // query i's token position: i, or rows->start + i * rows->step
+  auto query_pos = torch::arange(M, x.options().dtype(torch::kLong)).view({M, 1});  // [M,1]
+  if (rows) query_pos = query_pos * rows->step + rows->start;
+  auto key_pos = torch::arange(N, x.options().dtype(torch::kLong)).view({1, N});  // [1,N]
+
+  torch::Tensor s;  // [B,nh,M,N]
   if (o_.relative()) {
     TORCH_CHECK(pos_table.defined() && pos_table.size(0) == N, "relative attention needs a position table of ", N,
                 " rows");
@@ -39,23 +74,22 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
     // position term (q_i + v) . r(i - j); table row r holds distance N-1-r, so the entry
     // for (i, j) is column N-1-i+j (only j <= i is kept; the causal mask overwrites the rest)
     auto r = r_net(pos_table).view({N, nh, d}).permute({1, 2, 0});     // [nh,d,N]
-    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);  // [B,nh,N,N]
-    auto i = torch::arange(N, x.options().dtype(torch::kLong)).view({N, 1});
-    auto j = torch::arange(N, x.options().dtype(torch::kLong)).view({1, N});
-    auto col = (N - 1 - i + j).clamp_max(N - 1).expand({B, nh, N, N});
+    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);  // [B,nh,M,N]
+    auto col = (N - 1 - query_pos + key_pos).clamp_max(N - 1).expand({B, nh, M, N});
     s = (ac + bd_raw.gather(-1, col)) / std::sqrt(static_cast<double>(d));
   } else {
     s = torch::matmul(q, k.transpose(-1, -2)) / std::sqrt(static_cast<double>(d));
   }
   // causal: replace (not add) future scores with the finite mask value, then add padding
-  auto causal = torch::ones({N, N}, x.options().dtype(torch::kBool)).tril();
+  auto causal = key_pos <= query_pos;  // [M,N]
   s = torch::where(causal, s, torch::full({}, kMaskValue, s.options()));
   if (additive_mask.defined()) s = s + additive_mask;
   if (scores_out) *scores_out = s;
 
-  auto p = attn_drop(torch::softmax(s, -1));
-  auto y = torch::matmul(p, v).transpose(1, 2).reshape({B, N, H});  // [B,N,H]
-  return resid_drop(proj(y));
+  auto p = torch::softmax(s, -1);
+  p = rows ? DropRows(attn_drop, p, {B, nh, N, N}, 2, *rows) : attn_drop(p);
+  auto y = torch::matmul(p, v).transpose(1, 2).reshape({B, M, H});  // [B,M,H]
+  return rows ? DropRows(resid_drop, proj(y), {B, N, H}, 1, *rows) : resid_drop(proj(y));
 }
 
 BlockImpl::BlockImpl(const GPT2Options& o) {
@@ -70,9 +104,12 @@ BlockImpl::BlockImpl(const GPT2Options& o) {
 }
 
 torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& additive_mask,
-                                 const torch::Tensor& pos_table, torch::Tensor* scores) {
-  auto h = x + attn(ln_1(x), additive_mask, pos_table, scores);
-  return h + resid_drop(mlp_proj(torch::relu(mlp_fc(ln_2(h)))));
+                                 const torch::Tensor& pos_table, torch::Tensor* scores,
+                                 const std::optional<TokenRows>& rows) {
+  auto res = rows ? x.slice(1, rows->start, rows->end(), rows->step) : x;  // [B,M,H]
+  auto h = res + attn(ln_1(x), additive_mask, pos_table, scores, rows);
+  auto m = mlp_proj(torch::relu(mlp_fc(ln_2(h))));
+  return h + (rows ? DropRows(resid_drop, m, {x.size(0), x.size(1), x.size(2)}, 1, *rows) : resid_drop(m));
 }
 
 GPT2Impl::GPT2Impl(const GPT2Options& o) : o_(o) {
@@ -87,7 +124,8 @@ GPT2Impl::GPT2Impl(const GPT2Options& o) : o_(o) {
   InitGPT2Weights(*this);
 }
 
-torch::Tensor GPT2Impl::forward(const torch::Tensor& tokens, const torch::Tensor& mask) {
+torch::Tensor GPT2Impl::forward(const torch::Tensor& tokens, const torch::Tensor& mask,
+                                const std::optional<TokenRows>& rows) {
   const int64_t B = tokens.size(0), N = tokens.size(1);
   TORCH_CHECK(tokens.dim() == 3 && tokens.size(2) == o_.hidden(), "GPT2 expects tokens [B,N,", o_.hidden(), "], got ",
               tokens.sizes());
@@ -99,7 +137,10 @@ torch::Tensor GPT2Impl::forward(const torch::Tensor& tokens, const torch::Tensor
   torch::Tensor pos;
   if (o_.relative()) pos = RelativePositionTable(inv_freq, N);  // once, shared by all blocks
   auto x = embd_drop(tokens);
-  for (const auto& b : *blocks) x = b->as<Block>()->forward(x, additive, pos);
+  const size_t L = blocks->size();
+  for (size_t l = 0; l < L; ++l)
+    x = blocks[l]->as<Block>()->forward(x, additive, pos, nullptr, l + 1 == L ? rows : std::nullopt);
+  if (L == 0 && rows) x = x.slice(1, rows->start, rows->end(), rows->step);
   return ln_f(x);
 }
 

@@ -14,6 +14,8 @@
 
 #include <torch/torch.h>
 
+#include <optional>
+
 namespace plex::models {
 
 // The reference's masking constant: finite so a fully padded query row stays finite.
@@ -30,6 +32,17 @@ struct GPT2Options {
   TORCH_ARG(double, embd_dropout) = 0.1;
 };
 
+// The token positions start, start + step, ... (count of them) whose outputs a caller uses:
+// the last block computes only their queries, attention rows, MLP and final LayerNorm (keys
+// and values still come from every token). The planner wants its observation tokens, the
+// executor its target tokens, deployment one token. With dropout on, the masks are drawn
+// for the full shapes and then sliced, so the random stream and every kept value are what
+// the full pass gives.
+struct TokenRows {
+  int64_t start = 0, step = 1, count = 0;
+  int64_t end() const { return start + step * (count - 1) + 1; }  // one past the last row, for Slice
+};
+
 // Sinusoidal relative-position table for distances n-1, n-2, ..., 0 (row r holds distance
 // n-1-r): concat(sin(d * inv_freq), cos(d * inv_freq)), sin block first.
 torch::Tensor RelativePositionTable(const torch::Tensor& inv_freq, int64_t n);  // [n, H]
@@ -38,9 +51,10 @@ class SelfAttentionImpl : public torch::nn::Module {
  public:
   explicit SelfAttentionImpl(const GPT2Options& o);
   // x [B,N,H]; additive_mask [B,1,1,N] ((1-m)*-1e4) or undefined; pos_table [N,H] (relative
-  // only). If scores is non-null it receives the pre-softmax scores [B,heads,N,N].
+  // only). If scores is non-null it receives the pre-softmax scores [B,heads,N,N]. With
+  // `rows`, only those queries: [B,M,H] out, scores [B,heads,M,N].
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& additive_mask, const torch::Tensor& pos_table,
-                        torch::Tensor* scores = nullptr);
+                        torch::Tensor* scores = nullptr, const std::optional<TokenRows>& rows = std::nullopt);
 
   torch::nn::Linear qkv{nullptr}, proj{nullptr}, r_net{nullptr};
   torch::Tensor r_w_bias, r_r_bias;  // [heads, d]
@@ -54,8 +68,9 @@ TORCH_MODULE(SelfAttention);
 class BlockImpl : public torch::nn::Module {
  public:
   explicit BlockImpl(const GPT2Options& o);
+  // [B,N,H], or [B,M,H] at `rows` only
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& additive_mask, const torch::Tensor& pos_table,
-                        torch::Tensor* scores = nullptr);
+                        torch::Tensor* scores = nullptr, const std::optional<TokenRows>& rows = std::nullopt);
 
   torch::nn::LayerNorm ln_1{nullptr}, ln_2{nullptr};
   SelfAttention attn{nullptr};
@@ -71,7 +86,9 @@ class GPT2Impl : public torch::nn::Module {
   explicit GPT2Impl(const GPT2Options& o);
   // tokens [B,N,H] (embeddings, position vectors already added where the layout wants
   // them); mask [B,N] with 1 = real token, 0 = left padding, or undefined = all real.
-  torch::Tensor forward(const torch::Tensor& tokens, const torch::Tensor& mask = {});  // [B,N,H]
+  // [B,N,H], or [B,M,H] at `rows` only (see TokenRows).
+  torch::Tensor forward(const torch::Tensor& tokens, const torch::Tensor& mask = {},
+                        const std::optional<TokenRows>& rows = std::nullopt);
 
   const GPT2Options& options() const { return o_; }
 

@@ -29,9 +29,8 @@ torch::Tensor PlannerImpl::forward(const torch::Tensor& goal, const torch::Tenso
   auto tokens = input_ln(torch::cat({goal.unsqueeze(1), steps}, 1));  // [B,1+2K,h]
   auto step_mask = mask.unsqueeze(2).expand({B, K, 2}).reshape({B, 2 * K});
   auto full_mask = torch::cat({torch::ones({B, 1}, mask.options()), step_mask}, 1);  // [B,1+2K]
-  auto out = gpt(tokens, full_mask);                                                 // [B,1+2K,h]
-  using torch::indexing::Slice;
-  return out.index({Slice(), Slice(1)}).reshape({B, K, 2, H}).select(2, 1);  // [B,K,h] at o_t
+  // only the observation tokens o_t (positions 2, 4, ..., 2K) are read out
+  return gpt(tokens, full_mask, TokenRows{2, 2, K});  // [B,K,h] at o_t
 }
 
 }  // namespace plex::models

@@ -1,5 +1,6 @@
 #include "plex/models/plex_model.h"
 
+#include "plex/core/phase_timer.h"
 #include "plex/models/freezing.h"
 
 namespace plex::models {
@@ -30,6 +31,7 @@ PlexModelImpl::PlexModelImpl(const ModelConfig& c) : PolicyImpl(c) {
 
 torch::Tensor PlexModelImpl::EncodeObservations(const TensorMap& obs, int64_t B, int64_t T) {
   auto features = obs.find(kFeaturesKey);
+  ScopedPhase phase("forward.encoder");
   if (features == obs.end()) return obs_encoder(FoldTime(obs, B, T, "PLEX")).view({B, T, -1});  // [B,T,F]
   // cached encoder output (datasets/sampling/embedding_cache.h): only valid while the encoder is frozen,
   // otherwise training would silently stop shaping it
@@ -117,8 +119,12 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
   };
   auto executor_loss = [&](const torch::Tensor& f, bool pos_on_f, const std::string& path) {
     torch::Tensor n;
-    auto raw = executor(e.integrated.index({Slice(), now}), f, e.action.index({Slice(), now}), mask, steps,
-                        pos_on_f);  // [B,K,P]
+    torch::Tensor raw;  // [B,K,P]
+    {
+      ScopedPhase phase("forward.executor");
+      raw = executor(e.integrated.index({Slice(), now}), f, e.action.index({Slice(), now}), mask, steps, pos_on_f);
+    }
+    ScopedPhase phase("forward.losses");
     out.outputs["actions_" + path + "_path"] = executor->action_head->Mode(raw);
     auto l = MaskedMean(executor->action_head->Loss(raw, act_targets()), action_mask, &n);
     out.loss_counts[path] = n;
@@ -126,7 +132,11 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
   };
 
   if (w.predicted != 0) {
-    auto pred = planner(e.goal, ret, img, mask, steps);  // [B,K,h] pass-through
+    torch::Tensor pred;  // [B,K,h] pass-through
+    {
+      ScopedPhase phase("forward.planner");
+      pred = planner(e.goal, ret, img, mask, steps);
+    }
     out.outputs["pred_obs_emb"] = pred;
     auto l = executor_loss(pred, c.pos_on_predicted, "predicted");
     out.losses["predicted"] = l;
@@ -139,7 +149,12 @@ PolicyOutput PlexModelImpl::Forward(const Batch& b, const LossWeights& w) {
   }
   if (w.future != 0) {
     // stop-gradient pass: detached goal and observation embeddings
-    auto pred_sg = planner(e.goal.detach(), ret, img.detach(), mask, steps);  // [B,K,h]
+    torch::Tensor pred_sg;  // [B,K,h]
+    {
+      ScopedPhase phase("forward.planner");
+      pred_sg = planner(e.goal.detach(), ret, img.detach(), mask, steps);
+    }
+    ScopedPhase phase("forward.losses");
     out.outputs["pred_obs_emb_sg"] = pred_sg;
     out.outputs["current_obs_emb"] = img;  // the copy-the-current-frame baseline of the future loss
     torch::Tensor n;
@@ -170,10 +185,12 @@ torch::Tensor PlexModelImpl::ActFromEmbeddings(const PlexEmbeddings& e, const to
     f = ex_only_target.unsqueeze(1).expand({B, K, c.hidden});  // [B,K,h]
     pos_on_f = true;
   } else {
+    ScopedPhase phase("forward.planner");
     f = planner(e.goal, e.ret, e.image, mask, ts);  // [B,K,h]
   }
-  auto raw = executor(e.integrated, f, e.action, mask, ts, pos_on_f);  // [B,K,P]
-  return executor->action_head->Mode(raw.select(1, K - 1)).view({B, c.action_dim});
+  ScopedPhase phase("forward.executor");
+  auto raw = executor(e.integrated, f, e.action, mask, ts, pos_on_f, /*last_step_only=*/true);  // [B,1,P]
+  return executor->action_head->Mode(raw.select(1, 0)).view({B, c.action_dim});
 }
 
 void PlexModelImpl::ApplyTune(const TuneConfig& t) {

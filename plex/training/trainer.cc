@@ -18,6 +18,7 @@
 #include "plex/core/error.h"
 #include "plex/core/files.h"
 #include "plex/core/hash.h"
+#include "plex/core/phase_timer.h"
 #include "plex/core/progress.h"
 #include "plex/distributed/group.h"
 #include "plex/models/freezing.h"
@@ -728,17 +729,38 @@ TrainResult Trainer::Run() {
         return finish();
       }
       models::LossWeights w;
-      models::Batch b = s.Prepare(loader.Next(), &w);
+      models::Batch b;
+      {
+        ScopedPhase phase("step.data");
+        b = s.Prepare(loader.Next(), &w);
+      }
       const double lr = s.Lr(s.step);
       for (auto& g : s.optim->param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
-      auto out = s.policy->Forward(b, w);
+      models::PolicyOutput out;
+      {
+        ScopedPhase phase("step.forward");
+        out = s.policy->Forward(b, w);
+      }
       std::map<std::string, double> losses;  // the batch's (all ranks') loss terms and total
-      torch::Tensor objective = s.ShardLoss(out, w, &losses);
-      s.optim->zero_grad();
-      objective.backward();
-      if (s.group) losses = s.ReduceGradients(losses);
-      if (t.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, t.grad_clip);
-      s.optim->step();
+      torch::Tensor objective;
+      {
+        ScopedPhase phase("step.loss_values");
+        objective = s.ShardLoss(out, w, &losses);
+      }
+      {
+        ScopedPhase phase("step.backward");
+        s.optim->zero_grad();
+        objective.backward();
+      }
+      if (s.group) {
+        ScopedPhase phase("step.allreduce");
+        losses = s.ReduceGradients(losses);
+      }
+      {
+        ScopedPhase phase("step.optimizer");
+        if (t.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, t.grad_clip);
+        s.optim->step();
+      }
       ++s.step;
       const double loss = losses.at("total");
       if (!std::isfinite(loss))

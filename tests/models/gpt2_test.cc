@@ -78,5 +78,35 @@ TEST(GPT2, LeftPaddingLeavesRealTokensUnchanged) {
   }
 }
 
+// The last block computing only some rows gives those rows of the full pass, in eval and,
+// with the same seed, in training (the dropout masks are drawn for the full shapes), and the
+// same gradients flow back.
+TEST(GPT2, TokenRowsAreTheFullPassRows) {
+  using torch::indexing::Slice;
+  for (bool relative : {false, true}) {
+    for (bool training : {false, true}) {
+      for (const TokenRows rows : {TokenRows{2, 2, 4}, TokenRows{1, 3, 3}, TokenRows{8, 3, 1}}) {
+        torch::manual_seed(2);
+        GPT2 gpt(GPT2Options(16, 2, 2).relative(relative).resid_dropout(0.3).attn_dropout(0.3).embd_dropout(0.2));
+        gpt->train(training);
+        auto x = torch::randn({3, 9, 16}, torch::requires_grad());
+        auto mask = torch::ones({3, 9});
+        mask.index_put_({0, Slice(0, 2)}, 0);  // left padding in one window
+        torch::manual_seed(7);
+        auto full = gpt->forward(x, mask).index({Slice(), Slice(rows.start, rows.end(), rows.step)});
+        auto g_full = torch::autograd::grad({full.sum()}, {x})[0];
+        torch::manual_seed(7);
+        auto part = gpt->forward(x, mask, rows);
+        auto g_part = torch::autograd::grad({part.sum()}, {x})[0];
+        const std::string what = "relative=" + std::to_string(relative) + " training=" + std::to_string(training) +
+                                 " rows from " + std::to_string(rows.start);
+        ASSERT_EQ(part.sizes(), full.sizes()) << what;
+        EXPECT_TRUE(AllClose(part, full, 1e-5)) << what;
+        EXPECT_TRUE(AllClose(g_part, g_full, 1e-5)) << what;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace plex::models

@@ -1,0 +1,1 @@
+"""Imported by PLEX.envs.environments for robosuite environments, which the Meta-World runs never create."""
