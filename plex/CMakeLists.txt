@@ -19,6 +19,7 @@ plex_add_library(models LAYER models TORCH
     models/executor.cc
     models/freezing.cc
     models/gpt2.cc
+    models/onednn_linear.cc
     models/image_encoder.cc
     models/mlp_bc.cc
     models/planner.cc

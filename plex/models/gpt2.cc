@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "plex/models/onednn_linear.h"
+
 namespace plex::models {
 
 torch::Tensor RelativePositionTable(const torch::Tensor& inv_freq, int64_t n) {
@@ -24,6 +26,9 @@ SelfAttentionImpl::SelfAttentionImpl(const GPT2Options& o) : o_(o) {
 }
 
 namespace {
+
+// the block's projections go through oneDNN (plex/models/onednn_linear.h)
+torch::Tensor Apply(const torch::nn::Linear& l, const torch::Tensor& x) { return OnednnLinear(x, l->weight, l->bias); }
 
 // dropout of the rows `rows` (along `dim`) of a tensor whose full shape is `full`: the mask is
 // drawn for the full shape, as torch::nn::Dropout draws it on CPU (bernoulli(1-p) / (1-p),
@@ -49,13 +54,13 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
     TORCH_CHECK(rows->count >= 1 && rows->step >= 1 && rows->start >= 0 && rows->end() <= N,
                 "attention rows out of range for ", N, " tokens");
     auto x_rows = x.slice(1, rows->start, rows->end(), rows->step);  // [B,M,H]
-    q = heads(torch::nn::functional::linear(x_rows, qkv->weight.narrow(0, 0, H), qkv->bias.narrow(0, 0, H)));
-    auto kv = torch::nn::functional::linear(x, qkv->weight.narrow(0, H, 2 * H), qkv->bias.narrow(0, H, 2 * H))
-                  .split(H, -1);  // 2 x [B,N,H]
+    q = heads(OnednnLinear(x_rows, qkv->weight.narrow(0, 0, H), qkv->bias.narrow(0, 0, H)));
+    auto kv =
+        OnednnLinear(x, qkv->weight.narrow(0, H, 2 * H), qkv->bias.narrow(0, H, 2 * H)).split(H, -1);  // 2 x [B,N,H]
     k = heads(kv[0]);
     v = heads(kv[1]);
   } else {
-    auto qkv_out = qkv(x).split(H, -1);  // 3 x [B,N,H]
+    auto qkv_out = Apply(qkv, x).split(H, -1);  // 3 x [B,N,H]
     q = heads(qkv_out[0]);
     k = heads(qkv_out[1]);
     v = heads(qkv_out[2]);
@@ -73,8 +78,8 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
     auto ac = torch::matmul(q + r_w_bias.view({1, nh, 1, d}), k.transpose(-1, -2));
     // position term (q_i + v) . r(i - j); table row r holds distance N-1-r, so the entry
     // for (i, j) is column N-1-i+j (only j <= i is kept; the causal mask overwrites the rest)
-    auto r = r_net(pos_table).view({N, nh, d}).permute({1, 2, 0});     // [nh,d,N]
-    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);  // [B,nh,M,N]
+    auto r = OnednnLinear(pos_table, r_net->weight).view({N, nh, d}).permute({1, 2, 0});  // [nh,d,N]
+    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);                     // [B,nh,M,N]
     auto col = (N - 1 - query_pos + key_pos).clamp_max(N - 1).expand({B, nh, M, N});
     s = (ac + bd_raw.gather(-1, col)) / std::sqrt(static_cast<double>(d));
   } else {
@@ -89,7 +94,8 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
   auto p = torch::softmax(s, -1);
   p = rows ? DropRows(attn_drop, p, {B, nh, N, N}, 2, *rows) : attn_drop(p);
   auto y = torch::matmul(p, v).transpose(1, 2).reshape({B, M, H});  // [B,M,H]
-  return rows ? DropRows(resid_drop, proj(y), {B, N, H}, 1, *rows) : resid_drop(proj(y));
+  auto out = Apply(proj, y);                                        // [B,M,H]
+  return rows ? DropRows(resid_drop, out, {B, N, H}, 1, *rows) : resid_drop(out);
 }
 
 BlockImpl::BlockImpl(const GPT2Options& o) {
@@ -108,7 +114,7 @@ torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& ad
                                  const std::optional<TokenRows>& rows) {
   auto res = rows ? x.slice(1, rows->start, rows->end(), rows->step) : x;  // [B,M,H]
   auto h = res + attn(ln_1(x), additive_mask, pos_table, scores, rows);
-  auto m = mlp_proj(torch::relu(mlp_fc(ln_2(h))));
+  auto m = Apply(mlp_proj, torch::relu(Apply(mlp_fc, ln_2(h))));
   return h + (rows ? DropRows(resid_drop, m, {x.size(0), x.size(1), x.size(2)}, 1, *rows) : resid_drop(m));
 }
 
