@@ -247,6 +247,9 @@ torch::Tensor CameraEncoderImpl::forward(const torch::Tensor& images) {
   auto pixels = cropped.to(dtype) / 255.0;  // [N,3,c,c] in [0,1]
   if (scripted_) return RunScript(pixels);  // [N,D]
 
+  // ResNet-18 runs ~10% faster on oneDNN in channels-last (NHWC) layout (bench/bench_trunk.cc
+  // --channels-last); the layout does not change the result beyond float rounding
+  if (resnet && pixels.is_cpu()) pixels = pixels.contiguous(torch::MemoryFormat::ChannelsLast);
   auto maps = resnet ? resnet(pixels) : light(pixels);  // [N,C',s,s]
   auto kp = pool(maps);                                 // [N,2K]
   return torch::relu(fc(kp));                           // [N,feature_dim]
