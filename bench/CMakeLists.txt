@@ -24,3 +24,4 @@ plex_add_bench(bench_deploy plex::deploy TORCH)      # ms per action, incrementa
 plex_add_bench(bench_eval plex::eval TORCH)          # env steps/s with batched inference over envs and threads
 plex_add_bench(bench_distributed plex::training TORCH)  # data-parallel EX steps at 1, 2, ... processes
 plex_add_bench(bench_trunk plex::models TORCH)       # SGEMM peak and the image trunk's share of it
+plex_add_bench(bench_gen_data plex::datasets_io)    # gen-data episodes/s at 1, 2, ... worker threads

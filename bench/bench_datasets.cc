@@ -1,20 +1,29 @@
 // Datasets benchmark: sampled windows per second and resident memory for an 84x84 image
-// dataset (in RAM and lazy from HDF5), and planner-batch time with and without the embedding
-// cache (batch assembly + the frozen encoder's forward, vs assembly from cached features).
+// dataset (in RAM, lazy from HDF5, lazy from its frame file from the page cache and from disk),
+// and planner-batch time with and without the embedding cache (batch assembly + the frozen
+// encoder's forward, vs assembly from cached features).
 // Usage: bench_datasets [--demos N] [--length T] [--batch B] [--batches N] [--config MODEL.yaml]
+//                       [--dir DIR]
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <string>
+#include <thread>
 
+#include "datasets/io/frame_file.h"
 #include "datasets/io/robomimic.h"
 #include "datasets/sampling/embedding_cache.h"
 #include "datasets/sampling/sampler.h"
+#include "plex/core/runtime.h"
 #include "plex/models/config.h"
 #include "plex/models/image_encoder.h"
 
@@ -56,6 +65,87 @@ ds::Episode SyntheticEpisode(int index, int64_t n) {
   return e;
 }
 
+// Peak resident memory since the last ResetPeakRss (VmHWM).
+double PeakRssMiB() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  return 0;
+}
+void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+// Drops a file's pages from the page cache (clean pages only: the file was fsync'd).
+void DropFromPageCache(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return;
+  ::posix_fadvise(fd, 0, 0, POSIX_FADV_DONTNEED);
+  ::close(fd);
+}
+
+// Share of a file's pages in the page cache (mincore of a mapping; the mapping reads nothing).
+double CachedShare(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return -1;
+  const size_t size = std::filesystem::file_size(path), page = ::sysconf(_SC_PAGESIZE);
+  void* m = ::mmap(nullptr, size, PROT_READ, MAP_SHARED, fd, 0);
+  ::close(fd);
+  if (m == MAP_FAILED) return -1;
+  std::vector<unsigned char> in((size + page - 1) / page);
+  double share = -1;
+  if (::mincore(m, size, in.data()) == 0)
+    share = std::count_if(in.begin(), in.end(), [](unsigned char c) { return c & 1; }) / double(in.size());
+  ::munmap(m, size);
+  return share;
+}
+
+// Random windows of 31 frames read by the store alone (no batch assembly) on `threads` threads,
+// per second.
+double ReadsPerSecond(const ds::TrajectoryStore& s, int windows, int threads) {
+  std::atomic<int> next{0};
+  const auto t0 = Clock::now();
+  std::vector<std::thread> pool;
+  for (int k = 0; k < threads; ++k)
+    pool.emplace_back([&, k] {
+      std::mt19937_64 rng(7 + k);
+      std::vector<uint8_t> buf(31 * s.height() * s.width() * 3);
+      while (next++ < windows) {
+        const size_t t = rng() % s.size();
+        const int64_t start = static_cast<int64_t>(rng() % (s.traj(t).length - 30));
+        s.CopyFrames(t, 0, start, 31, buf.data());
+      }
+    });
+  for (auto& t : pool) t.join();
+  return windows / Seconds(t0);
+}
+
+// The disk without the page cache: random 31-frame windows (rounded out to 4 KiB) read with
+// O_DIRECT on `threads` threads, per second. -1 when O_DIRECT is refused (tmpfs).
+double DirectReadsPerSecond(const std::string& path, int windows, int threads) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECT);
+  if (fd < 0) return -1;
+  const uint64_t size = std::filesystem::file_size(path), bytes = (31 * 84 * 84 * 3 + 8191) / 4096 * 4096;
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  const auto t0 = Clock::now();
+  std::vector<std::thread> pool;
+  for (int k = 0; k < threads; ++k)
+    pool.emplace_back([&, k] {
+      std::mt19937_64 rng(11 + k);
+      void* buf = nullptr;
+      if (::posix_memalign(&buf, 4096, bytes) != 0) return;
+      while (next++ < windows) {
+        const uint64_t at = rng() % (size - bytes) / 4096 * 4096;
+        if (::pread(fd, buf, bytes, static_cast<off_t>(at)) != static_cast<ssize_t>(bytes)) failed = true;
+      }
+      std::free(buf);
+    });
+  for (auto& t : pool) t.join();
+  const double rate = windows / Seconds(t0);
+  ::close(fd);
+  return failed ? -1 : rate;
+}
+
 double WindowsPerSecond(std::shared_ptr<const ds::WindowSampler> s, int threads, int batches) {
   ds::BatchLoader loader(s, ds::Split::kTrain, threads, 4);
   loader.Next();  // warm-up
@@ -69,6 +159,7 @@ double WindowsPerSecond(std::shared_ptr<const ds::WindowSampler> s, int threads,
 int main(int argc, char** argv) {
   int demos = 40, length = 150, batch = 32, batches = 20;
   std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
+  std::string parent = std::filesystem::temp_directory_path().string();
   CLI::App app{"sampled windows/s, resident memory and planner batches with and without the embedding cache"};
   app.option_defaults()->always_capture_default();
   app.add_option("--demos", demos, "synthetic 84x84 demos written")->check(CLI::Range(1, 1 << 20));
@@ -76,14 +167,15 @@ int main(int argc, char** argv) {
   app.add_option("--batch", batch, "windows per batch")->check(CLI::Range(1, 1 << 20));
   app.add_option("--batches", batches, "batches timed per loader setting")->check(CLI::Range(1, 1 << 20));
   app.add_option("--config", config, "model YAML whose image encoder builds the embedding cache");
+  app.add_option("--dir", parent, "where the dataset is written (a disk, not tmpfs: reads from disk are measured)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   torch::set_num_threads(1);
-  const std::string dir =
-      (std::filesystem::temp_directory_path() / ("plex_bench_ds_" + std::to_string(::getpid()))).string();
+  plex::KeepFreedMemory();  // as `plex train` does: batch buffers are reused, not page-faulted in again
+  const std::string dir = (std::filesystem::path(parent) / ("plex_bench_ds_" + std::to_string(::getpid()))).string();
   std::filesystem::create_directories(dir);
   const std::string file = dir + "/bench.hdf5";
   {
@@ -131,6 +223,75 @@ int main(int argc, char** argv) {
     const double wps = WindowsPerSecond(lazy_sampler, threads, std::max(2, batches / 4));
     std::printf("  lazy (gzip hyperslab reads), %d loader thread(s): %.0f windows/s\n", threads, wps);
   }
+  lazy_sampler.reset();
+  lazy.reset();
+
+  // lazy from the frame file: one pread per window, no lock
+  t0 = Clock::now();
+  const ds::FrameFileResult ff = ds::WriteFrameFile(file, {});
+  std::printf("frame file %s: %.1f MiB written in %.1f s (%.0f MiB/s)\n",
+              std::filesystem::path(ff.path).filename().c_str(), ff.bytes / 1048576.0, Seconds(t0),
+              ff.bytes / 1048576.0 / Seconds(t0));
+  {
+    std::vector<uint8_t> frame(84 * 84 * 3, 3);
+    volatile uint64_t sink = 0;  // the checksums are used: not optimised away
+    const int n = 20000;
+    t0 = Clock::now();
+    for (int i = 0; i < n; ++i) {
+      frame[i % frame.size()] = static_cast<uint8_t>(i);
+      sink = sink + ds::FrameChecksum(frame.data(), frame.size());
+    }
+    const double gbs = n * double(frame.size()) / Seconds(t0) / 1e9;
+    std::printf("  frame checksums (every frame read is checked): %.1f GB/s, %.0f us of each 31-frame window\n", gbs,
+                31 * frame.size() / gbs / 1e3);
+  }
+  const double rss3 = RssMiB();
+  auto from_frames = ds::TrajectoryStore::Load(dc);
+  std::printf("lazy store on the frame file: resident +%.1f MiB (header and checksums; frames stay in the file)\n",
+              RssMiB() - rss3);
+  auto frames_sampler =
+      std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{from_frames});
+  ds::FrameFile(ff.path).VerifyAll();  // every page read once: in the page cache now
+  std::printf("  from the page cache (%.0f%% of the file cached; %d batches timed per setting):\n",
+              100 * CachedShare(ff.path), 3 * batches);
+  std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
+              ReadsPerSecond(*from_frames, 4000, 1), ReadsPerSecond(*from_frames, 4000, 2));
+  for (int threads : {0, 1, 2}) {
+    const double before = RssMiB();
+    ResetPeakRss();
+    const double wps = WindowsPerSecond(frames_sampler, threads, 3 * batches);
+    std::printf(
+        "    %d loader thread(s): %.0f windows/s (%.0f MiB/s of frames); peak RSS +%.1f MiB over the %.1f MiB "
+        "before\n",
+        threads, wps, wps * 31 * 84 * 84 * 3 / 1048576.0, PeakRssMiB() - before, before);
+  }
+  // out of the page cache: each read is dropped from it right after, readahead off, so every window
+  // comes from the disk, as it would for a dataset larger than RAM
+  DropFromPageCache(ff.path);
+  ds::SetDropPagesAfterRead(true);
+  std::printf(
+      "  out of the page cache (every read followed by POSIX_FADV_DONTNEED on its range, readahead off: each "
+      "window comes from the disk, as for a dataset larger than RAM; %.0f%% of the file cached at the start):\n",
+      100 * CachedShare(ff.path));
+  std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
+              ReadsPerSecond(*from_frames, 1000, 1), ReadsPerSecond(*from_frames, 1000, 2));
+  for (int threads : {0, 1, 2, 4}) {  // 4: more reads in flight than cores
+    const double before = RssMiB();
+    ResetPeakRss();
+    const double wps = WindowsPerSecond(frames_sampler, threads, 3 * batches);
+    std::printf(
+        "    %d loader thread(s): %.0f windows/s (%.0f MiB/s from the disk); peak RSS +%.1f MiB over the "
+        "%.1f MiB before\n",
+        threads, wps, wps * 31 * 84 * 84 * 3 / 1048576.0, PeakRssMiB() - before, before);
+  }
+  std::printf("    after: %.1f%% of the file in the page cache\n", 100 * CachedShare(ff.path));
+  std::printf(
+      "    the disk itself (O_DIRECT reads of the same windows, no cache, no checks), 1 / 2 threads: %.0f / %.0f "
+      "windows/s\n",
+      DirectReadsPerSecond(ff.path, 1000, 1), DirectReadsPerSecond(ff.path, 1000, 2));
+  ds::SetDropPagesAfterRead(false);
+  frames_sampler.reset();
+  from_frames.reset();
 
   // planner batches: images through the frozen encoder vs cached features
   auto mc = plex::models::LoadModelConfig(config);

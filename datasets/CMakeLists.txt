@@ -7,16 +7,21 @@
 # the project enables only CXX, so FindHDF5 probes through the C++ wrapper; we use the C API
 find_package(HDF5 REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json REQUIRED)
+# the writer deflates chunks itself (hdf5.h: EncodeDataset) with the zlib HDF5 uses; linked by
+# path like HDF5, so the installed package config needs no find_dependency
+find_package(ZLIB REQUIRED)
 
 plex_add_library(datasets_io LAYER io
   SOURCES
     io/hdf5.cc
     io/robomimic.cc
     io/mw_layout.cc
+    io/frame_file.cc
     io/gen_data.cc
     io/returns.cc
-  DEPS plex::core plex::envs ${HDF5_LIBRARIES})
+  DEPS plex::core plex::envs ${HDF5_LIBRARIES} ${ZLIB_LIBRARIES})
 target_include_directories(plex_datasets_io PUBLIC ${HDF5_INCLUDE_DIRS})
+target_include_directories(plex_datasets_io PRIVATE ${ZLIB_INCLUDE_DIRS})
 target_compile_definitions(plex_datasets_io PUBLIC ${HDF5_DEFINITIONS})
 target_link_libraries(plex_datasets_io PRIVATE nlohmann_json::nlohmann_json)
 

@@ -85,7 +85,7 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(plex_cli_envs PUBLIC CLI11::CLI11)
 endif()
 
-add_executable(plex cli/main.cc cli/data_cmd.cc cli/train_cmd.cc cli/export_cmd.cc cli/eval_cmd.cc cli/reference_cmd.cc)
+add_executable(plex cli/main.cc cli/data_cmd.cc cli/frames_cmd.cc cli/train_cmd.cc cli/export_cmd.cc cli/eval_cmd.cc cli/reference_cmd.cc)
 plex_use_torch_pch(plex)
 target_link_libraries(plex PRIVATE plex::models plex::datasets plex::training plex::export plex::eval plex_cli_envs)
 add_executable(plex-envs cli/envs_main.cc)

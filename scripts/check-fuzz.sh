@@ -6,6 +6,7 @@
 #   pickle_fuzz      the restricted pickle reader (torch.save files)
 #   robomimic_fuzz   the Robomimic HDF5 reader, as `plex data inspect` and the trainer use it
 #   mw_layout_fuzz   the reader of the authors' Meta-World HDF5 layout
+#   frame_file_fuzz  the frame-file reader (<file>.frames, lazy stores' one-pread windows)
 #   config_fuzz      the strict YAML configs with --set overrides, and their round trip
 #   torch_save_fuzz  the torch.save reader (authors' checkpoints), with LibTorch linked
 #   PLEX_FUZZ_SECONDS  seconds per target (default 60; the landing check runs 600)
@@ -25,7 +26,7 @@ read -r -a HDF5 <<< "$(pkg-config --cflags --libs hdf5)"
 TORCH=(-I/usr/include/torch/csrc/api/include -D_GLIBCXX_USE_CXX11_ABI=1 -ltorch -ltorch_cpu -lc10)
 export LSAN_OPTIONS=suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0
 
-TARGETS=(${PLEX_FUZZ_TARGETS:-pickle_fuzz robomimic_fuzz mw_layout_fuzz config_fuzz torch_save_fuzz})
+TARGETS=(${PLEX_FUZZ_TARGETS:-pickle_fuzz robomimic_fuzz mw_layout_fuzz frame_file_fuzz config_fuzz torch_save_fuzz})
 JOBS=${PLEX_JOBS:-$(nproc)}
 
 build() {  # target sources... [flags...]: in the background, PLEX_JOBS at a time
@@ -41,6 +42,9 @@ build torch_save_fuzz plex/models/torch_save.cc plex/core/pickle.cc plex/core/fi
 build config_fuzz plex/core/config.cc datasets/sampling/config.cc plex/models/config.cc plex/training/config.cc -lyaml-cpp "${TORCH[@]}"
 build robomimic_fuzz tests/fuzz/h5_recipe.cc datasets/io/robomimic.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc plex/core/files.cc "${HDF5[@]}"
 build mw_layout_fuzz tests/fuzz/h5_recipe.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc plex/core/files.cc "${HDF5[@]}"
+# (frame_file.cc converts with the HDF5 readers, so they are linked though the target reads no HDF5)
+build frame_file_fuzz datasets/io/frame_file.cc datasets/io/robomimic.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc \
+  plex/core/files.cc plex/core/progress.cc "${HDF5[@]}" -lz
 build pickle_fuzz plex/core/pickle.cc
 wait
 for target in "${TARGETS[@]}"; do

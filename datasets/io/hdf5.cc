@@ -1,6 +1,7 @@
 #include "datasets/io/hdf5.h"
 
 #include <sys/stat.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +15,23 @@ namespace plex::datasets::h5 {
 namespace {
 
 [[noreturn]] void Fail(const std::string& where, const std::string& why) { throw plex::UserError(where + ": " + why); }
+
+// "FILE: /group/name" for errors about `name` under `loc` (any object of the file; `name` ""
+// names `loc` itself).
+std::string WhereIn(hid_t loc, const std::string& name) {
+  auto text = [](auto get) {
+    const ssize_t n = get(nullptr, 0);
+    if (n <= 0) return std::string();
+    std::string s(static_cast<size_t>(n) + 1, '\0');
+    get(s.data(), s.size());
+    s.resize(static_cast<size_t>(n));
+    return s;
+  };
+  const std::string file = text([&](char* buf, size_t size) { return H5Fget_name(loc, buf, size); });
+  std::string path = text([&](char* buf, size_t size) { return H5Iget_name(loc, buf, size); });
+  if (!name.empty()) path += (path.empty() || path.back() != '/' ? "/" : "") + name;
+  return (file.empty() ? "HDF5" : file) + ": " + path;
+}
 
 void CloseId(hid_t id) {
   if (id < 0) return;
@@ -206,7 +224,7 @@ Handle OpenDataset(hid_t loc, const std::string& path, const std::string& where)
 
 Handle CreateGroup(hid_t loc, const std::string& name) {
   hid_t g = H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (g < 0) throw plex::UserError("HDF5: cannot create group '" + name + "'");
+  if (g < 0) Fail(WhereIn(loc, name), "cannot create the group (exists already, or the file is not writable?)");
   return Handle(g);
 }
 
@@ -511,26 +529,100 @@ hid_t FileType(Type t) {
   }
 }
 
+size_t ElementSize(Type t) {
+  switch (t) {
+    case Type::kUInt8:
+      return 1;
+    case Type::kFloat32:
+      return 4;
+    default:
+      return 8;
+  }
+}
+
 }  // namespace
 
-void WriteDataset(hid_t loc, const std::string& name, Type type, const std::vector<int64_t>& shape, const void* data,
-                  int gzip, int64_t chunk_rows) {
-  std::vector<hsize_t> dims(shape.begin(), shape.end());
+EncodedDataset EncodeDataset(Type type, const std::vector<int64_t>& shape, const void* data, int gzip,
+                             int64_t chunk_rows, const std::string& where) {
+  // the chunks are the file's bytes as they are in memory: the file types are little-endian
+  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "chunks are encoded from little-endian memory");
+  if (gzip > 9) Fail(where, "gzip level " + std::to_string(gzip) + " is not 0-9");
+  EncodedDataset out;
+  out.type = type;
+  out.shape = shape;
+  out.gzip = gzip;
+  out.data = data;
+  size_t n = 1;
+  for (auto s : shape) {
+    if (s < 0) Fail(where, "negative dimension " + std::to_string(s));
+    n *= static_cast<size_t>(s);
+  }
+  if (gzip <= 0 || shape.empty() || n == 0) return out;  // contiguous
+  // chunk dims as they always were: up to chunk_rows rows, every other dimension whole
+  const size_t row_bytes = n / static_cast<size_t>(shape[0]) * ElementSize(type);
+  const size_t rows = static_cast<size_t>(std::max<int64_t>(1, std::min<int64_t>(shape[0], chunk_rows)));
+  const size_t chunk_bytes = rows * row_bytes;
+  if (chunk_bytes >= (size_t{1} << 32))
+    Fail(where, "a chunk of " + std::to_string(rows) + " rows is " + std::to_string(chunk_bytes) +
+                    " bytes, past HDF5's 4 GiB limit; use fewer rows per chunk");
+  out.chunk.assign(shape.begin(), shape.end());
+  out.chunk[0] = rows;
+  const size_t total_rows = static_cast<size_t>(shape[0]);
+  const size_t n_chunks = (total_rows + rows - 1) / rows;
+  const auto* src = static_cast<const uint8_t*>(data);
+  std::vector<uint8_t> padded, deflated(compressBound(chunk_bytes));
+  out.chunks.resize(n_chunks);
+  for (size_t k = 0; k < n_chunks; ++k) {
+    const size_t first = k * rows, count = std::min(rows, total_rows - first);
+    const uint8_t* in = src + first * row_bytes;
+    if (count < rows) {  // HDF5 compresses the edge chunk whole, past the end filled with 0
+      padded.assign(chunk_bytes, 0);
+      std::memcpy(padded.data(), in, count * row_bytes);
+      in = padded.data();
+    }
+    // what HDF5's deflate filter does (H5Zdeflate.c): compress2 into a compressBound buffer
+    uLongf size = deflated.size();
+    const int status = compress2(deflated.data(), &size, in, chunk_bytes, gzip);
+    if (status != Z_OK)
+      Fail(where, "gzip level " + std::to_string(gzip) + " of chunk " + std::to_string(k) + " (rows " +
+                      std::to_string(first) + ".." + std::to_string(first + count) + ") failed: zlib " +
+                      zError(status));
+    out.chunks[k].assign(deflated.begin(), deflated.begin() + size);
+  }
+  return out;
+}
+
+void WriteEncoded(hid_t loc, const std::string& name, const EncodedDataset& d, const std::string& where) {
+  std::vector<hsize_t> dims(d.shape.begin(), d.shape.end());
   Handle space(dims.empty() ? H5Screate(H5S_SCALAR)
                             : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
   Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
-  if (gzip > 0 && !dims.empty() && dims[0] > 0) {
-    std::vector<hsize_t> chunk = dims;
-    chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], chunk_rows));
-    H5Pset_chunk(dcpl.id(), static_cast<int>(chunk.size()), chunk.data());
-    H5Pset_deflate(dcpl.id(), gzip);
+  if (!d.chunk.empty() && (H5Pset_chunk(dcpl.id(), static_cast<int>(d.chunk.size()), d.chunk.data()) < 0 ||
+                           H5Pset_deflate(dcpl.id(), static_cast<unsigned>(d.gzip)) < 0))
+    Fail(where, "cannot set up gzip chunks");
+  Handle ds(H5Dcreate2(loc, name.c_str(), FileType(d.type), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT));
+  if (!ds.valid()) Fail(where, "cannot create the dataset (exists already, or the file is not writable?)");
+  if (!d.chunk.empty()) {
+    std::vector<hsize_t> offset(dims.size(), 0);
+    for (size_t k = 0; k < d.chunks.size(); ++k) {
+      offset[0] = k * d.chunk[0];
+      // filter mask 0: every filter of the pipeline (deflate) was applied
+      if (H5Dwrite_chunk(ds.id(), H5P_DEFAULT, 0, offset.data(), d.chunks[k].size(), d.chunks[k].data()) < 0)
+        Fail(where,
+             "cannot write chunk " + std::to_string(k) + " of " + std::to_string(d.chunks.size()) + " (disk full?)");
+    }
+    return;
   }
-  Handle d(H5Dcreate2(loc, name.c_str(), FileType(type), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT));
-  if (!d.valid()) throw plex::UserError("HDF5: cannot create dataset '" + name + "'");
   size_t n = 1;
   for (auto s : dims) n *= s;
-  if (n > 0 && H5Dwrite(d.id(), MemType(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
-    throw plex::UserError("HDF5: cannot write dataset '" + name + "' (disk full?)");
+  if (n > 0 && H5Dwrite(ds.id(), MemType(d.type), H5S_ALL, H5S_ALL, H5P_DEFAULT, d.data) < 0)
+    Fail(where, "cannot write the dataset (disk full?)");
+}
+
+void WriteDataset(hid_t loc, const std::string& name, Type type, const std::vector<int64_t>& shape, const void* data,
+                  int gzip, int64_t chunk_rows) {
+  const std::string where = WhereIn(loc, name);
+  WriteEncoded(loc, name, EncodeDataset(type, shape, data, gzip, chunk_rows, where), where);
 }
 
 void WriteFixedStrings(hid_t loc, const std::string& name, const std::vector<std::string>& values) {
@@ -544,9 +636,9 @@ void WriteFixedStrings(hid_t loc, const std::string& name, const std::vector<std
   std::vector<char> buf(width * values.size() + 1, 0);
   for (size_t i = 0; i < values.size(); ++i) std::memcpy(buf.data() + i * width, values[i].data(), values[i].size());
   Handle d(H5Dcreate2(loc, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-  if (!d.valid()) throw plex::UserError("HDF5: cannot create dataset '" + name + "'");
+  if (!d.valid()) Fail(WhereIn(loc, name), "cannot create the dataset");
   if (n > 0 && H5Dwrite(d.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
-    throw plex::UserError("HDF5: cannot write '" + name + "'");
+    Fail(WhereIn(loc, name), "cannot write the strings (disk full?)");
 }
 
 void WriteStringAttr(hid_t obj, const std::string& name, const std::string& value) {
@@ -558,7 +650,7 @@ void WriteStringAttr(hid_t obj, const std::string& name, const std::string& valu
   Handle a(H5Acreate2(obj, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT));
   const char* p = value.c_str();
   if (!a.valid() || H5Awrite(a.id(), type.id(), &p) < 0)
-    throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
+    Fail(WhereIn(obj, ""), "cannot write attribute '" + name + "'");
 }
 
 void WriteIntAttr(hid_t obj, const std::string& name, int64_t value) {
@@ -566,7 +658,7 @@ void WriteIntAttr(hid_t obj, const std::string& name, int64_t value) {
   if (HasAttr(obj, name)) H5Adelete(obj, name.c_str());
   Handle a(H5Acreate2(obj, name.c_str(), H5T_STD_I64LE, space.id(), H5P_DEFAULT, H5P_DEFAULT));
   if (!a.valid() || H5Awrite(a.id(), H5T_NATIVE_INT64, &value) < 0)
-    throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
+    Fail(WhereIn(obj, ""), "cannot write attribute '" + name + "'");
 }
 
 void WriteBoolAttr(hid_t obj, const std::string& name, bool value) {
@@ -579,7 +671,7 @@ void WriteBoolAttr(hid_t obj, const std::string& name, bool value) {
   Handle a(H5Acreate2(obj, name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT));
   const int8_t v = value ? 1 : 0;
   if (!a.valid() || H5Awrite(a.id(), type.id(), &v) < 0)
-    throw plex::UserError("HDF5: cannot write attribute '" + name + "'");
+    Fail(WhereIn(obj, ""), "cannot write attribute '" + name + "'");
 }
 
 }  // namespace plex::datasets::h5

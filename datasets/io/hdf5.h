@@ -83,9 +83,30 @@ std::vector<std::string> AttrNames(hid_t obj);
 // A short printable rendering of any attribute (for `plex data inspect`).
 std::string AttrToString(hid_t obj, const std::string& name);
 
-// Writers. Rank-1+ datasets chunked along dimension 0 (`chunk_rows` rows per chunk) and gzip
-// compressed at `gzip` (0 = no filter, contiguous).
+// Writers. Rank-1+ datasets chunked along dimension 0 (`chunk_rows` rows per chunk, the other
+// dimensions whole) and gzip compressed at `gzip` (1-9, no shuffle; 0 = no filter, contiguous).
 enum class Type { kUInt8, kInt64, kFloat32, kFloat64 };
+
+// A dataset made ready for the file without calling HDF5: the chunks HDF5's filter pipeline
+// would store (the same chunk dims; deflate by the same zlib at the same level; the last chunk
+// zero-padded to the full chunk, as HDF5 fills it), so the file holds the same bytes. HDF5 runs
+// every call under one library lock, so threads that encode here compress in parallel and hold
+// that lock only for WriteEncoded's H5Dwrite_chunk calls.
+struct EncodedDataset {
+  Type type = Type::kFloat64;
+  std::vector<int64_t> shape;
+  int gzip = 0;
+  std::vector<hsize_t> chunk;                // chunk dims; empty: contiguous, no filter
+  std::vector<std::vector<uint8_t>> chunks;  // chunk k (deflated) holds rows [k * chunk[0], ...)
+  const void* data = nullptr;                // contiguous: the caller's array, written as it is
+};
+// Thread-safe (zlib only). `where` names the dataset in errors ("FILE: demo_3: obs/agentview").
+// A contiguous result points into `data`, which must outlive it.
+EncodedDataset EncodeDataset(Type type, const std::vector<int64_t>& shape, const void* data, int gzip,
+                             int64_t chunk_rows, const std::string& where);
+// Creates `name` under `loc` with the layout and filter EncodeDataset chose and stores its bytes.
+void WriteEncoded(hid_t loc, const std::string& name, const EncodedDataset& dataset, const std::string& where);
+// Both in one go; errors name the file and the dataset.
 void WriteDataset(hid_t loc, const std::string& name, Type type, const std::vector<int64_t>& shape, const void* data,
                   int gzip, int64_t chunk_rows);
 void WriteFixedStrings(hid_t loc, const std::string& name, const std::vector<std::string>& values);

@@ -394,41 +394,58 @@ void RobomimicWriter::Add(const Episode& e) {
   if (!e.dones.empty()) check("dones", static_cast<int64_t>(e.dones.size()));
   if (!e.successes.empty()) check("successes", static_cast<int64_t>(e.successes.size()));
 
+  // every dataset is compressed here, on the calling thread and outside the lock, so gen-data's
+  // workers compress in parallel; the lock covers only the writes of finished chunks
+  const int gz = options_.gzip;
+  const int64_t rows = options_.chunk_rows;
+  struct Pending {
+    std::string path;  // relative to the demo: "actions", "obs/corner_image"
+    h5::EncodedDataset data;
+  };
+  std::vector<Pending> pending;
+  auto encode = [&](const std::string& path, h5::Type type, const std::vector<int64_t>& shape, const void* data,
+                    int64_t chunk_rows) {
+    pending.push_back({path, h5::EncodeDataset(type, shape, data, gz, chunk_rows, where + ": " + path)});
+  };
+  auto lowdim = [&](const std::string& path, const LowDim& v) {
+    encode(path, h5::Type::kFloat64, {N, v.dim}, v.data.data(), std::max<int64_t>(rows, 256));
+  };
+  // int64 copies of the flags; an uncompressed (contiguous) encoding points into them
+  const std::vector<int64_t> dones(e.dones.begin(), e.dones.end()), successes(e.successes.begin(), e.successes.end());
+  if (e.actions.dim) lowdim("actions", e.actions);
+  if (e.states.dim) lowdim("states", e.states);
+  if (!e.rewards.empty()) encode("rewards", h5::Type::kFloat64, {N}, e.rewards.data(), 4096);
+  if (!dones.empty()) encode("dones", h5::Type::kInt64, {N}, dones.data(), 4096);
+  if (!successes.empty()) encode("successes", h5::Type::kInt64, {N}, successes.data(), 4096);
+  auto obs_group = [&](const std::string& group, const std::map<std::string, ImageSeq>& im,
+                       const std::map<std::string, LowDim>& ld) {
+    for (const auto& [k, v] : im)
+      encode(group + "/" + k, h5::Type::kUInt8, {N, v.height, v.width, 3}, v.data.data(), rows);
+    for (const auto& [k, v] : ld) lowdim(group + "/" + k, v);
+  };
+  obs_group("obs", e.images, e.lowdim);
+  obs_group("next_obs", e.next_images, e.next_lowdim);
+
   std::lock_guard<std::mutex> lock(mu_);
   if (std::find(names_.begin(), names_.end(), e.name) != names_.end()) Fail(where, "written twice");
   h5::Quiet();
-  const int gz = options_.gzip;
-  const int64_t rows = options_.chunk_rows;
   h5::Handle g = h5::CreateGroup(data_.id(), e.name);
   h5::WriteIntAttr(g.id(), "num_samples", N);
   if (!e.model_file.empty()) h5::WriteStringAttr(g.id(), "model_file", e.model_file);
   if (!e.ep_meta.empty()) h5::WriteStringAttr(g.id(), "ep_meta", e.ep_meta);
   if (e.success) h5::WriteBoolAttr(g.id(), "success", *e.success);
-  auto lowdim = [&](hid_t loc, const std::string& name, const LowDim& v) {
-    h5::WriteDataset(loc, name, h5::Type::kFloat64, {N, v.dim}, v.data.data(), gz, std::max<int64_t>(rows, 256));
-  };
-  auto image = [&](hid_t loc, const std::string& name, const ImageSeq& v) {
-    h5::WriteDataset(loc, name, h5::Type::kUInt8, {N, v.height, v.width, 3}, v.data.data(), gz, rows);
-  };
-  if (e.actions.dim) lowdim(g.id(), "actions", e.actions);
-  if (e.states.dim) lowdim(g.id(), "states", e.states);
-  if (!e.rewards.empty()) h5::WriteDataset(g.id(), "rewards", h5::Type::kFloat64, {N}, e.rewards.data(), gz, 4096);
-  auto flags = [&](const std::string& name, const std::vector<uint8_t>& v) {
-    if (v.empty()) return;
-    std::vector<int64_t> i64(v.begin(), v.end());
-    h5::WriteDataset(g.id(), name, h5::Type::kInt64, {N}, i64.data(), gz, 4096);
-  };
-  flags("dones", e.dones);
-  flags("successes", e.successes);
-  auto obs_group = [&](const std::string& name, const std::map<std::string, ImageSeq>& im,
-                       const std::map<std::string, LowDim>& ld) {
-    if (im.empty() && ld.empty()) return;
-    h5::Handle og = h5::CreateGroup(g.id(), name);
-    for (const auto& [k, v] : im) image(og.id(), k, v);
-    for (const auto& [k, v] : ld) lowdim(og.id(), k, v);
-  };
-  obs_group("obs", e.images, e.lowdim);
-  obs_group("next_obs", e.next_images, e.next_lowdim);
+  std::map<std::string, h5::Handle> groups;  // obs, next_obs
+  for (const auto& p : pending) {
+    const size_t slash = p.path.find('/');
+    hid_t loc = g.id();
+    if (slash != std::string::npos) {
+      const std::string group = p.path.substr(0, slash);
+      auto it = groups.find(group);
+      if (it == groups.end()) it = groups.emplace(group, h5::CreateGroup(g.id(), group)).first;
+      loc = it->second.id();
+    }
+    h5::WriteEncoded(loc, p.path.substr(slash + 1), p.data, where + ": " + p.path);
+  }
   total_ += N;
   names_.push_back(e.name);
 }

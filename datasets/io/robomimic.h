@@ -103,7 +103,8 @@ struct WriterOptions {
 
 // Writes a Robomimic file under a temporary name (PATH.tmp-PID) and renames it to PATH in
 // Finish(); a writer destroyed before Finish() removes its temporary file, so a half-written
-// file is never left under the final name. Add() is thread-safe.
+// file is never left under the final name. Add() is thread-safe: it compresses the episode's
+// chunks on the calling thread (h5::EncodeDataset) and locks only to write them.
 class RobomimicWriter {
  public:
   RobomimicWriter(std::string path, WriterOptions options);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "datasets/io/frame_file.h"
 #include "datasets/io/mw_layout.h"
 #include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
@@ -36,6 +37,28 @@ std::string CameraName(const std::string& key) {
   return key;
 }
 
+// A lazy store reads windows from the file's frame file when there is one. One that is stale,
+// corrupt or lacks a key the config reads is an error, not a quiet fall back to HDF5: that
+// would hide a tenfold slower path, or a damaged file, from the person who built it.
+std::unique_ptr<FrameFile> OpenFrameFile(const std::string& path, const std::vector<std::string>& keys,
+                                         const std::vector<std::string>& names, const std::vector<int64_t>& lengths) {
+  const std::string frames = FrameFilePath(path);
+  std::error_code ec;
+  if (!fs::exists(frames, ec)) return nullptr;
+  auto f = std::make_unique<FrameFile>(frames);
+  f->CheckSource(path, names, lengths);
+  for (const auto& key : keys) {
+    if (f->KeyIndex(key) >= 0) continue;
+    std::string held, asked;
+    for (const auto& k : f->header().keys) held += (held.empty() ? "" : ", ") + k;
+    for (const auto& k : keys) asked += (asked.empty() ? "" : ",") + k;
+    throw plex::UserError(frames + ": holds the image keys " + held + ", not " + key +
+                          ", which the dataset config reads; rebuild it with `plex frames --data " + path +
+                          " --cameras " + asked + "` (or delete it to read frames from the HDF5 file)");
+  }
+  return f;
+}
+
 }  // namespace
 
 TrajectoryStore::~TrajectoryStore() = default;
@@ -44,20 +67,8 @@ std::shared_ptr<TrajectoryStore> TrajectoryStore::Load(const DatasetConfig& conf
   config.Validate("dataset '" + config.path + "'");
   std::shared_ptr<TrajectoryStore> s(new TrajectoryStore());
   s->config_ = config;
-  std::vector<std::string> files;
+  const std::vector<std::string> files = DatasetFiles(config.path);
   std::error_code ec;
-  if (fs::is_directory(config.path, ec)) {
-    for (const auto& e : fs::directory_iterator(config.path)) {
-      const std::string name = e.path().filename().string();
-      const std::string ext = e.path().extension().string();
-      if (name.find(".tmp-") != std::string::npos) continue;  // an unfinished gen-data file
-      if (ext == ".hdf5" || ext == ".h5") files.push_back(e.path().string());
-    }
-    std::sort(files.begin(), files.end());
-    if (files.empty()) throw plex::UserError(config.path + ": directory holds no .hdf5 files");
-  } else {
-    files.push_back(config.path);
-  }
   for (const auto& f : files) s->LoadFile(f);
   if (s->trajs_.empty()) throw plex::UserError(config.path + ": no trajectories selected");
   std::ostringstream id;
@@ -116,6 +127,9 @@ void TrajectoryStore::LoadFile(const std::string& path) {
     }
     reader_kind_.push_back(1);
     reader_slot_.push_back(mw_.size());
+    std::vector<int64_t> lengths;
+    for (size_t i = 0; i < r->size(); ++i) lengths.push_back(r->length(i));
+    frame_files_.push_back(c.lazy ? OpenFrameFile(path, c.image_keys, r->names(), lengths) : nullptr);
     mw_.push_back(std::move(r));
     return;
   }
@@ -147,6 +161,13 @@ void TrajectoryStore::LoadFile(const std::string& path) {
   }
   reader_kind_.push_back(0);
   reader_slot_.push_back(rm_.size());
+  std::vector<std::string> names;
+  std::vector<int64_t> lengths;
+  for (const auto& d : r->info().demos) {
+    names.push_back(d.name);
+    lengths.push_back(d.num_samples);
+  }
+  frame_files_.push_back(c.lazy ? OpenFrameFile(path, c.image_keys, names, lengths) : nullptr);
   rm_.push_back(std::move(r));
 }
 
@@ -238,6 +259,11 @@ void TrajectoryStore::CopyFrames(size_t t, size_t cam, int64_t start, int64_t co
   const int64_t fb = height_ * width_ * 3;
   if (!config_.lazy) {
     std::memcpy(out, tr.frames.at(cam).data() + start * fb, static_cast<size_t>(count * fb));
+    return;
+  }
+  if (const FrameFile* f = frame_files_.at(tr.reader).get()) {
+    // one pread into `out`, no lock (the key was checked when the store was loaded)
+    f->ReadFrames(tr.reader_index, static_cast<size_t>(f->KeyIndex(config_.image_keys[cam])), start, count, out);
     return;
   }
   if (reader_kind_.at(tr.reader) == 0)

@@ -1,7 +1,8 @@
 // Trajectories ready for window sampling. Frames are kept once, as uint8 HWC in one buffer per
 // trajectory and camera (memory close to the raw size: windows never copy frames until a batch
-// is assembled), or left on disk (lazy) and read per window by an HDF5 hyperslab. Low-dim data
-// is float32. No torch.
+// is assembled), or left on disk (lazy) and read per window: by one pread from the file's frame
+// file (<file>.frames, datasets/io/frame_file.h) when it has one, else by an HDF5 hyperslab.
+// Low-dim data is float32. No torch.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +17,7 @@ namespace plex::datasets {
 
 class RobomimicReader;
 class MwLayoutReader;
+class FrameFile;
 
 struct StoredTrajectory {
   std::string task;
@@ -77,6 +79,7 @@ class TrajectoryStore {
   std::vector<std::unique_ptr<MwLayoutReader>> mw_;
   std::vector<int> reader_kind_;  // per reader: 0 robomimic (index into rm_), 1 mw
   std::vector<size_t> reader_slot_;
+  std::vector<std::unique_ptr<FrameFile>> frame_files_;  // lazy: per reader, its frame file or null
   std::string identity_;
 };
 

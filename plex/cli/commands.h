@@ -22,6 +22,9 @@ void AddEnvsCommands(CLI::App& app, std::vector<Command>* out, bool nested = tru
 // data_cmd.cc: `plex data inspect|...` and `plex gen-data` (datasets/).
 void AddDataCommands(CLI::App& app, std::vector<Command>* out);
 
+// frames_cmd.cc: `plex frames --data PATH` (datasets/io/frame_file.h).
+void AddFramesCommands(CLI::App& app, std::vector<Command>* out);
+
 // export_cmd.cc: `plex export CHECKPOINT_DIR --out policy.pt` (plex/export/torchscript.h).
 void AddExportCommands(CLI::App& app, std::vector<Command>* out);
 

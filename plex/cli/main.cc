@@ -98,6 +98,7 @@ int main(int argc, char** argv) {
   std::vector<plex::cli::Command> commands;
   plex::cli::AddEnvsCommands(app, &commands);
   plex::cli::AddDataCommands(app, &commands);
+  plex::cli::AddFramesCommands(app, &commands);
   plex::cli::AddTrainCommands(app, &commands);
   plex::cli::AddExportCommands(app, &commands);
   plex::cli::AddReferenceCommands(app, &commands);

@@ -247,9 +247,11 @@ torch::Tensor CameraEncoderImpl::forward(const torch::Tensor& images) {
   auto pixels = cropped.to(dtype) / 255.0;  // [N,3,c,c] in [0,1]
   if (scripted_) return RunScript(pixels);  // [N,D]
 
-  // ResNet-18 runs ~10% faster on oneDNN in channels-last (NHWC) layout (bench/bench_trunk.cc
-  // --channels-last); the layout does not change the result beyond float rounding
-  if (resnet && pixels.is_cpu()) pixels = pixels.contiguous(torch::MemoryFormat::ChannelsLast);
+  // on oneDNN, ResNet-18's training batches (8 x 31 frames) run ~8% faster in channels-last
+  // (NHWC) layout, while deployment's single frames and 31-frame re-encodes run slower
+  // (bench/bench_deploy.cc): NHWC from 64 images up. The layout changes no value beyond
+  // float rounding.
+  if (resnet && pixels.is_cpu() && pixels.size(0) >= 64) pixels = pixels.contiguous(torch::MemoryFormat::ChannelsLast);
   auto maps = resnet ? resnet(pixels) : light(pixels);  // [N,C',s,s]
   auto kp = pool(maps);                                 // [N,2K]
   return torch::relu(fc(kp));                           // [N,feature_dim]

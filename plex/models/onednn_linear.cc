@@ -35,7 +35,7 @@ class OnednnLinearFn : public torch::autograd::Function<OnednnLinearFn> {
       gx = InnerProduct(g, weight.t()).view(sizes);  // [M,N] x [N,K] -> [...,K]
     }
     if (ctx->needs_input_grad(1)) gw = InnerProduct(g.t(), x2.t());  // [N,M] x [M,K] -> [N,K]
-    if (ctx->needs_input_grad(2)) gb = g.sum(0);  // [N]
+    if (ctx->needs_input_grad(2)) gb = g.sum(0);                     // [N]
     return {gx, gw, gb};
   }
 };

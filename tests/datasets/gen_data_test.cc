@@ -11,6 +11,7 @@
 #include "datasets/io/hdf5.h"
 #include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
+#include "tests/datasets/h5_dump.h"
 #include "tests/datasets/test_util.h"
 
 namespace plex::datasets {
@@ -75,6 +76,7 @@ TEST(GenData, DeterministicAcrossThreadCountsAndResumable) {
     const char* check = R"PY(
 import sys, json, h5py, numpy as np
 f = h5py.File(sys.argv[1], "r")
+mem = h5py.File("reference.h5", "w", driver="core", backing_store=False)
 demos = sorted(f["data"].keys(), key=lambda e: int(e[5:]))
 env = json.loads(f["data"].attrs["env_args"])
 assert env["env_name"] == "reach" and env["env_kwargs"]["image_size"] == 16, env
@@ -88,6 +90,17 @@ for d in demos:
     assert (g["next_obs/proprio"][:-1] == g["obs/proprio"][1:]).all()
     assert g["actions"].shape == (n, 4) and g["obs/proprio"].shape == (n, 8) and g["obs/state"].shape == (n, 39)
     assert json.loads(g.attrs["ep_meta"])["task"] == "reach"
+    # gzip 4, no shuffle, the writer's chunk rows; HDF5's own filter pipeline (through h5py)
+    # stores the same compressed bytes for every chunk
+    for key in ("obs/corner_image", "next_obs/corner_image", "obs/state", "actions", "states", "rewards", "dones"):
+        ds = g[key]
+        assert ds.compression == "gzip" and ds.compression_opts == 4 and not ds.shuffle, (key, ds.compression)
+        rows = 8 if key.endswith("image") else 256 if ds.ndim == 2 else 4096
+        assert ds.chunks == (min(n, rows),) + ds.shape[1:], (key, ds.chunks)
+        ref = mem.create_dataset(d + "/" + key, data=ds[()], chunks=ds.chunks, compression="gzip", compression_opts=4)
+        for row in range(0, n, ds.chunks[0]):
+            at = (row,) + (0,) * (ds.ndim - 1)
+            assert ds.id.read_direct_chunk(at) == ref.id.read_direct_chunk(at), (d, key, row)
 train = [e.decode("utf-8") for e in np.array(f["mask/train"][:])]
 valid = [e.decode("utf-8") for e in np.array(f["mask/valid"][:])]
 assert sorted(train + valid, key=lambda e: int(e[5:])) == demos
@@ -106,6 +119,53 @@ assert sorted(train + valid, key=lambda e: int(e[5:])) == demos
   GenDataOptions unknown = Tiny(dir / "c", 1);
   unknown.tasks = "reach,no-such-task";
   EXPECT_THROW(GenerateData(unknown), plex::UserError);
+}
+
+// The workers compress the chunks (RobomimicWriter::Add): 1 and 2 threads give the same file
+// content object by object (values, attributes, chunk dims, filters, the compressed bytes of
+// every chunk), in the layout the writer always had, and every chunk holds what HDF5's filter
+// pipeline stores for the dataset's values (what the writer stored before).
+TEST(GenData, OneAndTwoThreadsStoreTheFilterPipelinesChunks) {
+  TempDir dir;
+  GenDataOptions one = Tiny(dir / "one", 1), two = Tiny(dir / "two", 2);
+  one.episodes = two.episodes = 4;
+  GenerateData(one);
+  GenerateData(two);
+  const auto a = plex::testing::DumpFile(dir / "one/reach.hdf5");
+  const auto b = plex::testing::DumpFile(dir / "two/reach.hdf5");
+  EXPECT_EQ(a.groups, b.groups);
+  EXPECT_EQ(a.attrs, b.attrs);
+  ASSERT_EQ(a.datasets.size(), b.datasets.size());
+  for (const auto& [name, x] : a.datasets) {
+    ASSERT_EQ(b.datasets.count(name), 1u) << name;
+    EXPECT_TRUE(x == b.datasets.at(name)) << name << " differs between 1 and 2 threads";
+  }
+  // the layout: deflate (filter 1, optional) at level 4 and nothing else, 8 frames or 256 / 4096
+  // rows per chunk, masks contiguous
+  const std::string gzip4 = "1(flags 1; 4) ";
+  for (int i = 0; i < 4; ++i) {
+    const std::string demo = "data/demo_" + std::to_string(i) + "/";
+    const hsize_t n = a.datasets.at(demo + "actions").shape[0];
+    EXPECT_EQ(a.datasets.at(demo + "obs/corner_image").chunk,
+              (std::vector<hsize_t>{std::min<hsize_t>(n, 8), 16, 16, 3}));
+    EXPECT_EQ(a.datasets.at(demo + "obs/corner_image").filters, gzip4);
+    EXPECT_EQ(a.datasets.at(demo + "next_obs/state").chunk, (std::vector<hsize_t>{n, 39}));
+    EXPECT_EQ(a.datasets.at(demo + "actions").chunk, (std::vector<hsize_t>{n, 4}));
+    EXPECT_EQ(a.datasets.at(demo + "dones").chunk, (std::vector<hsize_t>{n}));
+    EXPECT_EQ(a.datasets.at(demo + "rewards").filters, gzip4);
+  }
+  EXPECT_TRUE(a.datasets.at("mask/train").chunk.empty());
+  EXPECT_EQ(a.datasets.at("mask/train").filters, "");
+  // every chunk as HDF5's pipeline (H5Dwrite) stores it for the same values and properties
+  h5::Handle f = h5::OpenFile(dir / "one/reach.hdf5", false);
+  size_t chunked = 0;
+  for (const auto& [name, x] : a.datasets) {
+    if (x.chunk.empty()) continue;
+    h5::Handle ds = h5::OpenDataset(f.id(), name, "reach.hdf5");
+    EXPECT_TRUE(plex::testing::PipelineChunks(ds.id(), dir.path()) == x.chunks) << name;
+    ++chunked;
+  }
+  EXPECT_EQ(chunked, 4u * 11);  // per demo: 5 at the top, 3 in obs/, 3 in next_obs/
 }
 
 // JSON has no infinity or NaN: gen-data writes null there, every JSON attribute of the file

@@ -3,13 +3,18 @@
 // naming the file, the demo and the key; never a crash).
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
 #include <cmath>
+#include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "datasets/io/hdf5.h"
 #include "datasets/io/robomimic.h"
 #include "plex/core/error.h"
+#include "tests/datasets/h5_dump.h"
 #include "tests/datasets/test_util.h"
 
 namespace plex::datasets {
@@ -134,6 +139,154 @@ TEST(Robomimic, SplitMasksAreSeededAndDisjoint) {
   for (const auto& v : a.at("valid")) EXPECT_EQ(std::count(a.at("train").begin(), a.at("train").end(), v), 0);
   EXPECT_EQ(SplitMasks({"demo_0", "demo_1"}, 0.1, 0).at("valid").size(), 1u);
   EXPECT_EQ(SplitMasks({"demo_0"}, 0.5, 0).at("valid").size(), 0u);
+}
+
+// ---- precompressed chunks ------------------------------------------------------------------
+
+// `n` bytes of a splitmix64 stream: incompressible, so deflate expands them a little.
+std::vector<uint8_t> NoiseBytes(size_t n, uint64_t seed) {
+  std::vector<uint8_t> out(n);
+  for (size_t i = 0; i < n; ++i) {
+    seed += 0x9E3779B97F4A7C15ull;
+    uint64_t z = (seed ^ (seed >> 30)) * 0xBF58476D1CE4E5B9ull;
+    out[i] = static_cast<uint8_t>((z ^ (z >> 27)) >> 56);
+  }
+  return out;
+}
+
+// h5::WriteDataset compresses the chunks itself and stores them with H5Dwrite_chunk; the file
+// must hold what HDF5's filter pipeline stored when the writer called H5Dwrite (the code below
+// named "pipeline" is that earlier writer): the same chunk dims and filter parameters, the same
+// compressed bytes in every chunk, edge chunks included, and the same values.
+TEST(Hdf5Chunks, PrecompressedChunksAreWhatTheFilterPipelineStores) {
+  TempDir dir;
+  struct Case {
+    h5::Type type;
+    hid_t mem;
+    std::vector<int64_t> shape;
+    int gzip;
+    int64_t chunk_rows;
+    bool noise;
+  };
+  const Case cases[] = {
+      {h5::Type::kUInt8, H5T_NATIVE_UINT8, {21, 6, 8, 3}, 4, 8, false},  // edge chunk of 5 frames
+      {h5::Type::kUInt8, H5T_NATIVE_UINT8, {21, 6, 8, 3}, 4, 8, true},   // deflate expands noise
+      {h5::Type::kUInt8, H5T_NATIVE_UINT8, {3, 6, 8, 3}, 1, 8, false},   // one chunk, fewer rows than chunk_rows
+      {h5::Type::kUInt8, H5T_NATIVE_UINT8, {16, 4, 4, 3}, 9, 8, false},  // chunks fill the rows exactly
+      {h5::Type::kFloat64, H5T_NATIVE_DOUBLE, {300, 7}, 4, 256, true},
+      {h5::Type::kFloat64, H5T_NATIVE_DOUBLE, {300, 7}, 4, 256, false},
+      {h5::Type::kInt64, H5T_NATIVE_INT64, {25}, 4, 4096, false},
+      {h5::Type::kFloat32, H5T_NATIVE_FLOAT, {5, 2}, 6, 2, false},
+      {h5::Type::kFloat64, H5T_NATIVE_DOUBLE, {10, 3}, 0, 8, false},  // no filter: contiguous
+      {h5::Type::kFloat64, H5T_NATIVE_DOUBLE, {0, 3}, 4, 8, false},   // empty: contiguous
+  };
+  const std::string path = dir / "chunks.h5";
+  {
+    h5::Handle f = h5::CreateFile(path);
+    for (size_t i = 0; i < std::size(cases); ++i) {
+      const Case& c = cases[i];
+      const size_t elem = H5Tget_size(c.mem);
+      size_t n = 1;
+      for (auto d : c.shape) n *= d;
+      std::vector<uint8_t> data = NoiseBytes(n * elem, i);
+      if (!c.noise)  // smooth values, as frames and trajectories are
+        for (size_t k = 0; k < n; ++k) {
+          const double v = std::sin(0.01 * k) * 100;
+          if (c.type == h5::Type::kUInt8) data[k] = static_cast<uint8_t>(k / 7 % 256);
+          if (c.type == h5::Type::kFloat64) std::memcpy(data.data() + 8 * k, &v, 8);
+          if (c.type == h5::Type::kFloat32) reinterpret_cast<float*>(data.data())[k] = static_cast<float>(v);
+          if (c.type == h5::Type::kInt64) reinterpret_cast<int64_t*>(data.data())[k] = k % 3 == 0;
+        }
+      h5::WriteDataset(f.id(), "ours_" + std::to_string(i), c.type, c.shape, data.data(), c.gzip, c.chunk_rows);
+      // the pipeline: what WriteDataset did before it compressed chunks itself
+      std::vector<hsize_t> dims(c.shape.begin(), c.shape.end());
+      h5::Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+      h5::Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
+      if (c.gzip > 0 && dims[0] > 0) {
+        std::vector<hsize_t> chunk = dims;
+        chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], c.chunk_rows));
+        H5Pset_chunk(dcpl.id(), static_cast<int>(chunk.size()), chunk.data());
+        H5Pset_deflate(dcpl.id(), c.gzip);
+      }
+      hid_t file_type = c.type == h5::Type::kUInt8     ? H5T_STD_U8LE
+                        : c.type == h5::Type::kInt64   ? H5T_STD_I64LE
+                        : c.type == h5::Type::kFloat32 ? H5T_IEEE_F32LE
+                                                       : H5T_IEEE_F64LE;
+      h5::Handle d(H5Dcreate2(f.id(), ("pipeline_" + std::to_string(i)).c_str(), file_type, space.id(), H5P_DEFAULT,
+                              dcpl.id(), H5P_DEFAULT));
+      ASSERT_TRUE(d.valid());
+      if (n > 0) {
+        ASSERT_GE(H5Dwrite(d.id(), c.mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), 0);
+      }
+    }
+  }
+  const plex::testing::FileDump dump = plex::testing::DumpFile(path);
+  for (size_t i = 0; i < std::size(cases); ++i) {
+    SCOPED_TRACE("case " + std::to_string(i));
+    const auto& ours = dump.datasets.at("ours_" + std::to_string(i));
+    const auto& pipeline = dump.datasets.at("pipeline_" + std::to_string(i));
+    EXPECT_EQ(ours.chunk, pipeline.chunk);
+    EXPECT_EQ(ours.filters, pipeline.filters);
+    EXPECT_EQ(ours.values, pipeline.values);
+    EXPECT_EQ(ours.storage_bytes, pipeline.storage_bytes);
+    ASSERT_EQ(ours.chunks.size(), pipeline.chunks.size());
+    for (const auto& [row, chunk] : pipeline.chunks) {
+      EXPECT_EQ(ours.chunks.at(row).first, chunk.first) << "filter mask of the chunk at row " << row;
+      EXPECT_TRUE(ours.chunks.at(row).second == chunk.second) << "bytes of the chunk at row " << row;
+    }
+    const bool chunked = cases[i].gzip > 0 && cases[i].shape[0] > 0;
+    EXPECT_EQ(ours.chunk.empty(), !chunked);
+    EXPECT_EQ(ours.chunks.size(), chunked ? (cases[i].shape[0] + ours.chunk[0] - 1) / ours.chunk[0] : 0);
+  }
+  // deflate expanded the noise: stored as compressed all the same (filter mask 0), as HDF5 does
+  EXPECT_GT(dump.datasets.at("ours_1").storage_bytes, 21u * 6 * 8 * 3);
+}
+
+// A compression that cannot be done names the file, the demo and the dataset, and the writer
+// still leaves no file behind.
+TEST(Robomimic, AFailedCompressionNamesTheFileAndTheDataset) {
+  TempDir dir;
+  std::string tmp;
+  {
+    WriterOptions o;
+    o.gzip = 12;  // zlib's levels are 0-9
+    RobomimicWriter w(dir / "x.hdf5", o);
+    tmp = w.temp_path();
+    ExpectUserError([&] { w.Add(TinyEpisode("demo_0", 3)); }, {tmp + ": demo_0: actions", "gzip level 12"});
+  }
+  EXPECT_FALSE(std::filesystem::exists(tmp));
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.hdf5"));
+}
+
+// Writes an incompressible episode under a 64 KiB file-size limit (as a full disk would stop
+// it): true when Add's error names the file, the demo and the dataset, and neither the
+// temporary nor a final file is left once the writer is gone. Runs in a child process.
+bool AWriteFailsAndIsNamed(const std::string& dir) {
+  std::signal(SIGXFSZ, SIG_IGN);  // write() then fails with EFBIG instead of killing us
+  const rlimit limit{64 << 10, 64 << 10};
+  setrlimit(RLIMIT_FSIZE, &limit);
+  Episode e = TinyEpisode("demo_0", 40, 64, 64);
+  e.images.at("corner_image").data = NoiseBytes(40 * 64 * 64 * 3, 1);  // 480 KiB
+  std::string tmp;
+  bool named = false;
+  {
+    RobomimicWriter w(dir + "/x.hdf5", WriterOptions{});
+    tmp = w.temp_path();
+    try {
+      w.Add(e);
+    } catch (const plex::UserError& err) {
+      std::fprintf(stderr, "%s\n", err.what());
+      named = std::string(err.what()).find(tmp + ": demo_0: obs/corner_image: ") == 0;
+    }
+  }
+  return named && !std::filesystem::exists(tmp) && !std::filesystem::exists(dir + "/x.hdf5");
+}
+
+TEST(RobomimicDeathTest, AFailedChunkWriteNamesTheFileAndTheDataset) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");  // the test binary may run threads (torch's pool)
+  TempDir dir;
+  EXPECT_EXIT(std::_Exit(AWriteFailsAndIsNamed(dir.path()) ? 0 : 1), ::testing::ExitedWithCode(0),
+              "x\\.hdf5\\.tmp-[0-9]+: demo_0: obs/corner_image: cannot write chunk 0 of 5");
 }
 
 // ---- malformed files -----------------------------------------------------------------------

@@ -9,6 +9,7 @@
 #               and of one h5py file in the layout other tools write (int32 and bool-enum
 #               attributes, variable-length strings, groups the reader skips)
 #   mw_layout   recipes of h5py files in the PLEX authors' Meta-World layout
+#   frame_file  `plex frames` of the gen-data files above (sawyer reach: one camera; panda Lift: two)
 #   config      experiments/configs/*.yaml, some followed by NUL and `--set` lines
 #   torch_save  tests/data/torch_save/*.pt (tests/data/torch_save/make_fixtures.py)
 #   pickle      left as committed (pickle_fuzz.cc says how they were made)
@@ -22,8 +23,8 @@ TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
 # reproducers of fuzzer findings (crash-<sha1>, committed as found) stay; the rest is remade
-mkdir -p "$C/robomimic" "$C/mw_layout" "$C/config" "$C/torch_save"
-find "$C/robomimic" "$C/mw_layout" "$C/config" "$C/torch_save" -type f ! -name 'crash-*' -delete
+mkdir -p "$C/robomimic" "$C/mw_layout" "$C/frame_file" "$C/config" "$C/torch_save"
+find "$C/robomimic" "$C/mw_layout" "$C/frame_file" "$C/config" "$C/torch_save" -type f ! -name 'crash-*' -delete
 
 gen() {  # name args...
   local name=$1; shift
@@ -33,6 +34,10 @@ gen() {  # name args...
 gen reach --tasks reach --episodes 1 --max-steps 5
 gen reach_plain --tasks reach --episodes 2 --max-steps 3 --gzip 0 --no-next-obs --valid-fraction 0.5
 gen lift --suite panda --tasks Lift --episodes 1 --max-steps 3 --no-next-obs
+for f in reach lift; do
+  "$PLEX" frames --data "$TMP/$f.hdf5" --no-progress > /dev/null
+  cp "$TMP/$f.hdf5.frames" "$C/frame_file/$f.frames"
+done
 
 /usr/bin/python3 - "$TMP" <<'PY'
 import sys, json, h5py, numpy as np

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Kills `plex gen-data` and `plex train` at every write and rename, then resumes.
+"""Kills `plex gen-data`, `plex train` and `plex frames` at every write and rename, then resumes.
 
 Every step of an atomic write in plex is a numbered fault point (plex/core/files.h):
 PLEX_FAULT_LOG=FILE lists them, PLEX_FAULT_AT=N sends SIGKILL to the process at point N.
@@ -11,12 +11,16 @@ For each command this script
      records, every JSON parses, every CSV has whole rows, every PNG is complete), then runs
      it again (`--resume` for train) and checks the result equals the reference.
 
+`plex frames` (frame files beside a gen-data directory) is killed at every write of each frame
+file and at its rename; every frame file under its final name must pass `plex frames --check`,
+and the rerun must write the uninterrupted run's bytes and leave no temporary.
+
 An experiment stage is tested the same way: the EX stage of a tiny Meta-World
 generalisation experiment (its data made once and copied in), killed at every point of that
 stage outside its temporary directories, then rerun; its checkpoints and the experiment's results must equal the reference.
 
 Usage: interrupt.py --plex build/plex/plex --work DIR [--experiment MW_GENERALIZATION]
-                    [--only gen-data|train|experiment]
+                    [--only gen-data|train|frames|experiment]
 Exit status 0 when every point passed; the failures are listed otherwise.
 """
 import argparse
@@ -199,7 +203,7 @@ def main():
     ap.add_argument("--plex", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--experiment", help="the mw_generalization program (the experiment stage is skipped without it)")
-    ap.add_argument("--only", choices=["gen-data", "train", "experiment"])
+    ap.add_argument("--only", choices=["gen-data", "train", "frames", "experiment"])
     a = ap.parse_args()
     plex = os.path.abspath(a.plex)
     work = os.path.abspath(a.work)
@@ -271,6 +275,51 @@ def main():
 
         interrupt_all("train", points, train, fresh_train, lambda d, where: check_run_dir(d, problems, where),
                       lambda d: train(d) + ["--resume"], compare_train, problems)
+
+    # ---- frames: one frame file per task file, each written to a temporary and renamed
+    if a.only in (None, "frames"):
+        data = os.path.join(work, "frames_data")
+        r = run(gen(data))
+        if r.returncode != 0:
+            sys.exit("gen-data for the frames run failed:\n" + r.stdout)
+        frames = lambda d: [plex, "frames", "--data", d, "--no-progress"]
+
+        def fresh_frames(n):
+            d = os.path.join(work, f"frames_{n}")
+            shutil.rmtree(d, ignore_errors=True)
+            shutil.copytree(data, d)  # copy2: the mtimes a frame file records are kept
+            return d
+
+        ref = fresh_frames("ref")
+        points = fault_points(frames(ref), os.path.join(work, "frames.log"))
+
+        def frame_bytes(d):
+            out = {}
+            for t in ("reach", "push"):
+                p = os.path.join(d, t + ".hdf5.frames")
+                if os.path.exists(p):
+                    with open(p, "rb") as f:
+                        out[t] = f.read()
+            return out
+
+        reference = frame_bytes(ref)
+
+        def check_frames(d, where):
+            for t in ("reach", "push"):
+                if os.path.exists(os.path.join(d, t + ".hdf5.frames")):
+                    r = run([plex, "frames", "--data", os.path.join(d, t + ".hdf5"), "--check"])
+                    if r.returncode != 0:
+                        problems.append(f"{where}: {t}.hdf5.frames is under its final name but does not check: "
+                                        f"{r.stdout.strip().splitlines()[-1:]}")
+
+        def compare_frames(d):
+            got = frame_bytes(d)
+            if got != reference:
+                return f"frame files differ: {sorted(t for t in reference if got.get(t) != reference[t])}"
+            left = [n for n in os.listdir(d) if leftover(n)]
+            return f"leftover temporaries {left}" if left else ""
+
+        interrupt_all("frames", points, frames, fresh_frames, check_frames, frames, compare_frames, problems)
 
     # ---- an experiment stage: EX of a tiny generalisation experiment
     if a.experiment and a.only in (None, "experiment"):
