@@ -13,10 +13,12 @@ PACKAGES=(
   graphviz                          # dot: docs/img/architecture.png from `cmake --graphviz` (scripts/architecture-graph.sh)
   clang-format                      # .clang-format (scripts/check-format.sh)
   libopencv-dev libyaml-cpp-dev libhdf5-dev
+  zlib1g-dev                        # gen-data deflates HDF5 chunks in its workers (datasets/io/hdf5.h)
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   nlohmann-json3-dev                # metrics, run records and checkpoint metadata (JSON)
   libosmesa6-dev libegl-dev         # headless rendering (OSMesa default, EGL optional)
   python3-torch python3-h5py        # interop tests: read our exports the way Python users do
+  python3-torchvision               # bench/reference: the authors' code's ResNet-18 (not needed by tests)
   clang libclang-rt-14-dev          # libFuzzer and the sanitizers (scripts/check-fuzz.sh)
 )
 
