@@ -58,7 +58,9 @@ int main(int argc, char** argv) {
   app.add_option("--episodes", a.episodes, "generated episodes per task")->check(CLI::Range(1, 1 << 20));
   app.add_flag("--breakdown", a.breakdown, "also print ms per step of every phase, per stage");
   app.add_option("--only", a.only, "time one stage only")->check(CLI::IsMember({"ex", "pl", "pl_cache", "ft", "bc"}));
-  app.add_option("--trace", a.trace, "write the timed steps' torch ops as a chrome://tracing JSON (needs --only)")
+  app.add_option("--trace", a.trace,
+                 "write the timed steps' torch ops as a chrome://tracing JSON (needs --only; the profiler slows "
+                 "oneDNN convolutions several-fold: take op shares from it, times from --breakdown)")
       ->needs("--only");
   try {
     app.parse(argc, argv);
