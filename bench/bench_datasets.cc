@@ -251,20 +251,23 @@ int main(int argc, char** argv) {
               RssMiB() - rss3);
   auto frames_sampler =
       std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{from_frames});
+  // windows/s and peak resident memory over `threads` loader-thread counts, frames coming `from`
+  auto time_loaders = [&](std::initializer_list<int> thread_counts, const char* from) {
+    for (int threads : thread_counts) {
+      const double before = RssMiB();
+      ResetPeakRss();
+      const double wps = WindowsPerSecond(frames_sampler, threads, 3 * batches);
+      std::printf(
+          "    %d loader thread(s): %.0f windows/s (%.0f MiB/s %s); peak RSS +%.1f MiB over the %.1f MiB before\n",
+          threads, wps, wps * 31 * 84 * 84 * 3 / 1048576.0, from, PeakRssMiB() - before, before);
+    }
+  };
   ds::FrameFile(ff.path).VerifyAll();  // every page read once: in the page cache now
   std::printf("  from the page cache (%.0f%% of the file cached; %d batches timed per setting):\n",
               100 * CachedShare(ff.path), 3 * batches);
   std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
               ReadsPerSecond(*from_frames, 4000, 1), ReadsPerSecond(*from_frames, 4000, 2));
-  for (int threads : {0, 1, 2}) {
-    const double before = RssMiB();
-    ResetPeakRss();
-    const double wps = WindowsPerSecond(frames_sampler, threads, 3 * batches);
-    std::printf(
-        "    %d loader thread(s): %.0f windows/s (%.0f MiB/s of frames); peak RSS +%.1f MiB over the %.1f MiB "
-        "before\n",
-        threads, wps, wps * 31 * 84 * 84 * 3 / 1048576.0, PeakRssMiB() - before, before);
-  }
+  time_loaders({0, 1, 2}, "of frames");
   // out of the page cache: each read is dropped from it right after, readahead off, so every window
   // comes from the disk, as it would for a dataset larger than RAM
   DropFromPageCache(ff.path);
@@ -275,15 +278,7 @@ int main(int argc, char** argv) {
       100 * CachedShare(ff.path));
   std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
               ReadsPerSecond(*from_frames, 1000, 1), ReadsPerSecond(*from_frames, 1000, 2));
-  for (int threads : {0, 1, 2, 4}) {  // 4: more reads in flight than cores
-    const double before = RssMiB();
-    ResetPeakRss();
-    const double wps = WindowsPerSecond(frames_sampler, threads, 3 * batches);
-    std::printf(
-        "    %d loader thread(s): %.0f windows/s (%.0f MiB/s from the disk); peak RSS +%.1f MiB over the "
-        "%.1f MiB before\n",
-        threads, wps, wps * 31 * 84 * 84 * 3 / 1048576.0, PeakRssMiB() - before, before);
-  }
+  time_loaders({0, 1, 2, 4}, "from the disk");  // 4: more reads in flight than cores
   std::printf("    after: %.1f%% of the file in the page cache\n", 100 * CachedShare(ff.path));
   std::printf(
       "    the disk itself (O_DIRECT reads of the same windows, no cache, no checks), 1 / 2 threads: %.0f / %.0f "
