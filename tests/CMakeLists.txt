@@ -63,7 +63,7 @@ gtest_discover_tests(plex_envs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
 
 # Files, hashing, pickles (core) and plots, statistics, results tables (report): torch-free, their own quick binary.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_executable(plex_core_tests core/csv_test.cc core/files_test.cc core/pickle_test.cc report/plot_test.cc report/stats_test.cc)
+add_executable(plex_core_tests core/csv_test.cc core/files_test.cc core/phase_timer_test.cc core/pickle_test.cc report/plot_test.cc report/stats_test.cc)
 target_link_libraries(plex_core_tests PRIVATE plex::report ${OpenCV_LIBS} GTest::gtest_main)
 target_include_directories(plex_core_tests PRIVATE ${OpenCV_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR})
 gtest_discover_tests(plex_core_tests DISCOVERY_TIMEOUT 60)
