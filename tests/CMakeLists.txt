@@ -36,6 +36,7 @@ add_executable(plex_tests
   models/gpt2_test.cc
   models/image_encoder_test.cc
   models/mlp_bc_test.cc
+  models/onednn_linear_test.cc
   models/plex_behaviour_test.cc
   models/plex_model_test.cc
   models/shipped_configs_test.cc
