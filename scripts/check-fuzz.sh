@@ -19,6 +19,7 @@ OUT=${PLEX_FUZZ_DIR:-build-fuzz}
 mkdir -p "$OUT"
 FLAGS=(-std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -I.)
 read -r -a HDF5 <<< "$(pkg-config --cflags --libs hdf5)"
+HDF5+=(-lz)  # datasets/io/hdf5.cc deflates chunks itself (H5Dwrite_chunk)
 # LibTorch (Debian's, built with gcc) links fine into an ASan + UBSan clang binary (tried:
 # torch_save_fuzz, config_fuzz): the sanitizers see our code and what LibTorch allocates;
 # LibTorch's own code is not instrumented. One LibTorch leak on bad zip files is suppressed
@@ -44,7 +45,7 @@ build robomimic_fuzz tests/fuzz/h5_recipe.cc datasets/io/robomimic.cc datasets/i
 build mw_layout_fuzz tests/fuzz/h5_recipe.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc plex/core/files.cc "${HDF5[@]}"
 # (frame_file.cc converts with the HDF5 readers, so they are linked though the target reads no HDF5)
 build frame_file_fuzz datasets/io/frame_file.cc datasets/io/robomimic.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc \
-  plex/core/files.cc plex/core/progress.cc "${HDF5[@]}" -lz
+  plex/core/files.cc plex/core/progress.cc "${HDF5[@]}"
 build pickle_fuzz plex/core/pickle.cc
 wait
 for target in "${TARGETS[@]}"; do
