@@ -21,7 +21,9 @@
 #include "datasets/io/gen_data.h"
 #include "plex/core/config.h"
 #include "plex/core/phase_timer.h"
+#include "plex/models/dropout.h"
 #include "plex/models/freezing.h"
+#include "plex/models/packed_convs.h"
 #include "plex/models/process.h"
 #include "plex/training/trainer.h"
 
@@ -33,6 +35,7 @@ struct Args {
   std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
   int steps = 20, batch = 32, threads = 2, episodes = 4;
   bool breakdown = false;
+  bool no_packed = false, torch_dropout = false;  // A/B switches: the module trunk, torch's dropout draws
   std::string trace;  // chrome://tracing file of every torch op of the timed steps (one stage)
   std::string only;   // one stage row: ex | pl | pl_cache | ft | bc
 };
@@ -62,6 +65,8 @@ int main(int argc, char** argv) {
                  "write the timed steps' torch ops as a chrome://tracing JSON (needs --only; the profiler slows "
                  "oneDNN convolutions several-fold: take op shares from it, times from --breakdown)")
       ->needs("--only");
+  app.add_flag("--no-packed", a.no_packed, "frozen encoders through the modules, not the packed oneDNN trunk (A/B)");
+  app.add_flag("--torch-dropout", a.torch_dropout, "dropout masks drawn by torch, not plex::models::Dropout (A/B)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -69,6 +74,8 @@ int main(int argc, char** argv) {
   }
   // the trainer makes no process settings: this program applies train.threads (plex/models/process.h)
   plex::ConfigureProcess(a.threads);
+  plex::models::SetPackedInference(!a.no_packed);
+  plex::models::SetFastDropout(!a.torch_dropout);
   const fs::path tmp = fs::temp_directory_path() / ("plex_bench_training_" + std::to_string(::getpid()));
   fs::create_directories(tmp);
   // a little real data: play on door-lock, video demos of two training tasks

@@ -3,6 +3,9 @@ plex_add_library(core LAYER ground
   DEPS yaml-cpp ${CMAKE_DL_LIBS})
 # the one version number: project(VERSION) in the top-level CMakeLists.txt (only version.cc sees it)
 set_source_files_properties(core/version.cc PROPERTIES COMPILE_DEFINITIONS PLEX_VERSION="${PROJECT_VERSION}")
+# the dropout mask kernel vectorises only at -O3 (16x over torch's draws with AVX-512, 1.5x at -O2;
+# plex/models/dropout.cc picks the instruction set at run time); -O3 does not match the PCH
+set_source_files_properties(models/dropout.cc PROPERTIES COMPILE_OPTIONS -O3 SKIP_PRECOMPILE_HEADERS ON)
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 # plots and results tables: torch-free, OpenCV stays out of the headers
@@ -16,10 +19,12 @@ plex_add_library(models LAYER models TORCH
     models/bc_rnn.cc
     models/config.cc
     models/decision_transformer.cc
+    models/dropout.cc
     models/executor.cc
     models/freezing.cc
     models/gpt2.cc
     models/onednn_linear.cc
+    models/packed_convs.cc
     models/image_encoder.cc
     models/mlp_bc.cc
     models/planner.cc

@@ -33,10 +33,12 @@ add_executable(plex_tests
   models/action_head_test.cc
   models/bc_rnn_test.cc
   models/decision_transformer_test.cc
+  models/dropout_test.cc
   models/gpt2_test.cc
   models/image_encoder_test.cc
   models/mlp_bc_test.cc
   models/onednn_linear_test.cc
+  models/packed_convs_test.cc
   models/plex_behaviour_test.cc
   models/plex_model_test.cc
   models/shipped_configs_test.cc

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "plex/models/dropout.h"
 #include "plex/models/onednn_linear.h"
 
 namespace plex::models {
@@ -30,6 +31,11 @@ namespace {
 // the block's projections go through oneDNN (plex/models/onednn_linear.h)
 torch::Tensor Apply(const torch::nn::Linear& l, const torch::Tensor& x) { return OnednnLinear(x, l->weight, l->bias); }
 
+// torch::nn::Dropout's forward with the same draws, faster on CPU (plex/models/dropout.h)
+torch::Tensor Drop(const torch::nn::Dropout& drop, const torch::Tensor& x) {
+  return Dropout(x, drop->options.p(), drop->is_training());
+}
+
 // dropout of the rows `rows` (along `dim`) of a tensor whose full shape is `full`: the mask is
 // drawn for the full shape, as torch::nn::Dropout draws it on CPU (bernoulli(1-p) / (1-p),
 // times the input), then sliced, so the random stream and the kept values match the full pass
@@ -37,7 +43,7 @@ torch::Tensor DropRows(const torch::nn::Dropout& drop, const torch::Tensor& x, c
                        const TokenRows& rows) {
   const double p = drop->options.p();
   if (!drop->is_training() || p == 0) return x;
-  auto noise = torch::empty(full, x.options()).bernoulli_(1 - p).div_(1 - p);
+  auto noise = DropoutNoise(full, p, x.options());
   return x * noise.slice(dim, rows.start, rows.end(), rows.step);
 }
 
@@ -79,7 +85,10 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
     // position term (q_i + v) . r(i - j); table row r holds distance N-1-r, so the entry
     // for (i, j) is column N-1-i+j (only j <= i is kept; the causal mask overwrites the rest)
     auto r = OnednnLinear(pos_table, r_net->weight).view({N, nh, d}).permute({1, 2, 0});  // [nh,d,N]
-    auto bd_raw = torch::matmul(q + r_r_bias.view({1, nh, 1, d}), r);                     // [B,nh,M,N]
+    // one product per head over all B*M queries (the table is shared by the batch), not B*nh
+    // small ones against an expanded copy of r
+    auto qr = (q + r_r_bias.view({1, nh, 1, d})).transpose(0, 1).reshape({nh, B * M, d});  // [nh,B*M,d]
+    auto bd_raw = torch::bmm(qr, r).view({nh, B, M, N}).transpose(0, 1);                   // [B,nh,M,N]
     auto col = (N - 1 - query_pos + key_pos).clamp_max(N - 1).expand({B, nh, M, N});
     s = (ac + bd_raw.gather(-1, col)) / std::sqrt(static_cast<double>(d));
   } else {
@@ -92,10 +101,10 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
   if (scores_out) *scores_out = s;
 
   auto p = torch::softmax(s, -1);
-  p = rows ? DropRows(attn_drop, p, {B, nh, N, N}, 2, *rows) : attn_drop(p);
+  p = rows ? DropRows(attn_drop, p, {B, nh, N, N}, 2, *rows) : Drop(attn_drop, p);
   auto y = torch::matmul(p, v).transpose(1, 2).reshape({B, M, H});  // [B,M,H]
   auto out = Apply(proj, y);                                        // [B,M,H]
-  return rows ? DropRows(resid_drop, out, {B, N, H}, 1, *rows) : resid_drop(out);
+  return rows ? DropRows(resid_drop, out, {B, N, H}, 1, *rows) : Drop(resid_drop, out);
 }
 
 BlockImpl::BlockImpl(const GPT2Options& o) {
@@ -115,7 +124,7 @@ torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& ad
   auto res = rows ? x.slice(1, rows->start, rows->end(), rows->step) : x;  // [B,M,H]
   auto h = res + attn(ln_1(x), additive_mask, pos_table, scores, rows);
   auto m = Apply(mlp_proj, torch::relu(Apply(mlp_fc, ln_2(h))));
-  return h + (rows ? DropRows(resid_drop, m, {x.size(0), x.size(1), x.size(2)}, 1, *rows) : resid_drop(m));
+  return h + (rows ? DropRows(resid_drop, m, {x.size(0), x.size(1), x.size(2)}, 1, *rows) : Drop(resid_drop, m));
 }
 
 GPT2Impl::GPT2Impl(const GPT2Options& o) : o_(o) {
@@ -142,7 +151,7 @@ torch::Tensor GPT2Impl::forward(const torch::Tensor& tokens, const torch::Tensor
   }
   torch::Tensor pos;
   if (o_.relative()) pos = RelativePositionTable(inv_freq, N);  // once, shared by all blocks
-  auto x = embd_drop(tokens);
+  auto x = Drop(embd_drop, tokens);
   const size_t L = blocks->size();
   for (size_t l = 0; l < L; ++l)
     x = blocks[l]->as<Block>()->forward(x, additive, pos, nullptr, l + 1 == L ? rows : std::nullopt);

@@ -112,7 +112,38 @@ int64_t ResNet18TrunkImpl::OutputSize(int64_t s) {
   return s;
 }
 
+std::vector<ConvBn> ResNet18TrunkImpl::Layers() {
+  std::vector<ConvBn> l{{conv1.get(), bn1.get()}};
+  for (torch::nn::Sequential layer : {layer1, layer2, layer3, layer4}) {
+    for (size_t i = 0; i < layer->size(); ++i) {
+      auto& b = *layer[i]->as<BasicBlockImpl>();
+      l.push_back({b.conv1.get(), b.bn1.get()});
+      l.push_back({b.conv2.get(), b.bn2.get()});
+      if (b.downsample)
+        l.push_back({b.downsample[0]->as<torch::nn::Conv2dImpl>(), b.downsample[1]->as<torch::nn::BatchNorm2dImpl>()});
+    }
+  }
+  return l;
+}
+
 torch::Tensor ResNet18TrunkImpl::forward(const torch::Tensor& x) {
+  const auto layers = Layers();
+  if (PackedConvs::Usable(x, layers)) {
+    // the same net on oneDNN tensors, BatchNorm folded (packed_convs.h)
+    auto s = packed_.Get(layers);
+    size_t i = 0;
+    auto y = torch::relu(PackedConvs::Apply(*s, i++, x.contiguous().to_mkldnn()));  // [N,64,S/2,S/2]
+    y = torch::max_pool2d(y, /*kernel=*/3, /*stride=*/2, /*pad=*/1);                // [N,64,S/4,S/4]
+    for (torch::nn::Sequential layer : {layer1, layer2, layer3, layer4}) {
+      for (size_t b = 0; b < layer->size(); ++b) {
+        const bool down = static_cast<bool>(layer[b]->as<BasicBlockImpl>()->downsample);
+        auto z = torch::relu(PackedConvs::Apply(*s, i++, y));  // [N,out,h',w']
+        z = PackedConvs::Apply(*s, i++, z);                    // [N,out,h',w']
+        y = torch::relu(z + (down ? PackedConvs::Apply(*s, i++, y) : y));
+      }
+    }
+    return y.to_dense();  // [N,512,S/32,S/32]
+  }
   auto y = torch::relu(bn1(conv1(x)));                              // [N,64,S/2,S/2]
   y = torch::max_pool2d(y, /*kernel=*/3, /*stride=*/2, /*pad=*/1);  // [N,64,S/4,S/4]
   y = layer1->forward(y);                                           // [N,64,S/4,S/4]
@@ -135,6 +166,13 @@ int64_t LightTrunkImpl::OutputSize(int64_t s) {
 }
 
 torch::Tensor LightTrunkImpl::forward(const torch::Tensor& x) {
+  const auto layers = Layers();
+  if (PackedConvs::Usable(x, layers)) {
+    auto s = packed_.Get(layers);
+    auto y = x.contiguous().to_mkldnn();
+    for (size_t i = 0; i < layers.size(); ++i) y = torch::relu(PackedConvs::Apply(*s, i, y));
+    return y.to_dense();  // [N,C',S/8,S/8]
+  }
   auto y = torch::relu(conv1(x));  // [N,C',S/2,S/2]
   y = torch::relu(conv2(y));       // [N,C',S/4,S/4]
   y = torch::relu(conv3(y));       // [N,C',S/8,S/8]
@@ -251,7 +289,8 @@ torch::Tensor CameraEncoderImpl::forward(const torch::Tensor& images) {
   // (NHWC) layout, while deployment's single frames and 31-frame re-encodes run slower
   // (bench/bench_deploy.cc): NHWC from 64 images up. The layout changes no value beyond
   // float rounding.
-  if (resnet && pixels.is_cpu() && pixels.size(0) >= 64) pixels = pixels.contiguous(torch::MemoryFormat::ChannelsLast);
+  if (resnet && pixels.is_cpu() && pixels.size(0) >= 64 && !resnet->Packed(pixels))
+    pixels = pixels.contiguous(torch::MemoryFormat::ChannelsLast);
   auto maps = resnet ? resnet(pixels) : light(pixels);  // [N,C',s,s]
   auto kp = pool(maps);                                 // [N,2K]
   return torch::relu(fc(kp));                           // [N,feature_dim]

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "plex/models/config.h"
+#include "plex/models/packed_convs.h"
 
 namespace plex::models {
 
@@ -89,9 +90,16 @@ class ResNet18TrunkImpl : public torch::nn::Module {
   static constexpr int64_t kOutChannels = 512;
   static int64_t OutputSize(int64_t in_size);  // s for an S x S input
 
+  // Whether forward(x) takes the packed oneDNN inference path (packed_convs.h).
+  bool Packed(const torch::Tensor& x) { return PackedConvs::Usable(x, Layers()); }
+
   torch::nn::Conv2d conv1{nullptr};
   torch::nn::BatchNorm2d bn1{nullptr};
   torch::nn::Sequential layer1{nullptr}, layer2{nullptr}, layer3{nullptr}, layer4{nullptr};
+
+ private:
+  std::vector<ConvBn> Layers();  // conv1, then per block conv1, conv2[, downsample], in forward's order
+  PackedConvs packed_;
 };
 TORCH_MODULE(ResNet18Trunk);
 
@@ -108,7 +116,9 @@ class LightTrunkImpl : public torch::nn::Module {
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr}, conv3{nullptr}, conv4{nullptr};
 
  private:
+  std::vector<ConvBn> Layers() { return {{conv1.get()}, {conv2.get()}, {conv3.get()}, {conv4.get()}}; }
   int64_t channels_;
+  PackedConvs packed_;
 };
 TORCH_MODULE(LightTrunk);
 
