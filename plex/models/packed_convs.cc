@@ -48,8 +48,10 @@ bool PackedConvs::Usable(const torch::Tensor& x, const std::vector<ConvBn>& laye
 std::vector<PackedConvs::Key> PackedConvs::Keys(const std::vector<ConvBn>& layers) {
   std::vector<Key> k;
   auto add = [&](const torch::Tensor& t) {
-    if (t.defined()) k.push_back({t.unsafeGetTensorImpl(), t.data_ptr(), t._version()});
-    else k.push_back({nullptr, nullptr, 0});
+    if (t.defined())
+      k.push_back({t.unsafeGetTensorImpl(), t.data_ptr(), t._version()});
+    else
+      k.push_back({nullptr, nullptr, 0});
   };
   for (const ConvBn& l : layers) {
     add(l.conv->weight);
@@ -69,7 +71,7 @@ std::shared_ptr<const PackedConvs::Snapshot> PackedConvs::Get(const std::vector<
   auto s = std::make_shared<Snapshot>();
   for (const ConvBn& l : layers) {
     const auto& c = *l.conv;
-    auto w = c.weight.detach();  // [O,I,kh,kw]
+    auto w = c.weight.detach();                                                            // [O,I,kh,kw]
     auto b = c.bias.defined() ? c.bias.detach() : torch::zeros({w.size(0)}, w.options());  // [O]
     if (l.bn) {
       // eval BatchNorm: y = (z - mean) / sqrt(var + eps) * gamma + beta, folded into z = w x + b
