@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Every tracked C++ file is as clang-format (.clang-format) would write it. `--fix` rewrites them.
+# Every C++ file git tracks or would track (untracked but not ignored: a new file before its
+# `git add`) is as clang-format (.clang-format) would write it. `--fix` rewrites them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-mapfile -t files < <(git ls-files '*.h' '*.cc' | grep -v '^third_party/')
+mapfile -t files < <(git ls-files --cached --others --exclude-standard '*.h' '*.cc' | grep -v '^third_party/')
 if [ "${1:-}" = "--fix" ]; then
   clang-format -i "${files[@]}"
   echo "check-format: formatted ${#files[@]} files"
