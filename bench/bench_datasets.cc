@@ -34,13 +34,15 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-double RssMiB() {
+// A /proc/self/status memory line ("VmRSS", "VmHWM") in MiB, 0 when absent.
+double StatusMiB(const std::string& key) {
   std::ifstream f("/proc/self/status");
   std::string line;
   while (std::getline(f, line))
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    if (line.rfind(key + ":", 0) == 0) return std::stod(line.substr(key.size() + 1)) / 1024.0;
   return 0;
 }
+double RssMiB() { return StatusMiB("VmRSS"); }
 
 ds::Episode SyntheticEpisode(int index, int64_t n) {
   ds::Episode e;
@@ -66,13 +68,7 @@ ds::Episode SyntheticEpisode(int index, int64_t n) {
 }
 
 // Peak resident memory since the last ResetPeakRss (VmHWM).
-double PeakRssMiB() {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  return 0;
-}
+double PeakRssMiB() { return StatusMiB("VmHWM"); }
 void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
 // Drops a file's pages from the page cache (clean pages only: the file was fsync'd).
