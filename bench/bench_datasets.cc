@@ -1,9 +1,9 @@
 // Datasets benchmark: sampled windows per second and resident memory for an 84x84 image
-// dataset (in RAM, lazy from HDF5, lazy from its frame file from the page cache and from disk),
-// and planner-batch time with and without the embedding cache (batch assembly + the frozen
-// encoder's forward, vs assembly from cached features).
-// Usage: bench_datasets [--demos N] [--length T] [--batch B] [--batches N] [--config MODEL.yaml]
-//                       [--dir DIR]
+// dataset (in RAM, lazy from HDF5, lazy from its frame file, raw and zstd, from the page cache
+// and from disk), and planner-batch time with and without the embedding cache (batch assembly +
+// the frozen encoder's forward, vs assembly from cached features).
+// Usage: bench_datasets [--demos N] [--length T | --data FILE.hdf5] [--batch B] [--batches N]
+//                       [--config MODEL.yaml] [--dir DIR]
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -53,7 +53,8 @@ ds::Episode SyntheticEpisode(int index, int64_t n) {
   im.data.resize(static_cast<size_t>(n * 84 * 84 * 3));
   uint32_t x = 12345u + index;
   for (size_t i = 0; i < im.data.size(); ++i) {
-    // smooth gradients plus a little noise: compresses like rendered scenes do
+    // smooth gradients plus 3 bits of noise a byte: compresses far worse than rendered scenes
+    // (gzip 1.3x, zstd 1.3x; gen-data's renders 4-7x), the pessimistic case for the codecs
     x = x * 1664525u + 1013904223u;
     im.data[i] = static_cast<uint8_t>((i / 3 % 84) + (i / 252 % 84) + (x >> 29) + index);
   }
@@ -115,12 +116,12 @@ double ReadsPerSecond(const ds::TrajectoryStore& s, int windows, int threads) {
   return windows / Seconds(t0);
 }
 
-// The disk without the page cache: random 31-frame windows (rounded out to 4 KiB) read with
-// O_DIRECT on `threads` threads, per second. -1 when O_DIRECT is refused (tmpfs).
-double DirectReadsPerSecond(const std::string& path, int windows, int threads) {
+// The disk without the page cache: random reads of a window's bytes (`window` bytes, rounded out
+// to 4 KiB) with O_DIRECT on `threads` threads, per second. -1 when O_DIRECT is refused (tmpfs).
+double DirectReadsPerSecond(const std::string& path, uint64_t window, int windows, int threads) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECT);
   if (fd < 0) return -1;
-  const uint64_t size = std::filesystem::file_size(path), bytes = (31 * 84 * 84 * 3 + 8191) / 4096 * 4096;
+  const uint64_t size = std::filesystem::file_size(path), bytes = (window + 8191) / 4096 * 4096;
   std::atomic<int> next{0};
   std::atomic<bool> failed{false};
   const auto t0 = Clock::now();
@@ -154,12 +155,17 @@ double WindowsPerSecond(std::shared_ptr<const ds::WindowSampler> s, int threads,
 
 int main(int argc, char** argv) {
   int demos = 40, length = 150, batch = 32, batches = 20;
+  std::string data;
   std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
   std::string parent = std::filesystem::temp_directory_path().string();
   CLI::App app{"sampled windows/s, resident memory and planner batches with and without the embedding cache"};
   app.option_defaults()->always_capture_default();
   app.add_option("--demos", demos, "synthetic 84x84 demos written")->check(CLI::Range(1, 1 << 20));
   app.add_option("--length", length, "frames per demo (at least K + L = 31)")->check(CLI::Range(31, 1 << 20));
+  app.add_option("--data", data,
+                 "a Robomimic file of 84x84 corner_image demos (e.g. `plex gen-data` renders) instead of synthetic "
+                 "demos; copied into --dir")
+      ->check(CLI::ExistingFile);
   app.add_option("--batch", batch, "windows per batch")->check(CLI::Range(1, 1 << 20));
   app.add_option("--batches", batches, "batches timed per loader setting")->check(CLI::Range(1, 1 << 20));
   app.add_option("--config", config, "model YAML whose image encoder builds the embedding cache");
@@ -174,7 +180,10 @@ int main(int argc, char** argv) {
   const std::string dir = (std::filesystem::path(parent) / ("plex_bench_ds_" + std::to_string(::getpid()))).string();
   std::filesystem::create_directories(dir);
   const std::string file = dir + "/bench.hdf5";
-  {
+  if (!data.empty()) {
+    std::filesystem::copy_file(data, file);
+    std::printf("copied %s (%.1f MiB)\n", data.c_str(), std::filesystem::file_size(file) / double(1 << 20));
+  } else {
     const auto t0 = Clock::now();
     ds::WriterOptions o;
     o.env_args = R"({"env_name": "bench", "type": 100, "env_kwargs": {}})";
@@ -185,7 +194,6 @@ int main(int argc, char** argv) {
                 demos * double(length) * 84 * 84 * 3 / (1 << 20), std::filesystem::file_size(file) / double(1 << 20),
                 Seconds(t0));
   }
-  const double raw = demos * double(length) * 84 * 84 * 3 / (1 << 20);
   ds::SamplerConfig sc;
   sc.context = 30;
   sc.lookahead = 1;
@@ -199,6 +207,7 @@ int main(int argc, char** argv) {
   auto mem = ds::TrajectoryStore::Load(dc);
   const double load_s = Seconds(t0);
   const double rss1 = RssMiB();
+  const double raw = mem->total_frames() * 84.0 * 84 * 3 / (1 << 20);  // one 84x84 camera
   std::printf(
       "in-RAM store: load %.1f s, resident +%.1f MiB for %.1f MiB of frames (%.2fx raw); store's own count %.1f MiB\n",
       load_s, rss1 - rss0, raw, (rss1 - rss0) / raw, mem->ResidentBytes() / double(1 << 20));
@@ -222,12 +231,6 @@ int main(int argc, char** argv) {
   lazy_sampler.reset();
   lazy.reset();
 
-  // lazy from the frame file: one pread per window, no lock
-  t0 = Clock::now();
-  const ds::FrameFileResult ff = ds::WriteFrameFile(file, {});
-  std::printf("frame file %s: %.1f MiB written in %.1f s (%.0f MiB/s)\n",
-              std::filesystem::path(ff.path).filename().c_str(), ff.bytes / 1048576.0, Seconds(t0),
-              ff.bytes / 1048576.0 / Seconds(t0));
   {
     std::vector<uint8_t> frame(84 * 84 * 3, 3);
     volatile uint64_t sink = 0;  // the checksums are used: not optimised away
@@ -238,51 +241,69 @@ int main(int argc, char** argv) {
       sink = sink + ds::FrameChecksum(frame.data(), frame.size());
     }
     const double gbs = n * double(frame.size()) / Seconds(t0) / 1e9;
-    std::printf("  frame checksums (every frame read is checked): %.1f GB/s, %.0f us of each 31-frame window\n", gbs,
+    std::printf("frame checksums (every frame read is checked): %.1f GB/s, %.0f us of each 31-frame window\n", gbs,
                 31 * frame.size() / gbs / 1e3);
   }
-  const double rss3 = RssMiB();
-  auto from_frames = ds::TrajectoryStore::Load(dc);
-  std::printf("lazy store on the frame file: resident +%.1f MiB (header and checksums; frames stay in the file)\n",
-              RssMiB() - rss3);
-  auto frames_sampler =
-      std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{from_frames});
-  // windows/s and peak resident memory over `threads` loader-thread counts, frames coming `from`
-  auto time_loaders = [&](std::initializer_list<int> thread_counts, const char* from) {
-    for (int threads : thread_counts) {
-      const double before = RssMiB();
-      ResetPeakRss();
-      const double wps = WindowsPerSecond(frames_sampler, threads, 3 * batches);
-      std::printf(
-          "    %d loader thread(s): %.0f windows/s (%.0f MiB/s %s); peak RSS +%.1f MiB over the %.1f MiB before\n",
-          threads, wps, wps * 31 * 84 * 84 * 3 / 1048576.0, from, PeakRssMiB() - before, before);
-    }
-  };
-  ds::FrameFile(ff.path).VerifyAll();  // every page read once: in the page cache now
-  std::printf("  from the page cache (%.0f%% of the file cached; %d batches timed per setting):\n",
-              100 * CachedShare(ff.path), 3 * batches);
-  std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
-              ReadsPerSecond(*from_frames, 4000, 1), ReadsPerSecond(*from_frames, 4000, 2));
-  time_loaders({0, 1, 2}, "of frames");
-  // out of the page cache: each read is dropped from it right after, readahead off, so every window
-  // comes from the disk, as it would for a dataset larger than RAM
-  DropFromPageCache(ff.path);
-  ds::SetDropPagesAfterRead(true);
-  std::printf(
-      "  out of the page cache (every read followed by POSIX_FADV_DONTNEED on its range, readahead off: each "
-      "window comes from the disk, as for a dataset larger than RAM; %.0f%% of the file cached at the start):\n",
-      100 * CachedShare(ff.path));
-  std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
-              ReadsPerSecond(*from_frames, 1000, 1), ReadsPerSecond(*from_frames, 1000, 2));
-  time_loaders({0, 1, 2, 4}, "from the disk");  // 4: more reads in flight than cores
-  std::printf("    after: %.1f%% of the file in the page cache\n", 100 * CachedShare(ff.path));
-  std::printf(
-      "    the disk itself (O_DIRECT reads of the same windows, no cache, no checks), 1 / 2 threads: %.0f / %.0f "
-      "windows/s\n",
-      DirectReadsPerSecond(ff.path, 1000, 1), DirectReadsPerSecond(ff.path, 1000, 2));
-  ds::SetDropPagesAfterRead(false);
-  frames_sampler.reset();
-  from_frames.reset();
+  // lazy from the frame file: one pread per window, no lock; raw frames, then each zstd-compressed
+  for (ds::FrameCodec codec : {ds::FrameCodec::kRaw, ds::FrameCodec::kZstd}) {
+    ds::FrameFileOptions fo;
+    fo.codec = codec;
+    fo.force = true;
+    t0 = Clock::now();
+    const ds::FrameFileResult ff = ds::WriteFrameFile(file, fo);
+    const double write_s = Seconds(t0);
+    const uint64_t stored = ff.bytes - ds::FrameFile(ff.path).header().header_bytes;
+    const double window = 31.0 * stored / mem->total_frames();  // bytes a window reads, on average
+    std::printf(
+        "frame file %s, %s: %.1f MiB (%.2fx smaller than the frames) written in %.1f s (%.0f MiB/s of frames)\n",
+        std::filesystem::path(ff.path).filename().c_str(), ds::FrameCodecName(codec), ff.bytes / 1048576.0,
+        double(ff.raw_bytes) / stored, write_s, ff.raw_bytes / 1048576.0 / write_s);
+    const double rss3 = RssMiB();
+    auto from_frames = ds::TrajectoryStore::Load(dc);
+    std::printf("  lazy store on it: resident +%.1f MiB (header, checksums%s; frames stay in the file)\n",
+                RssMiB() - rss3, codec == ds::FrameCodec::kZstd ? ", sizes" : "");
+    auto frames_sampler =
+        std::make_shared<ds::WindowSampler>(sc, std::vector<std::shared_ptr<const ds::TrajectoryStore>>{from_frames});
+    // windows/s and peak resident memory over `threads` loader-thread counts, frames coming `from`
+    auto time_loaders = [&](std::initializer_list<int> thread_counts, bool disk) {
+      for (int threads : thread_counts) {
+        const double before = RssMiB();
+        ResetPeakRss();
+        const double wps = WindowsPerSecond(frames_sampler, threads, 3 * batches);
+        std::printf(
+            "    %d loader thread(s): %.0f windows/s (%.0f MiB/s of frames%s); peak RSS +%.1f MiB over the %.1f MiB "
+            "before\n",
+            threads, wps, wps * 31 * 84 * 84 * 3 / 1048576.0,
+            disk ? (", " + std::to_string(static_cast<int>(wps * window / 1048576.0)) + " MiB/s from the disk").c_str()
+                 : "",
+            PeakRssMiB() - before, before);
+      }
+    };
+    ds::FrameFile(ff.path).VerifyAll();  // every page read once: in the page cache now
+    std::printf("  from the page cache (%.0f%% of the file cached; %d batches timed per setting):\n",
+                100 * CachedShare(ff.path), 3 * batches);
+    std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
+                ReadsPerSecond(*from_frames, 4000, 1), ReadsPerSecond(*from_frames, 4000, 2));
+    time_loaders({0, 1, 2}, false);
+    // out of the page cache: each read is dropped from it right after, readahead off, so every
+    // window comes from the disk, as it would for a dataset larger than RAM
+    DropFromPageCache(ff.path);
+    ds::SetDropPagesAfterRead(true);
+    std::printf(
+        "  out of the page cache (every read followed by POSIX_FADV_DONTNEED on its range, readahead off: each "
+        "window comes from the disk, as for a dataset larger than RAM; %.0f%% of the file cached at the start; "
+        "%.0f KiB read per window):\n",
+        100 * CachedShare(ff.path), window / 1024);
+    std::printf("    reads alone (31-frame windows, no batch assembly), 1 / 2 threads: %.0f / %.0f windows/s\n",
+                ReadsPerSecond(*from_frames, 1000, 1), ReadsPerSecond(*from_frames, 1000, 2));
+    time_loaders({0, 1, 2, 4}, true);  // 4: more reads in flight than cores
+    std::printf("    after: %.1f%% of the file in the page cache\n", 100 * CachedShare(ff.path));
+    std::printf(
+        "    the disk itself (O_DIRECT reads of %.0f KiB, no cache, no checks), 1 / 2 threads: %.0f / %.0f windows/s\n",
+        window / 1024, DirectReadsPerSecond(ff.path, static_cast<uint64_t>(window), 1000, 1),
+        DirectReadsPerSecond(ff.path, static_cast<uint64_t>(window), 1000, 2));
+    ds::SetDropPagesAfterRead(false);
+  }
 
   // planner batches: images through the frozen encoder vs cached features
   auto mc = plex::models::LoadModelConfig(config);

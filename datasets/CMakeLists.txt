@@ -10,6 +10,9 @@ find_package(nlohmann_json REQUIRED)
 # the writer deflates chunks itself (hdf5.h: EncodeDataset) with the zlib HDF5 uses; linked by
 # path like HDF5, so the installed package config needs no find_dependency
 find_package(ZLIB REQUIRED)
+# frame files store each image as a zstd frame (io/frame_file.h); found by path for the same reason
+find_library(ZSTD_LIBRARY NAMES zstd REQUIRED)
+find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
 
 plex_add_library(datasets_io LAYER io
   SOURCES
@@ -19,9 +22,9 @@ plex_add_library(datasets_io LAYER io
     io/frame_file.cc
     io/gen_data.cc
     io/returns.cc
-  DEPS plex::core plex::envs ${HDF5_LIBRARIES} ${ZLIB_LIBRARIES})
+  DEPS plex::core plex::envs ${HDF5_LIBRARIES} ${ZLIB_LIBRARIES} ${ZSTD_LIBRARY})
 target_include_directories(plex_datasets_io PUBLIC ${HDF5_INCLUDE_DIRS})
-target_include_directories(plex_datasets_io PRIVATE ${ZLIB_INCLUDE_DIRS})
+target_include_directories(plex_datasets_io PRIVATE ${ZLIB_INCLUDE_DIRS} ${ZSTD_INCLUDE_DIR})
 target_compile_definitions(plex_datasets_io PUBLIC ${HDF5_DEFINITIONS})
 target_link_libraries(plex_datasets_io PRIVATE nlohmann_json::nlohmann_json)
 
@@ -31,7 +34,10 @@ plex_add_library(datasets LAYER learning TORCH
     sampling/store.cc
     sampling/sampler.cc
     sampling/embedding_cache.cc
+    sampling/pixels.cc
   DEPS plex::datasets_io plex::models)
+# the pixel loops vectorise only at -O3 (sampling/pixels.h); -O3 does not match the PCH
+set_source_files_properties(sampling/pixels.cc PROPERTIES COMPILE_OPTIONS -O3 SKIP_PRECOMPILE_HEADERS ON)
 target_link_libraries(plex_datasets PRIVATE nlohmann_json::nlohmann_json)  # env_args / metadata JSON
 
 # installed as include/plex/datasets/...; consumers keep writing #include "datasets/..."

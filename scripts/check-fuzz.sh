@@ -45,7 +45,7 @@ build robomimic_fuzz tests/fuzz/h5_recipe.cc datasets/io/robomimic.cc datasets/i
 build mw_layout_fuzz tests/fuzz/h5_recipe.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc plex/core/files.cc "${HDF5[@]}"
 # (frame_file.cc converts with the HDF5 readers, so they are linked though the target reads no HDF5)
 build frame_file_fuzz datasets/io/frame_file.cc datasets/io/robomimic.cc datasets/io/mw_layout.cc datasets/io/hdf5.cc \
-  plex/core/files.cc plex/core/progress.cc "${HDF5[@]}"
+  plex/core/files.cc plex/core/progress.cc "${HDF5[@]}" -lzstd
 build pickle_fuzz plex/core/pickle.cc
 wait
 for target in "${TARGETS[@]}"; do

@@ -14,6 +14,7 @@ PACKAGES=(
   clang-format                      # .clang-format (scripts/check-format.sh)
   libopencv-dev libyaml-cpp-dev libhdf5-dev
   zlib1g-dev                        # gen-data deflates HDF5 chunks in its workers (datasets/io/hdf5.h)
+  libzstd-dev                       # frame files store each image as a zstd frame (datasets/io/frame_file.h)
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   nlohmann-json3-dev                # metrics, run records and checkpoint metadata (JSON)
   libosmesa6-dev libegl-dev         # headless rendering (OSMesa default, EGL optional)

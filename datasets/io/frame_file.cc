@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zstd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -35,6 +36,13 @@ constexpr uint64_t kBlockBytes = 16ull << 20;     // conversion reads and writes
 constexpr size_t kChecksumAt = 24;                // the checksum's place in the prefix
 
 std::atomic<bool> g_drop_pages{false};
+
+struct FreeDctx {
+  void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
+};
+struct FreeCctx {
+  void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
+};
 
 void Put32(std::string* b, uint32_t v) {
   for (int i = 0; i < 4; ++i) b->push_back(static_cast<char>(v >> (8 * i)));
@@ -266,12 +274,13 @@ std::string EncodeFrameHeader(FrameHeader h) {
     Put64(&b, static_cast<uint64_t>(h.source.lengths[t]));
   }
   for (uint64_t o : h.offsets) Put64(&b, o);
+  for (uint32_t n : h.sizes) Put32(&b, n);
   for (uint64_t c : h.checksums) Put64(&b, c);
   b.resize(RoundUp(b.size(), kAlign), '\0');
   std::memcpy(&b[0], kMagic, 8);
   std::string prefix;
   Put32(&prefix, kFrameFileVersion);
-  Put32(&prefix, 0);
+  Put32(&prefix, static_cast<uint32_t>(h.codec));
   Put64(&prefix, b.size());
   Put64(&prefix, 0);  // the checksum, below
   Put64(&prefix, h.file_bytes);
@@ -293,6 +302,10 @@ FrameHeader DecodeFrameHeader(std::string_view b, uint64_t file_bytes, const std
     fail("frame file format version " + std::to_string(version) + ", this plex reads version " +
          std::to_string(kFrameFileVersion) + "; " + Rebuild(where));
   FrameHeader h;
+  const uint64_t codec = Get(b, 12, 4);
+  if (codec > static_cast<uint32_t>(FrameCodec::kZstd))
+    fail("corrupt header: codec " + std::to_string(codec) + " (0 raw or 1 zstd expected); " + Rebuild(where));
+  h.codec = static_cast<FrameCodec>(codec);
   h.header_bytes = Get(b, 16, 8);
   h.file_bytes = Get(b, 32, 8);
   if (h.header_bytes < kAlign || h.header_bytes % kAlign != 0 || h.header_bytes > kMaxHeaderBytes)
@@ -333,28 +346,47 @@ FrameHeader DecodeFrameHeader(std::string_view b, uint64_t file_bytes, const std
   }
   if (nt * nk > c.left() / 8) c.Fail("the header ends inside the frame offsets");
   for (uint64_t i = 0; i < nt * nk; ++i) h.offsets.push_back(c.U64("a frame offset"));
-  // frames follow the header contiguously, trajectory by trajectory, key by key, to the end
+  uint64_t frames = 0;  // bounded by the bytes left: one checksum each
+  for (uint64_t t = 0; t < nt; ++t) {
+    frames += nk * static_cast<uint64_t>(h.source.lengths[t]);
+    if (frames > c.left() / 8) c.Fail("the header ends inside the frame checksums");
+  }
+  const bool zstd = h.codec == FrameCodec::kZstd;
   const uint64_t fb = static_cast<uint64_t>(h.frame_bytes());
-  uint64_t at = h.header_bytes, frames = 0;
+  if (zstd) {
+    if (frames > c.left() / 12) c.Fail("the header ends inside the compressed sizes");
+    const uint64_t bound = ZSTD_compressBound(fb);
+    h.sizes.resize(frames);
+    for (uint64_t i = 0; i < frames; ++i) {
+      h.sizes[i] = static_cast<uint32_t>(c.U32("a compressed size"));
+      if (h.sizes[i] == 0 || h.sizes[i] > bound)
+        c.Fail("frame " + std::to_string(i) + " of the file has a compressed size of " + std::to_string(h.sizes[i]) +
+               " bytes (1 to " + std::to_string(bound) + " expected)");
+    }
+  }
+  // frames follow the header contiguously, trajectory by trajectory, key by key, to the end
+  uint64_t at = h.header_bytes, i = 0;
   for (uint64_t t = 0; t < nt; ++t) {
     for (uint64_t k = 0; k < nk; ++k) {
       const uint64_t off = h.offsets[t * nk + k], n = static_cast<uint64_t>(h.source.lengths[t]);
       if (off != at)
         c.Fail(h.source.names[t] + ": " + h.keys[k] + ": frames at byte " + std::to_string(off) + ", expected " +
                std::to_string(at));
-      if (n > (file_bytes - at) / fb)
+      uint64_t bytes = 0;  // < 2^40 frames of < 2^32 bytes: no overflow
+      if (zstd)
+        for (uint64_t j = 0; j < n; ++j) bytes += h.sizes[i + j];
+      if (zstd ? bytes > file_bytes - at : n > (file_bytes - at) / fb)
         fail("truncated: " + h.source.names[t] + ": " + h.keys[k] + ": " + std::to_string(n) + " frames from byte " +
              std::to_string(at) + " run past the end of the file (" + std::to_string(file_bytes) + " bytes); " +
              Rebuild(where));
-      at += n * fb;
-      frames += n;
+      at += zstd ? bytes : n * fb;
+      i += n;
     }
   }
   if (at != file_bytes)
     c.Fail("the frames end at byte " + std::to_string(at) + ", the file at " + std::to_string(file_bytes));
-  if (frames > c.left() / 8) c.Fail("the header ends inside the frame checksums");
   h.checksums.resize(frames);
-  for (uint64_t i = 0; i < frames; ++i) h.checksums[i] = c.U64("a frame checksum");
+  for (uint64_t j = 0; j < frames; ++j) h.checksums[j] = c.U64("a frame checksum");
   if (!c.RestIsZero()) c.Fail("non-zero bytes after the last checksum");
   return h;
 }
@@ -385,6 +417,11 @@ FrameFile::FrameFile(const std::string& path) : path_(path) {
         first_frame_.push_back(first);
         first += h_.source.lengths[t];
       }
+    if (h_.codec == FrameCodec::kZstd) {  // Decode checked that the sizes tile the file
+      frame_at_.reserve(h_.sizes.size() + 1);
+      frame_at_.push_back(h_.header_bytes);
+      for (uint32_t n : h_.sizes) frame_at_.push_back(frame_at_.back() + n);
+    }
   } catch (...) {
     ::close(fd_);
     fd_ = -1;
@@ -429,10 +466,16 @@ void FrameFile::ReadFrames(size_t t, size_t key, int64_t start, int64_t count, u
                     ") asked of trajectory " + std::to_string(t) + " key " + std::to_string(key) +
                     ", which the file does not hold");
   const uint64_t fb = static_cast<uint64_t>(h_.frame_bytes());
-  const uint64_t offset = h_.offsets[t * nk + key] + static_cast<uint64_t>(start) * fb;
-  const size_t n = static_cast<size_t>(count) * fb;
+  const int64_t first = first_frame_[t * nk + key] + start;
   const std::string where = path_ + ": " + h_.source.names[t] + ": " + h_.keys[key];
-  const size_t got = PreadAll(fd_, out, n, offset, where);
+  const bool zstd = h_.codec == FrameCodec::kZstd;
+  // raw: the frames themselves, straight into `out`; zstd: their compressed bytes, into this
+  // thread's buffer
+  thread_local std::vector<uint8_t> packed;
+  const uint64_t offset = zstd ? frame_at_[first] : h_.offsets[t * nk + key] + static_cast<uint64_t>(start) * fb;
+  const size_t n = zstd ? frame_at_[first + count] - offset : static_cast<size_t>(count) * fb;
+  if (zstd) packed.resize(n);
+  const size_t got = PreadAll(fd_, zstd ? packed.data() : out, n, offset, where);
   if (got != n)
     throw UserError(where + ": the file ends at byte " + std::to_string(offset + got) +
                     ", inside these frames (truncated after it was opened?); " + Rebuild(path_));
@@ -444,11 +487,27 @@ void FrameFile::ReadFrames(size_t t, size_t key, int64_t start, int64_t count, u
                     POSIX_FADV_DONTNEED);
     ::posix_fadvise(fd_, 0, 0, POSIX_FADV_RANDOM);
   }
-  const int64_t first = first_frame_[t * nk + key] + start;
-  for (int64_t i = 0; i < count; ++i)
+  auto check = [&](int64_t i) {
     if (FrameChecksum(out + i * fb, fb) != h_.checksums[first + i])
       throw UserError(where + ": frame " + std::to_string(start + i) +
                       " does not match its checksum (the file is corrupt); " + Rebuild(path_));
+  };
+  if (!zstd) {
+    for (int64_t i = 0; i < count; ++i) check(i);
+    return;
+  }
+  thread_local std::unique_ptr<ZSTD_DCtx, FreeDctx> dctx(ZSTD_createDCtx());
+  if (!dctx) throw std::bad_alloc();
+  for (int64_t i = 0; i < count; ++i) {
+    const uint64_t from = frame_at_[first + i] - offset, size = frame_at_[first + i + 1] - frame_at_[first + i];
+    const size_t r = ZSTD_decompressDCtx(dctx.get(), out + i * fb, fb, packed.data() + from, size);
+    if (ZSTD_isError(r) || r != fb)
+      throw UserError(where + ": frame " + std::to_string(start + i) + " does not decompress to " + std::to_string(fb) +
+                      " bytes (" +
+                      (ZSTD_isError(r) ? std::string("zstd: ") + ZSTD_getErrorName(r) : std::to_string(r) + " bytes") +
+                      "; the file is corrupt); " + Rebuild(path_));
+    check(i);  // while the frame is in the cache
+  }
 }
 
 void FrameFile::VerifyAll() const {
@@ -564,6 +623,14 @@ std::vector<std::string> ResolveKeys(const std::string& hdf5, Source* s, const s
 
 FrameSource CurrentSource(const std::string& hdf5) { return OpenSource(hdf5).id; }
 
+const char* FrameCodecName(FrameCodec c) { return c == FrameCodec::kZstd ? "zstd" : "raw"; }
+
+FrameCodec ParseFrameCodec(const std::string& name) {
+  if (name == "zstd") return FrameCodec::kZstd;
+  if (name == "raw") return FrameCodec::kRaw;
+  throw UserError("frame codec '" + name + "': unknown (valid: zstd, raw)");
+}
+
 FrameFileResult WriteFrameFile(const std::string& hdf5, const FrameFileOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   FrameFileResult result;
@@ -583,11 +650,18 @@ FrameFileResult WriteFrameFile(const std::string& hdf5, const FrameFileOptions& 
       f.CheckSource(hdf5, src.id.names, src.id.lengths);
       bool all = true;
       for (const auto& k : keys) all = all && f.KeyIndex(k) >= 0;
-      if (all) {
+      const bool same_codec = f.header().codec == o.codec;
+      if (all && same_codec) {
         result.bytes = f.header().file_bytes;
+        result.raw_bytes = static_cast<uint64_t>(result.frames) * f.header().keys.size() * f.header().frame_bytes();
         return result;
       }
-      if (o.progress) std::fprintf(stderr, "%s: rebuilding it: it lacks keys asked for\n", out.c_str());
+      if (o.progress)
+        std::fprintf(stderr, "%s: rebuilding it: %s\n", out.c_str(),
+                     !all ? "it lacks keys asked for"
+                          : (std::string("it is stored ") + FrameCodecName(f.header().codec) + ", " +
+                             FrameCodecName(o.codec) + " asked for")
+                                .c_str());
     } catch (const UserError& e) {
       if (o.progress) std::fprintf(stderr, "rebuilding: %s\n", e.what());
     }
@@ -596,26 +670,22 @@ FrameFileResult WriteFrameFile(const std::string& hdf5, const FrameFileOptions& 
   FrameHeader h;
   h.height = src.height;
   h.width = src.width;
+  h.codec = o.codec;
   h.keys = keys;
   h.source = src.id;
-  h.checksums.assign(static_cast<size_t>(result.frames) * keys.size(), 0);
+  const size_t frames = static_cast<size_t>(result.frames) * keys.size();
+  h.checksums.assign(frames, 0);
+  if (o.codec == FrameCodec::kZstd) h.sizes.assign(frames, 0);
   h.offsets.assign(src.id.names.size() * keys.size(), 0);
   h.header_bytes = EncodeFrameHeader(h).size();  // the size does not depend on the values
   const uint64_t fb = static_cast<uint64_t>(h.frame_bytes());
-  uint64_t at = h.header_bytes;
-  for (size_t t = 0; t < src.id.names.size(); ++t)
-    for (size_t k = 0; k < keys.size(); ++k) {
-      h.offsets[t * keys.size() + k] = at;
-      at += static_cast<uint64_t>(src.id.lengths[t]) * fb;
-    }
-  h.file_bytes = at;
-  result.bytes = at;
+  result.raw_bytes = frames * fb;
 
   Progress progress;
   progress.enabled = o.progress;
   progress.tty = ::isatty(2);
   progress.label = fs::path(out).filename().string();
-  progress.total = at;
+  progress.total = result.raw_bytes;
   const std::string tmp = TempPathFor(out);
   int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw UserError(out + ": cannot create " + tmp + ": " + Errno());
@@ -631,19 +701,45 @@ FrameFileResult WriteFrameFile(const std::string& hdf5, const FrameFileOptions& 
     WriteAll(fd, placeholder.data(), placeholder.size(), 0, out);
     wrote();
     const int64_t block = std::max<int64_t>(1, static_cast<int64_t>(kBlockBytes / fb));
-    std::vector<uint8_t> buf;
-    size_t checksum = 0;
+    std::vector<uint8_t> buf, packed;
+    std::unique_ptr<ZSTD_CCtx, FreeCctx> cctx;
+    if (o.codec == FrameCodec::kZstd) {
+      cctx.reset(ZSTD_createCCtx());
+      if (!cctx) throw std::bad_alloc();
+    }
+    const size_t bound = ZSTD_compressBound(fb);
+    size_t frame = 0;
+    uint64_t at = h.header_bytes;
     for (size_t t = 0; t < src.id.names.size(); ++t)
-      for (size_t k = 0; k < keys.size(); ++k)
+      for (size_t k = 0; k < keys.size(); ++k) {
+        h.offsets[t * keys.size() + k] = at;
         for (int64_t s = 0; s < src.id.lengths[t]; s += block) {
           const int64_t n = std::min(block, src.id.lengths[t] - s);
           buf.resize(static_cast<size_t>(n) * fb);
           src.Read(t, keys[k], s, n, buf.data());
-          for (int64_t i = 0; i < n; ++i) h.checksums[checksum++] = FrameChecksum(buf.data() + i * fb, fb);
-          WriteAll(fd, buf.data(), buf.size(), h.offsets[t * keys.size() + k] + s * fb, out);
+          const std::vector<uint8_t>* put = &buf;
+          if (cctx) {  // each image on its own, so a window decodes just its frames
+            packed.resize(static_cast<size_t>(n) * bound);
+            size_t used = 0;
+            for (int64_t i = 0; i < n; ++i) {
+              const size_t r =
+                  ZSTD_compressCCtx(cctx.get(), packed.data() + used, bound, buf.data() + i * fb, fb, kZstdLevel);
+              if (ZSTD_isError(r)) throw UserError(out + ": zstd: " + ZSTD_getErrorName(r));
+              h.sizes[frame + static_cast<size_t>(i)] = static_cast<uint32_t>(r);
+              used += r;
+            }
+            packed.resize(used);
+            put = &packed;
+          }
+          for (int64_t i = 0; i < n; ++i) h.checksums[frame++] = FrameChecksum(buf.data() + i * fb, fb);
+          WriteAll(fd, put->data(), put->size(), at, out);
+          at += put->size();
           wrote();
           progress.Add(buf.size());
         }
+      }
+    h.file_bytes = at;
+    result.bytes = at;
     const std::string header = EncodeFrameHeader(h);
     WriteAll(fd, header.data(), header.size(), 0, out);
     wrote();

@@ -6,6 +6,7 @@
 
 #include "datasets/io/returns.h"
 #include "datasets/sampling/embedding_cache.h"
+#include "datasets/sampling/pixels.h"
 #include "envs/core/rng.h"
 #include "plex/core/error.h"
 #include "plex/core/hash.h"
@@ -16,16 +17,6 @@ namespace {
 
 int64_t Below(plex::envs::Rng& rng, int64_t n) {  // uniform in [0, n)
   return std::min<int64_t>(n - 1, static_cast<int64_t>(rng.Uniform() * static_cast<double>(n)));
-}
-
-// One HWC RGB frame -> CHW planes.
-void HwcToChw(const uint8_t* src, int64_t H, int64_t W, uint8_t* dst) {
-  const int64_t plane = H * W;
-  for (int64_t i = 0; i < plane; ++i) {
-    dst[i] = src[3 * i];
-    dst[plane + i] = src[3 * i + 1];
-    dst[2 * plane + i] = src[3 * i + 2];
-  }
 }
 
 // torch::zeros fills large tensors with at::parallel_for, which on a loader thread starts its

@@ -1,6 +1,7 @@
 // Frame files (datasets/io/frame_file.h): converted frames equal the HDF5 file's, the header
 // round trip, and every way a frame file can be wrong (truncated, a flipped bit anywhere in the
-// header or the frames, another format version, stale) named as an error. Torch-free: also
+// header or the frames, another format version, stale) named as an error, for both codecs
+// (raw and zstd). Torch-free: also
 // part of plex_datasets_io_tests (the sanitizer build). The lazy store on frame files, and
 // conversions interrupted at every write, are tested in store_test.cc.
 #include "datasets/io/frame_file.h"
@@ -50,22 +51,48 @@ void Put(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
 }
 
-TEST(FrameFile, FramesEqualTheHdf5FilesForEveryRange) {
+FrameFileOptions Codec(FrameCodec c) {
+  FrameFileOptions o;
+  o.codec = c;
+  return o;
+}
+
+// Byte offset of frame `i` (file order) of a zstd frame file.
+uint64_t ZstdFrameAt(const FrameHeader& h, size_t i) {
+  uint64_t at = h.header_bytes;
+  for (size_t j = 0; j < i; ++j) at += h.sizes[j];
+  return at;
+}
+
+class FrameFileCodec : public ::testing::TestWithParam<FrameCodec> {};
+INSTANTIATE_TEST_SUITE_P(Codecs, FrameFileCodec, ::testing::Values(FrameCodec::kRaw, FrameCodec::kZstd),
+                         [](const auto& info) { return std::string(FrameCodecName(info.param)); });
+
+TEST_P(FrameFileCodec, FramesEqualTheHdf5FilesForEveryRange) {
   TempDir d;
   const std::string h5 = d / "reach.hdf5";
   WriteDemos(h5, {9, 4, 13});
-  const FrameFileResult r = WriteFrameFile(h5, {});
+  const FrameFileResult r = WriteFrameFile(h5, Codec(GetParam()));
   EXPECT_TRUE(r.written);
   EXPECT_EQ(r.path, h5 + ".frames");
   EXPECT_EQ(r.trajectories, 3);
   EXPECT_EQ(r.frames, 26);
+  EXPECT_EQ(r.raw_bytes, 2u * 26 * 6 * 8 * 3);
   FrameFile f(r.path);
+  EXPECT_EQ(f.header().codec, GetParam());
   EXPECT_EQ(f.header().keys, (std::vector<std::string>{"corner_image", "wrist_image"}));  // every image key
   EXPECT_EQ(f.header().height, 6);
   EXPECT_EQ(f.header().width, 8);
   EXPECT_EQ(f.header().header_bytes % 4096, 0u);
   EXPECT_EQ(f.header().file_bytes, fs::file_size(r.path));
-  EXPECT_EQ(f.header().file_bytes, f.header().header_bytes + 2 * 26 * 6 * 8 * 3);
+  EXPECT_EQ(r.bytes, f.header().file_bytes);
+  if (GetParam() == FrameCodec::kRaw) {
+    EXPECT_TRUE(f.header().sizes.empty());
+    EXPECT_EQ(f.header().file_bytes, f.header().header_bytes + 2 * 26 * 6 * 8 * 3);
+  } else {
+    ASSERT_EQ(f.header().sizes.size(), 52u);
+    EXPECT_EQ(f.header().file_bytes, ZstdFrameAt(f.header(), 52));
+  }
   RobomimicReader reader(h5);
   const int64_t fb = 6 * 8 * 3;
   for (size_t t = 0; t < f.size(); ++t)
@@ -86,6 +113,25 @@ TEST(FrameFile, FramesEqualTheHdf5FilesForEveryRange) {
   EXPECT_NE(ErrorOf([&] { f.ReadFrames(1, 0, 2, 3, buf.data()); }).find("does not hold"), std::string::npos);
 }
 
+// Rendered-like frames (flat regions) do compress: the point of the codec.
+TEST(FrameFile, ZstdShrinksFlatImagesAndReadsThemBack) {
+  TempDir d;
+  const std::string h5 = d / "flat.hdf5";
+  WriterOptions wo;
+  wo.env_args = R"({"env_name": "reach", "type": 100, "env_kwargs": {}})";
+  RobomimicWriter w(h5, wo);
+  Episode e = TinyEpisode("demo_0", 12, 84, 84);
+  for (size_t i = 0; i < e.images["corner_image"].data.size(); ++i)
+    e.images["corner_image"].data[i] = static_cast<uint8_t>(i / (84 * 3 * 20) * 40);  // bands of colour
+  w.Add(e);
+  w.Finish({});
+  const FrameFileResult r = WriteFrameFile(h5, {});  // zstd by default
+  EXPECT_LT(r.bytes - FrameFile(r.path).header().header_bytes, r.raw_bytes / 20) << r.bytes;
+  std::vector<uint8_t> got(12 * 84 * 84 * 3);
+  FrameFile(r.path).ReadFrames(0, 0, 0, 12, got.data());
+  EXPECT_TRUE(got == e.images["corner_image"].data);
+}
+
 TEST(FrameFile, CamerasSelectKeysAndAnUpToDateFileIsKept) {
   TempDir d;
   const std::string h5 = d / "reach.hdf5";
@@ -101,6 +147,11 @@ TEST(FrameFile, CamerasSelectKeysAndAnUpToDateFileIsKept) {
   EXPECT_FALSE(WriteFrameFile(h5, o).written);  // holds it (and more)
   o.force = true;
   EXPECT_TRUE(WriteFrameFile(h5, o).written);
+  o.force = false;
+  o.codec = FrameCodec::kRaw;  // stored otherwise: rebuilt
+  EXPECT_TRUE(WriteFrameFile(h5, o).written);
+  EXPECT_EQ(FrameFile(h5 + ".frames").header().codec, FrameCodec::kRaw);
+  EXPECT_FALSE(WriteFrameFile(h5, o).written);
   o.keys = {"side"};
   const std::string m = ErrorOf([&] { WriteFrameFile(h5, o); });
   EXPECT_NE(m.find("reach.hdf5: --cameras side: no such image key (image keys: corner_image, wrist_image)"),
@@ -121,6 +172,7 @@ TEST(FrameFile, HeaderRoundTrips) {
   const std::string bytes = EncodeFrameHeader(h);
   ASSERT_EQ(bytes.size(), 4096u);
   const FrameHeader g = DecodeFrameHeader(bytes, h.file_bytes, "x.frames");
+  EXPECT_EQ(g.codec, FrameCodec::kRaw);
   EXPECT_EQ(g.keys, h.keys);
   EXPECT_EQ(g.source.names, h.source.names);
   EXPECT_EQ(g.source.lengths, h.source.lengths);
@@ -134,6 +186,31 @@ TEST(FrameFile, HeaderRoundTrips) {
   const std::string m = ErrorOf([&] { DecodeFrameHeader(EncodeFrameHeader(h), h.file_bytes, "x.frames"); });
   EXPECT_NE(m.find("x.frames: corrupt header: demo_7: a_image: frames at byte 4150, expected 4132"), std::string::npos)
       << m;
+  // zstd: the compressed sizes lay out the frames
+  h.codec = FrameCodec::kZstd;
+  h.offsets = {4096, 4096 + 9 + 10};
+  h.sizes = {9, 10, 11};
+  h.file_bytes = 4096 + 30;
+  const FrameHeader z = DecodeFrameHeader(EncodeFrameHeader(h), h.file_bytes, "x.frames");
+  EXPECT_EQ(z.codec, FrameCodec::kZstd);
+  EXPECT_EQ(z.sizes, h.sizes);
+  EXPECT_EQ(z.offsets, h.offsets);
+  EXPECT_EQ(z.checksums, h.checksums);
+  auto error = [&](const FrameHeader& bad) {
+    return ErrorOf([&] { DecodeFrameHeader(EncodeFrameHeader(bad), bad.file_bytes, "x.frames"); });
+  };
+  FrameHeader bad = h;
+  bad.sizes = {9, 11, 11};  // the second trajectory then starts a byte later
+  bad.file_bytes += 1;
+  EXPECT_NE(error(bad).find("demo_7: a_image: frames at byte 4115, expected 4116"), std::string::npos) << error(bad);
+  bad = h;
+  bad.sizes = {9, 0, 21};
+  EXPECT_NE(error(bad).find("frame 1 of the file has a compressed size of 0 bytes (1 to "), std::string::npos)
+      << error(bad);
+  bad = h;
+  bad.sizes[2] = 12;  // past the end
+  EXPECT_NE(error(bad).find("truncated: demo_7: a_image: 1 frames from byte 4115 run past the end"), std::string::npos)
+      << error(bad);
 }
 
 TEST(FrameFile, TruncatedFilesAreNamed) {
@@ -166,7 +243,7 @@ TEST(FrameFile, AFlippedBitAnywhereIsNamed) {
   TempDir d;
   const std::string h5 = d / "reach.hdf5";
   WriteDemos(h5, {5, 3});
-  const std::string path = WriteFrameFile(h5, {}).path;
+  const std::string path = WriteFrameFile(h5, Codec(FrameCodec::kRaw)).path;
   const std::string whole = Bytes(path);
   const size_t header = FrameFile(path).header().header_bytes;
   // every byte of the header: the magic, the version, a size, or the checksum catches it
@@ -186,9 +263,9 @@ TEST(FrameFile, AFlippedBitAnywhereIsNamed) {
   Put(path, bad);
   EXPECT_NE(ErrorOf([&] { FrameFile f(path); }).find("not a plex frame file"), std::string::npos);
   bad = whole;
-  bad[8] = 2;
+  bad[8] = 1;  // the uncompressed-only format before zstd
   Put(path, bad);
-  EXPECT_NE(ErrorOf([&] { FrameFile f(path); }).find("frame file format version 2, this plex reads version 1"),
+  EXPECT_NE(ErrorOf([&] { FrameFile f(path); }).find("frame file format version 1, this plex reads version 2"),
             std::string::npos);
   bad = whole;
   bad[100] = static_cast<char>(bad[100] ^ 4);
@@ -210,6 +287,39 @@ TEST(FrameFile, AFlippedBitAnywhereIsNamed) {
   EXPECT_NE(m.find("frame 4 does not match its checksum"), std::string::npos) << m;
   Put(path, "{\"not\": \"frames\"}");
   EXPECT_NE(ErrorOf([&] { FrameFile g(path); }).find("not a plex frame file"), std::string::npos);
+}
+
+// zstd: every bit of a compressed frame either fails its read, naming the frame (zstd's own
+// checks, or the checksum of what it decoded), or decodes to the true frame: never wrong bytes.
+TEST(FrameFile, AFlippedBitInACompressedFrameIsNamedOrHarmless) {
+  TempDir d;
+  const std::string h5 = d / "reach.hdf5";
+  WriteDemos(h5, {6});
+  const std::string path = WriteFrameFile(h5, {}).path;
+  FrameFile clean(path);
+  ASSERT_EQ(clean.header().codec, FrameCodec::kZstd);
+  const size_t fb = 6 * 8 * 3;
+  std::vector<uint8_t> want(3 * fb), got(3 * fb);
+  clean.ReadFrames(0, 0, 2, 3, want.data());
+  const uint64_t from = ZstdFrameAt(clean.header(), 4), to = ZstdFrameAt(clean.header(), 5);  // corner, frame 4
+  const std::string whole = Bytes(path);
+  int named = 0;
+  for (uint64_t at = from; at < to; ++at)
+    for (int bit = 0; bit < 8; ++bit) {
+      std::string bad = whole;
+      bad[at] = static_cast<char>(bad[at] ^ (1 << bit));
+      Put(path, bad);
+      FrameFile f(path);  // the header is intact
+      std::fill(got.begin(), got.end(), 0);
+      const std::string m = ErrorOf([&] { f.ReadFrames(0, 0, 2, 3, got.data()); });
+      if (m == "(no error)") {
+        EXPECT_TRUE(got == want) << "byte " << at << " bit " << bit << ": wrong frames without an error";
+      } else {
+        ++named;
+        EXPECT_NE(m.find(path + ": demo_0: corner_image: frame 4 does "), std::string::npos) << m;
+      }
+    }
+  EXPECT_GT(named, static_cast<int>(to - from) * 4) << "most flips must be caught";
 }
 
 TEST(FrameFile, RewrittenOrTouchedHdf5MakesItStale) {

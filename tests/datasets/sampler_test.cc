@@ -7,6 +7,7 @@
 
 #include "datasets/io/mw_layout.h"
 #include "datasets/io/robomimic.h"
+#include "datasets/sampling/pixels.h"
 #include "datasets/sampling/sampler.h"
 #include "plex/core/error.h"
 #include "tests/datasets/test_util.h"
@@ -38,6 +39,18 @@ SamplerConfig Config(int K, int L, int B) {
 // Pixel (t, y, x, c) of TinyEpisode.
 uint8_t Pixel(int64_t t, int y, int x, int c, int salt) {
   return static_cast<uint8_t>((t * 7 + y * 3 + x + c * 50 + salt) % 251);
+}
+
+// The vectorised layout change equals the plain loop at every size, tails of every length included.
+TEST(Sampler, HwcToChwMovesEveryChannelToItsPlane) {
+  for (const auto& [H, W] : std::vector<std::pair<int, int>>{{1, 1}, {1, 5}, {3, 7}, {16, 16}, {84, 84}, {33, 65}}) {
+    std::vector<uint8_t> src(H * W * 3), got(H * W * 3, 0), want(H * W * 3);
+    for (size_t i = 0; i < src.size(); ++i) src[i] = static_cast<uint8_t>(i * 37 + i / 251);
+    for (int c = 0; c < 3; ++c)
+      for (int p = 0; p < H * W; ++p) want[c * H * W + p] = src[3 * p + c];
+    HwcToChw(src.data(), H, W, got.data());
+    EXPECT_EQ(got, want) << H << "x" << W;
+  }
 }
 
 TEST(Sampler, WindowsAreLeftPaddedWithAbsoluteTimesteps) {

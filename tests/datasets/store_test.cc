@@ -115,13 +115,23 @@ TEST(Store, LazyFramesFromTheFrameFileEqualHdf5AndMemory) {
     }
   }
   // reads come from the frame file: a damaged frame there is found by the store's read
-  const int64_t header_bytes = FrameFile(h5 + ".frames").header().header_bytes;  // copied: the file closes here
-  FlipBit(h5 + ".frames", header_bytes + 2 * kFrameBytes + 5);                   // demo_0, corner_image, frame 2
+  uint64_t frame2 = 0;  // the middle of demo_0's corner_image frame 2 (the file closes here)
+  {
+    const FrameFile f(h5 + ".frames");
+    const FrameHeader& h = f.header();
+    ASSERT_EQ(h.codec, FrameCodec::kZstd);  // the default
+    frame2 = h.header_bytes + h.sizes[0] + h.sizes[1] + h.sizes[2] / 2;
+  }
+  FlipBit(h5 + ".frames", frame2);
   std::vector<uint8_t> buf(4 * kFrameBytes);
   EXPECT_NO_THROW(frames->CopyFrames(0, 1, 3, 4, buf.data()));
   const std::string m = ErrorOf([&] { frames->CopyFrames(0, 1, 1, 4, buf.data()); });
-  EXPECT_NE(m.find("reach.hdf5.frames: demo_0: corner_image: frame 2 does not match its checksum"), std::string::npos)
-      << m;
+  EXPECT_NE(m.find("reach.hdf5.frames: demo_0: corner_image: frame 2 does "), std::string::npos) << m;
+  // raw frames read the same
+  FrameFileOptions raw;
+  raw.codec = FrameCodec::kRaw;
+  EXPECT_TRUE(WriteFrameFile(h5, raw).written);
+  EXPECT_TRUE(AllWindows(*Load(h5, true)) == want);
 }
 
 TEST(Store, ADamagedStaleOrIncompleteFrameFileIsAnErrorAtLoad) {

@@ -50,14 +50,21 @@ void Try(const std::string& bytes) {
     // what opened must describe this file exactly
     if (h.file_bytes != bytes.size() || h.header_bytes > h.file_bytes) __builtin_trap();
     if (h.offsets.size() != f.size() * h.keys.size()) __builtin_trap();
+    const bool zstd = h.codec == ds::FrameCodec::kZstd;
     uint64_t frames = 0;
     for (size_t t = 0; t < f.size(); ++t)
       for (size_t k = 0; k < h.keys.size(); ++k) {
         const uint64_t n = static_cast<uint64_t>(h.source.lengths[t]);
-        if (h.offsets[t * h.keys.size() + k] + n * h.frame_bytes() > h.file_bytes) __builtin_trap();
+        uint64_t bytes = n * h.frame_bytes();
+        if (zstd) {
+          if (frames + n > h.sizes.size()) __builtin_trap();
+          bytes = 0;
+          for (uint64_t j = 0; j < n; ++j) bytes += h.sizes[frames + j];
+        }
+        if (h.offsets[t * h.keys.size() + k] + bytes > h.file_bytes) __builtin_trap();
         frames += n;
       }
-    if (frames != h.checksums.size()) __builtin_trap();
+    if (frames != h.checksums.size() || (zstd && frames != h.sizes.size())) __builtin_trap();
     // the source check compares with a file beside it: the input itself stands in for it
     try {
       f.CheckSource(path, h.source.names, h.source.lengths);

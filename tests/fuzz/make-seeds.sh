@@ -9,7 +9,7 @@
 #               and of one h5py file in the layout other tools write (int32 and bool-enum
 #               attributes, variable-length strings, groups the reader skips)
 #   mw_layout   recipes of h5py files in the PLEX authors' Meta-World layout
-#   frame_file  `plex frames` of the gen-data files above (sawyer reach: one camera; panda Lift: two)
+#   frame_file  `plex frames` of the gen-data files above, zstd and raw (sawyer reach: one camera; panda Lift: two)
 #   config      experiments/configs/*.yaml, some followed by NUL and `--set` lines
 #   torch_save  tests/data/torch_save/*.pt (tests/data/torch_save/make_fixtures.py)
 #   pickle      left as committed (pickle_fuzz.cc says how they were made)
@@ -35,8 +35,10 @@ gen reach --tasks reach --episodes 1 --max-steps 5
 gen reach_plain --tasks reach --episodes 2 --max-steps 3 --gzip 0 --no-next-obs --valid-fraction 0.5
 gen lift --suite panda --tasks Lift --episodes 1 --max-steps 3 --no-next-obs
 for f in reach lift; do
-  "$PLEX" frames --data "$TMP/$f.hdf5" --no-progress > /dev/null
-  cp "$TMP/$f.hdf5.frames" "$C/frame_file/$f.frames"
+  for codec in zstd raw; do
+    "$PLEX" frames --data "$TMP/$f.hdf5" --codec $codec --no-progress > /dev/null
+    cp "$TMP/$f.hdf5.frames" "$C/frame_file/${f}_$codec.frames"
+  done
 done
 
 /usr/bin/python3 - "$TMP" <<'PY'
