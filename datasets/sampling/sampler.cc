@@ -259,9 +259,11 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
     feats = Zeros({B, T, F}, torch::kFloat32);
     goal_feats = Zeros({B, F}, torch::kFloat32);
   } else {
+    // every byte is written below (frames, or zeros on padded steps and missing goals): no
+    // zero fill first, which doubled the writes of the batch's largest tensors
     for (size_t c = 0; c < cameras_.size(); ++c) {
-      cams.push_back(Zeros({B, T, 3, H, W}, torch::kUInt8));
-      goals.push_back(Zeros({B, 3, H, W}, torch::kUInt8));
+      cams.push_back(torch::empty({B, T, 3, H, W}, torch::kUInt8));
+      goals.push_back(torch::empty({B, 3, H, W}, torch::kUInt8));
     }
   }
   std::vector<uint8_t> scratch;
@@ -291,6 +293,7 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
     } else {
       for (size_t c = 0; c < cams.size(); ++c) {
         uint8_t* dst = cams[c].data_ptr<uint8_t>() + (i * T + pad) * fb;  // [count,3,H,W] contiguous
+        std::memset(dst - pad * fb, 0, static_cast<size_t>(pad * fb));    // padded steps
         const uint8_t* src = s.Frame(r.traj, c, first);
         if (!src) {  // lazy: one hyperslab read for the whole window
           scratch.resize(static_cast<size_t>(count * fb));
@@ -306,6 +309,8 @@ SampledBatch WindowSampler::Assemble(const std::vector<WindowRef>& windows) cons
             g = scratch.data();
           }
           HwcToChw(g, H, W, goals[c].data_ptr<uint8_t>() + i * fb);
+        } else {
+          std::memset(goals[c].data_ptr<uint8_t>() + i * fb, 0, static_cast<size_t>(fb));
         }
       }
     }

@@ -9,6 +9,7 @@ void KeepFreedMemory() {
   static const bool done = [] {
     mallopt(M_MMAP_MAX, 0);              // large blocks from the heap too
     mallopt(M_TRIM_THRESHOLD, 1 << 30);  // keep up to 1 GiB of free heap top
+    mallopt(M_ARENA_MAX, 1);             // every thread allocates from that heap (see the header)
     return true;
   }();
   (void)done;

@@ -17,7 +17,11 @@ namespace plex {
 // glibc serves every allocation above 32 MiB with a fresh mmap and returns it on free, so a
 // training step that allocates gigabytes of activations page-faults through all of them
 // again at every step: 8x slower steps for the CPU model at batch 32. This keeps freed memory
-// in the heap (no mmap, no trimming). Idempotent; call before the first step.
+// in the heap (no mmap, no trimming), and in one heap: glibc gives other threads arenas of
+// 64 MiB heaps and unmaps a heap that empties whatever the trim threshold, so a loader thread's
+// 21 MiB image batches page-faulted in afresh every few batches (1 loader thread on one core:
+// ~600 instead of ~6,700 windows/s). Idempotent; call before the first step and before
+// starting threads.
 void KeepFreedMemory();
 
 // Sets OpenBLAS's own thread pool (separate from torch's intra-op threads) when OpenBLAS is

@@ -56,31 +56,39 @@ TEST(Sampler, HwcToChwMovesEveryChannelToItsPlane) {
 TEST(Sampler, WindowsAreLeftPaddedWithAbsoluteTimesteps) {
   auto store = Store({TinyEpisode("demo_0", 3, 6, 8, 1, 0), TinyEpisode("demo_1", 20, 6, 8, 5, 1)});
   WindowSampler s(Config(4, 1, 64), {store});
-  const SampledBatch sb = s.Sample(Split::kTrain, 0);
-  const auto& b = sb.batch;
-  ASSERT_EQ(b.obs.at("corner").sizes(), (std::vector<int64_t>{64, 5, 3, 6, 8}));
-  EXPECT_EQ(b.obs.at("corner").dtype(), torch::kUInt8);
-  ASSERT_EQ(b.goal.at("corner").sizes(), (std::vector<int64_t>{64, 3, 6, 8}));
-  ASSERT_EQ(b.proprio.sizes(), (std::vector<int64_t>{64, 5, 3}));
-  ASSERT_EQ(b.actions.sizes(), (std::vector<int64_t>{64, 5, 2}));
-  ASSERT_EQ(b.mask.sizes(), (std::vector<int64_t>{64, 5}));
-  auto img = b.obs.at("corner").accessor<uint8_t, 5>();
-  bool saw_padding = false;
-  for (int i = 0; i < 64; ++i) {
-    const WindowRef& r = sb.windows[i];
-    const int salt = r.traj;
-    for (int k = 0; k < 5; ++k) {
-      const int64_t step = r.end - 4 + k;
-      const bool real = step >= 0;
-      saw_padding |= !real;
-      ASSERT_EQ(b.mask[i][k].item<float>(), real ? 1.f : 0.f);
-      ASSERT_EQ(b.timesteps[i][k].item<int64_t>(), real ? step : 0);
-      ASSERT_EQ(b.proprio[i][k][1].item<float>(), real ? step + 0.25f + salt : 0.f);
-      ASSERT_FLOAT_EQ(b.actions[i][k][0].item<float>(), real ? -0.5f + 0.01f * step : 0.f);
-      for (int c = 0; c < 3; ++c) ASSERT_EQ(img[i][k][c][2][5], real ? Pixel(step, 2, 5, c, salt) : 0) << i << " " << k;
+  // later batches reuse the memory of earlier ones (the heap keeps freed blocks): padding must
+  // be written as zeros, not left from before
+  for (uint64_t seed : {0, 1, 2}) {
+    const SampledBatch sb = s.Sample(Split::kTrain, seed);
+    const auto& b = sb.batch;
+    ASSERT_EQ(b.obs.at("corner").sizes(), (std::vector<int64_t>{64, 5, 3, 6, 8}));
+    EXPECT_EQ(b.obs.at("corner").dtype(), torch::kUInt8);
+    ASSERT_EQ(b.goal.at("corner").sizes(), (std::vector<int64_t>{64, 3, 6, 8}));
+    ASSERT_EQ(b.proprio.sizes(), (std::vector<int64_t>{64, 5, 3}));
+    ASSERT_EQ(b.actions.sizes(), (std::vector<int64_t>{64, 5, 2}));
+    ASSERT_EQ(b.mask.sizes(), (std::vector<int64_t>{64, 5}));
+    auto img = b.obs.at("corner").accessor<uint8_t, 5>();
+    bool saw_padding = false;
+    for (int i = 0; i < 64; ++i) {
+      const WindowRef& r = sb.windows[i];
+      const int salt = r.traj;
+      for (int k = 0; k < 5; ++k) {
+        const int64_t step = r.end - 4 + k;
+        const bool real = step >= 0;
+        saw_padding |= !real;
+        ASSERT_EQ(b.mask[i][k].item<float>(), real ? 1.f : 0.f);
+        ASSERT_EQ(b.timesteps[i][k].item<int64_t>(), real ? step : 0);
+        ASSERT_EQ(b.proprio[i][k][1].item<float>(), real ? step + 0.25f + salt : 0.f);
+        ASSERT_FLOAT_EQ(b.actions[i][k][0].item<float>(), real ? -0.5f + 0.01f * step : 0.f);
+        for (int c = 0; c < 3; ++c)
+          ASSERT_EQ(img[i][k][c][2][5], real ? Pixel(step, 2, 5, c, salt) : 0) << i << " " << k;
+        if (!real) {
+          ASSERT_EQ(b.obs.at("corner")[i][k].count_nonzero().item<int64_t>(), 0) << i << " " << k;
+        }
+      }
     }
+    EXPECT_TRUE(saw_padding);
   }
-  EXPECT_TRUE(saw_padding);
 }
 
 TEST(Sampler, TrajectoriesAreDrawnInProportionToLength) {
