@@ -17,6 +17,7 @@
 
 #include "plex/core/phase_timer.h"
 #include "plex/deploy/controller.h"
+#include "plex/models/batched_matmul.h"
 #include "plex/models/packed_convs.h"
 #include "plex/models/process.h"
 #include "plex/models/registry.h"
@@ -102,14 +103,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1024));
   app.add_option("--config", configs, "model YAML (repeatable; default: metaworld_paper.yaml and metaworld_cpu.yaml)");
   app.add_option("--trace", trace, "chrome://tracing JSON of the torch ops of the first incremental setting");
-  bool no_packed = false;
+  bool no_packed = false, torch_bmm = false;
   app.add_flag("--no-packed", no_packed, "encode through the modules, not the packed oneDNN trunk (A/B)");
+  app.add_flag("--torch-bmm", torch_bmm, "attention products by torch::matmul, not plex::models::BatchedMatmul (A/B)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   plex::models::SetPackedInference(!no_packed);
+  plex::models::SetFastBatchedMatmul(!torch_bmm);
   if (configs.empty())
     configs = {PLEX_SOURCE_DIR "/experiments/configs/metaworld_paper.yaml",
                PLEX_SOURCE_DIR "/experiments/configs/metaworld_cpu.yaml"};

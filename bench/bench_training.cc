@@ -21,6 +21,7 @@
 #include "datasets/io/gen_data.h"
 #include "plex/core/config.h"
 #include "plex/core/phase_timer.h"
+#include "plex/models/batched_matmul.h"
 #include "plex/models/dropout.h"
 #include "plex/models/freezing.h"
 #include "plex/models/packed_convs.h"
@@ -35,7 +36,8 @@ struct Args {
   std::string config = std::string(PLEX_SOURCE_DIR) + "/experiments/configs/metaworld_cpu.yaml";
   int steps = 20, batch = 32, threads = 2, episodes = 4;
   bool breakdown = false;
-  bool no_packed = false, torch_dropout = false;  // A/B switches: the module trunk, torch's dropout draws
+  // A/B switches: the module trunk, torch's dropout draws, torch's batched matmul
+  bool no_packed = false, torch_dropout = false, torch_bmm = false;
   std::string trace;  // chrome://tracing file of every torch op of the timed steps (one stage)
   std::string only;   // one stage row: ex | pl | pl_cache | ft | bc
 };
@@ -67,6 +69,8 @@ int main(int argc, char** argv) {
       ->needs("--only");
   app.add_flag("--no-packed", a.no_packed, "frozen encoders through the modules, not the packed oneDNN trunk (A/B)");
   app.add_flag("--torch-dropout", a.torch_dropout, "dropout masks drawn by torch, not plex::models::Dropout (A/B)");
+  app.add_flag("--torch-bmm", a.torch_bmm,
+               "attention products by torch::matmul, not plex::models::BatchedMatmul (A/B)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -76,6 +80,7 @@ int main(int argc, char** argv) {
   plex::ConfigureProcess(a.threads);
   plex::models::SetPackedInference(!a.no_packed);
   plex::models::SetFastDropout(!a.torch_dropout);
+  plex::models::SetFastBatchedMatmul(!a.torch_bmm);
   const fs::path tmp = fs::temp_directory_path() / ("plex_bench_training_" + std::to_string(::getpid()));
   fs::create_directories(tmp);
   // a little real data: play on door-lock, video demos of two training tasks

@@ -17,6 +17,7 @@ plex_add_library(models LAYER models TORCH
     models/action_head.cc
     models/batch.cc
     models/bc_rnn.cc
+    models/batched_matmul.cc
     models/config.cc
     models/decision_transformer.cc
     models/dropout.cc

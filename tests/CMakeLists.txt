@@ -33,6 +33,7 @@ add_executable(plex_tests
   models/action_head_test.cc
   models/bc_rnn_test.cc
   models/decision_transformer_test.cc
+  models/batched_matmul_test.cc
   models/dropout_test.cc
   models/gpt2_test.cc
   models/image_encoder_test.cc

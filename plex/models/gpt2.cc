@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "plex/models/batched_matmul.h"
 #include "plex/models/dropout.h"
 #include "plex/models/onednn_linear.h"
 
@@ -81,18 +82,18 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
     TORCH_CHECK(pos_table.defined() && pos_table.size(0) == N, "relative attention needs a position table of ", N,
                 " rows");
     // content term (q_i + u) . k_j
-    auto ac = torch::matmul(q + r_w_bias.view({1, nh, 1, d}), k.transpose(-1, -2));
+    auto ac = BatchedMatmul(q + r_w_bias.view({1, nh, 1, d}), k.transpose(-1, -2));  // [B,nh,M,N]
     // position term (q_i + v) . r(i - j); table row r holds distance N-1-r, so the entry
     // for (i, j) is column N-1-i+j (only j <= i is kept; the causal mask overwrites the rest)
     auto r = OnednnLinear(pos_table, r_net->weight).view({N, nh, d}).permute({1, 2, 0});  // [nh,d,N]
     // one product per head over all B*M queries (the table is shared by the batch), not B*nh
     // small ones against an expanded copy of r
     auto qr = (q + r_r_bias.view({1, nh, 1, d})).transpose(0, 1).reshape({nh, B * M, d});  // [nh,B*M,d]
-    auto bd_raw = torch::bmm(qr, r).view({nh, B, M, N}).transpose(0, 1);                   // [B,nh,M,N]
+    auto bd_raw = BatchedMatmul(qr, r).view({nh, B, M, N}).transpose(0, 1);                // [B,nh,M,N]
     auto col = (N - 1 - query_pos + key_pos).clamp_max(N - 1).expand({B, nh, M, N});
     s = (ac + bd_raw.gather(-1, col)) / std::sqrt(static_cast<double>(d));
   } else {
-    s = torch::matmul(q, k.transpose(-1, -2)) / std::sqrt(static_cast<double>(d));
+    s = BatchedMatmul(q, k.transpose(-1, -2)) / std::sqrt(static_cast<double>(d));
   }
   // causal: replace (not add) future scores with the finite mask value, then add padding
   auto causal = key_pos <= query_pos;  // [M,N]
@@ -102,7 +103,7 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
 
   auto p = torch::softmax(s, -1);
   p = rows ? DropRows(attn_drop, p, {B, nh, N, N}, 2, *rows) : Drop(attn_drop, p);
-  auto y = torch::matmul(p, v).transpose(1, 2).reshape({B, M, H});  // [B,M,H]
+  auto y = BatchedMatmul(p, v).transpose(1, 2).reshape({B, M, H});  // [B,M,H]
   auto out = Apply(proj, y);                                        // [B,M,H]
   return rows ? DropRows(resid_drop, out, {B, N, H}, 1, *rows) : Drop(resid_drop, out);
 }
