@@ -6,7 +6,8 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::tensor_list;
 
-// forward: x [M,K] converted to oneDNN once and kept for the weight gradient; backward: oneDNN's
+// forward: x [M,K] converted to oneDNN once and kept for the weight gradient (only when the
+// weight trains: a frozen layer, FT's executor, keeps no activations); backward: oneDNN's
 // own backward-data and backward-weights primitives on the forward weight, so neither the
 // weight nor the activations are transposed and copied (15-20% off the backward at the
 // planner's shapes)
@@ -15,7 +16,7 @@ class OnednnLinearFn : public torch::autograd::Function<OnednnLinearFn> {
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
                                const torch::Tensor& bias) {
     auto xm = x.reshape({-1, x.size(-1)}).contiguous().to_mkldnn();  // [M,K] oneDNN
-    ctx->saved_data["x"] = xm;
+    if (weight.requires_grad()) ctx->saved_data["x"] = xm;
     ctx->save_for_backward({weight});
     auto sizes = x.sizes().vec();
     sizes.back() = weight.size(0);
@@ -24,9 +25,8 @@ class OnednnLinearFn : public torch::autograd::Function<OnednnLinearFn> {
 
   static tensor_list backward(AutogradContext* ctx, tensor_list grads) {
     const auto weight = ctx->get_saved_variables()[0].contiguous();  // [N,K]
-    const auto xm = ctx->saved_data["x"].toTensor();                 // [M,K] oneDNN
-    const int64_t M = xm.size(0), K = weight.size(1);
-    auto g = grads[0].reshape({-1, weight.size(0)}).contiguous();  // [M,N]
+    auto g = grads[0].reshape({-1, weight.size(0)}).contiguous();    // [M,N]
+    const int64_t M = g.size(0), K = weight.size(1);
     auto gm = g.to_mkldnn();
     torch::Tensor gx, gw, gb;
     if (ctx->needs_input_grad(0)) {
@@ -34,8 +34,11 @@ class OnednnLinearFn : public torch::autograd::Function<OnednnLinearFn> {
       sizes.back() = K;
       gx = at::mkldnn_linear_backward_input({M, K}, gm, weight).to_dense().view(sizes);  // [...,K]
     }
-    if (ctx->needs_input_grad(1)) gw = std::get<0>(at::mkldnn_linear_backward_weights(gm, xm, weight, false));  // [N,K]
-    if (ctx->needs_input_grad(2)) gb = g.sum(0);                                                                // [N]
+    if (ctx->needs_input_grad(1)) {
+      const auto xm = ctx->saved_data.at("x").toTensor();                           // [M,K] oneDNN
+      gw = std::get<0>(at::mkldnn_linear_backward_weights(gm, xm, weight, false));  // [N,K]
+    }
+    if (ctx->needs_input_grad(2)) gb = g.sum(0);  // [N]
     return {gx, gw, gb};
   }
 };

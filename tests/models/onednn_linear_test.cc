@@ -28,5 +28,20 @@ TEST(OnednnLinear, MatchesTorchLinearForwardAndBackward) {
   }
 }
 
+// A frozen weight (FT's executor): only the input's gradient, which must still be torch's; the
+// forward keeps no copy of the input for a weight gradient nobody asks for.
+TEST(OnednnLinear, AFrozenWeightGivesTheInputGradient) {
+  torch::manual_seed(4);
+  auto x = torch::randn({2, 40, 256}, torch::requires_grad());
+  auto w = torch::randn({384, 256}), b = torch::randn({384});
+  auto g = torch::randn({2, 40, 384});
+  auto ours = OnednnLinear(x, w, b);
+  auto ref = torch::nn::functional::linear(x, w, b);
+  EXPECT_TRUE(torch::allclose(ours, ref, 1e-4, 1e-4));
+  auto d_ours = torch::autograd::grad({ours}, {x}, {g});
+  auto d_ref = torch::autograd::grad({ref}, {x}, {g});
+  EXPECT_TRUE(torch::allclose(d_ours[0], d_ref[0], 1e-3, 1e-3));
+}
+
 }  // namespace
 }  // namespace plex::models
